@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.25)
+project(raylanes VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+set(top_level OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(top_level ON)
+endif()
+option(RAYLANES_TESTS "Build the Catch2 tests" ${top_level})
+option(RAYLANES_BENCH "Build the Google Benchmark suite" ${top_level})
+
+find_package(Threads REQUIRED)
+find_package(xsimd REQUIRED)            # Debian 12: xsimd 8.1, target `xsimd`
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+
+# ---- flag-only targets ---------------------------------------------------------------
+add_library(rt_warnings INTERFACE)
+target_compile_options(rt_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+# Identical images across widths need IEEE rounding of every operation: no contraction
+# into FMA, no fast-math. (DESIGN.md, Determinism.)
+add_library(rt_fp INTERFACE)
+target_compile_options(rt_fp INTERFACE -ffp-contract=off -fno-fast-math)
+
+add_library(rt_simd INTERFACE)
+target_include_directories(rt_simd INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(rt_simd INTERFACE xsimd)
+
+# ---- per-ISA kernels: one OBJECT library per ISA, each in namespace rt::<isa> -------------
+set(RT_ISAS sse42 avx2 avx512)
+set(RT_ISA_FLAGS_sse42 -msse4.2 -mpopcnt)
+set(RT_ISA_FLAGS_avx2 -mavx2 -mfma -mbmi -mbmi2 -mpopcnt)
+set(RT_ISA_FLAGS_avx512 -mavx512f -mavx512cd -mavx512dq -mavx512bw -mavx2 -mfma -mbmi -mbmi2 -mpopcnt)
+foreach(isa IN LISTS RT_ISAS)
+  add_library(rt_isa_${isa} OBJECT src/render/isa_${isa}.cpp)
+  target_include_directories(rt_isa_${isa} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_compile_definitions(rt_isa_${isa} PRIVATE RT_ISA_NAME=${isa})
+  target_compile_options(rt_isa_${isa} PRIVATE ${RT_ISA_FLAGS_${isa}})
+  target_link_libraries(rt_isa_${isa} PRIVATE rt_simd rt_warnings rt_fp)
+endforeach()
+
+# ---- the core library: everything but main ----------------------------------------------
+file(GLOB RT_CORE_SOURCES CONFIGURE_DEPENDS
+  src/core/*.cpp src/geometry/*.cpp src/bvh/*.cpp src/shading/*.cpp src/render/*.cpp
+  src/scene/*.cpp src/image/*.cpp simd/*.cpp)
+list(FILTER RT_CORE_SOURCES EXCLUDE REGEX "isa_[a-z0-9]+\\.cpp$")
+
+# The built-in default scene is scenes/showcase.json, embedded at build time.
+file(READ ${PROJECT_SOURCE_DIR}/scenes/showcase.json RT_SHOWCASE_JSON)
+configure_file(src/scene/default_scene.cpp.in ${PROJECT_BINARY_DIR}/generated/default_scene.cpp @ONLY)
+
+add_library(rt_core STATIC ${RT_CORE_SOURCES} ${PROJECT_BINARY_DIR}/generated/default_scene.cpp
+  $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>)
+target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
+target_link_libraries(rt_core PUBLIC rt_simd rt_fp Threads::Threads
+  PRIVATE rt_warnings nlohmann_json::nlohmann_json PkgConfig::STB)
+target_compile_definitions(rt_core PUBLIC RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(raylanes src/app/main.cpp)
+target_link_libraries(raylanes PRIVATE rt_core rt_warnings)
+
+if(RAYLANES_TESTS)
+  enable_testing()
+  find_package(Catch2 2 REQUIRED)
+  include(Catch)
+  file(GLOB RT_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
+  add_executable(raylanes_tests ${RT_TEST_SOURCES})
+  target_link_libraries(raylanes_tests PRIVATE rt_core rt_warnings Catch2::Catch2 nlohmann_json::nlohmann_json PkgConfig::STB)
+  target_compile_definitions(raylanes_tests PRIVATE
+    RT_RAYLANES_EXE="$<TARGET_FILE:raylanes>" RT_TEST_TMP="${PROJECT_BINARY_DIR}/test-tmp")
+  add_dependencies(raylanes_tests raylanes)
+  catch_discover_tests(raylanes_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()
+
+if(RAYLANES_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB RT_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
+  add_executable(raylanes_bench ${RT_BENCH_SOURCES})
+  target_link_libraries(raylanes_bench PRIVATE rt_core rt_warnings benchmark::benchmark)
+  if(RAYLANES_TESTS)
+    # A short smoke run so the benchmarks cannot rot.
+    add_test(NAME bench_smoke COMMAND raylanes_bench --benchmark_min_time=0.01 --benchmark_filter=Smoke|sphere|triangle
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  endif()
+endif()

@@ -1,0 +1,223 @@
+// Lane types: one vocabulary (select, any, none, sqrt, ...) for `float` and for xsimd batches.
+#pragma once
+
+#include <xsimd/xsimd.hpp>
+
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+#include "simd/isa_namespace.h"
+
+namespace rt::simd {
+RT_ISA_BEGIN
+
+/// A SIMD register of floats for architecture `Arch` (xsimd 8.1 arch tag).
+template <class Arch>
+using Batch = xsimd::batch<float, Arch>;
+
+namespace detail {
+template <class Float>
+struct LaneTraits;
+
+template <>
+struct LaneTraits<float> {
+    using Mask = bool;
+    using Int = std::int32_t;
+    using UInt = std::uint32_t;
+    static constexpr int size = 1;
+};
+
+template <class Arch>
+struct LaneTraits<xsimd::batch<float, Arch>> {
+    using Mask = xsimd::batch_bool<float, Arch>;
+    using Int = xsimd::batch<std::int32_t, Arch>;
+    using UInt = xsimd::batch<std::uint32_t, Arch>;
+    static constexpr int size = int(xsimd::batch<float, Arch>::size);
+};
+}  // namespace detail
+
+/// Mask of a lane type: `bool` for `float`, `batch_bool` for a batch.
+template <class Float>
+using Mask = typename detail::LaneTraits<Float>::Mask;
+/// 32-bit signed integers with the same lane count as `Float`.
+template <class Float>
+using Int = typename detail::LaneTraits<Float>::Int;
+/// 32-bit unsigned integers with the same lane count as `Float`.
+template <class Float>
+using UInt = typename detail::LaneTraits<Float>::UInt;
+/// Number of lanes (rays) in `Float`.
+template <class Float>
+inline constexpr int lanes = detail::LaneTraits<Float>::size;
+
+template <class Float>
+inline constexpr bool is_scalar = std::is_same_v<Float, float>;
+
+// ---- float (width 1): the same names the batch overloads below provide ----------------
+
+[[nodiscard]] inline float select(bool m, float a, float b) { return m ? a : b; }
+[[nodiscard]] inline std::int32_t select(bool m, std::int32_t a, std::int32_t b) { return m ? a : b; }
+[[nodiscard]] inline std::uint32_t select(bool m, std::uint32_t a, std::uint32_t b) { return m ? a : b; }
+[[nodiscard]] inline bool select(bool m, bool a, bool b) { return m ? a : b; }
+[[nodiscard]] inline bool any(bool m) { return m; }
+[[nodiscard]] inline bool all(bool m) { return m; }
+[[nodiscard]] inline bool none(bool m) { return !m; }
+[[nodiscard]] inline float sqrt(float x) { return __builtin_sqrtf(x); }
+/// Bit mask of the lanes set in `m` (bit i = lane i).
+[[nodiscard]] inline std::uint32_t bitmask(bool m) { return m ? 1u : 0u; }
+[[nodiscard]] inline float as_float(std::int32_t i) { float f; std::memcpy(&f, &i, 4); return f; }
+[[nodiscard]] inline std::int32_t as_int(float f) { std::int32_t i; std::memcpy(&i, &f, 4); return i; }
+[[nodiscard]] inline std::uint32_t as_uint(std::int32_t i) { return std::uint32_t(i); }
+[[nodiscard]] inline std::int32_t as_int(std::uint32_t u) { return std::int32_t(u); }
+[[nodiscard]] inline float to_float(std::int32_t i) { return float(i); }
+/// Truncation toward zero, as cvttps2dq.
+[[nodiscard]] inline std::int32_t to_int(float f) { return std::int32_t(f); }
+/// `m` as the mask of the integer lane type (identity at width 1).
+[[nodiscard]] inline bool int_mask(bool m) { return m; }
+[[nodiscard]] inline float lane(float x, int) { return x; }
+[[nodiscard]] inline std::int32_t lane(std::int32_t x, int) { return x; }
+[[nodiscard]] inline bool lane(bool x, int) { return x; }
+
+// ---- batches ---------------------------------------------------------------------------
+
+template <class T, class A>
+[[nodiscard]] inline xsimd::batch<T, A> select(const xsimd::batch_bool<T, A>& m, const xsimd::batch<T, A>& a,
+                                               const xsimd::batch<T, A>& b) {
+    return xsimd::select(m, a, b);
+}
+/// Integer select under a float mask (lanes line up: both are 32-bit).
+template <class A>
+[[nodiscard]] inline xsimd::batch<std::int32_t, A> select(const xsimd::batch_bool<float, A>& m,
+                                                          const xsimd::batch<std::int32_t, A>& a,
+                                                          const xsimd::batch<std::int32_t, A>& b) {
+    return xsimd::select(xsimd::bool_cast(m), a, b);
+}
+template <class A>
+[[nodiscard]] inline xsimd::batch<std::uint32_t, A> select(const xsimd::batch_bool<float, A>& m,
+                                                           const xsimd::batch<std::uint32_t, A>& a,
+                                                           const xsimd::batch<std::uint32_t, A>& b) {
+    return xsimd::bitwise_cast<xsimd::batch<std::uint32_t, A>>(
+        xsimd::select(xsimd::bool_cast(m), xsimd::bitwise_cast<xsimd::batch<std::int32_t, A>>(a),
+                      xsimd::bitwise_cast<xsimd::batch<std::int32_t, A>>(b)));
+}
+/// Mask select: lanes of `a` where `m`, else lanes of `b`.
+template <class A>
+[[nodiscard]] inline xsimd::batch_bool<float, A> select(const xsimd::batch_bool<float, A>& m,
+                                                        const xsimd::batch_bool<float, A>& a,
+                                                        const xsimd::batch_bool<float, A>& b) {
+    return (m && a) || (!m && b);
+}
+template <class A>
+[[nodiscard]] inline bool any(const xsimd::batch_bool<float, A>& m) { return xsimd::any(m); }
+template <class A>
+[[nodiscard]] inline bool all(const xsimd::batch_bool<float, A>& m) { return xsimd::all(m); }
+template <class A>
+[[nodiscard]] inline bool none(const xsimd::batch_bool<float, A>& m) { return !xsimd::any(m); }
+template <class A>
+[[nodiscard]] inline xsimd::batch<float, A> sqrt(const xsimd::batch<float, A>& x) { return xsimd::sqrt(x); }
+
+/// Bit mask of the lanes set in `m` (bit i = lane i). xsimd 8.1 has no `mask()`; a store
+/// and a loop is what the compiler turns into movmskps / kmov.
+template <class A>
+[[nodiscard]] inline std::uint32_t bitmask(const xsimd::batch_bool<float, A>& m) {
+    constexpr int n = int(xsimd::batch<float, A>::size);
+    alignas(64) std::int32_t v[n];
+    xsimd::bitwise_cast<xsimd::batch<std::int32_t, A>>(xsimd::bool_cast(m)).store_aligned(v);
+    std::uint32_t bits = 0;
+    for (int i = 0; i < n; ++i) bits |= std::uint32_t(v[i] != 0) << i;
+    return bits;
+}
+template <class A>
+[[nodiscard]] inline xsimd::batch<float, A> as_float(const xsimd::batch<std::int32_t, A>& i) {
+    return xsimd::bitwise_cast<xsimd::batch<float, A>>(i);
+}
+template <class A>
+[[nodiscard]] inline xsimd::batch<std::int32_t, A> as_int(const xsimd::batch<float, A>& f) {
+    return xsimd::bitwise_cast<xsimd::batch<std::int32_t, A>>(f);
+}
+template <class A>
+[[nodiscard]] inline xsimd::batch<std::int32_t, A> as_int(const xsimd::batch<std::uint32_t, A>& u) {
+    return xsimd::bitwise_cast<xsimd::batch<std::int32_t, A>>(u);
+}
+template <class A>
+[[nodiscard]] inline xsimd::batch<std::uint32_t, A> as_uint(const xsimd::batch<std::int32_t, A>& i) {
+    return xsimd::bitwise_cast<xsimd::batch<std::uint32_t, A>>(i);
+}
+template <class A>
+[[nodiscard]] inline xsimd::batch<float, A> to_float(const xsimd::batch<std::int32_t, A>& i) {
+    return xsimd::to_float(i);
+}
+template <class A>
+[[nodiscard]] inline xsimd::batch<std::int32_t, A> to_int(const xsimd::batch<float, A>& f) {
+    return xsimd::to_int(f);
+}
+template <class A>
+[[nodiscard]] inline xsimd::batch_bool<std::int32_t, A> int_mask(const xsimd::batch_bool<float, A>& m) {
+    return xsimd::bool_cast(m);
+}
+/// Lane `i` of a batch (for stores to scalar sinks such as the film; not for hot loops).
+template <class T, class A>
+[[nodiscard]] inline T lane(const xsimd::batch<T, A>& x, int i) {
+    alignas(64) T v[xsimd::batch<T, A>::size];
+    x.store_aligned(v);
+    return v[i];
+}
+template <class A>
+[[nodiscard]] inline bool lane(const xsimd::batch_bool<float, A>& m, int i) { return (bitmask(m) >> i) & 1u; }
+
+// ---- shared by both widths: written once so every width rounds the same way ---------------
+
+/// min/max with one NaN rule for every width: `a < b ? a : b` (returns b if either is NaN).
+template <class Float>
+[[nodiscard]] inline Float min(const Float& a, const Float& b) { return select(a < b, a, b); }
+template <class Float>
+[[nodiscard]] inline Float max(const Float& a, const Float& b) { return select(a > b, a, b); }
+template <class Float>
+[[nodiscard]] inline Float abs(const Float& x) { return select(x < Float(0.f), -x, x); }
+
+/// Lane i set for i < n (n may exceed the lane count): the active mask of a partial packet.
+template <class Float>
+[[nodiscard]] inline Mask<Float> first_lanes(int n) {
+    if constexpr (is_scalar<Float>) {
+        return n > 0;
+    } else {
+        constexpr int w = lanes<Float>;
+        alignas(64) float idx[w];
+        for (int i = 0; i < w; ++i) idx[i] = float(i);
+        return Float::load_aligned(idx) < Float(float(n));
+    }
+}
+
+/// Load `lanes<Float>` floats from `p` (aligned to the lane width).
+template <class Float>
+[[nodiscard]] inline Float load(const float* p) {
+    if constexpr (is_scalar<Float>) return *p; else return Float::load_aligned(p);
+}
+template <class Float>
+[[nodiscard]] inline Int<Float> load(const std::int32_t* p) {
+    if constexpr (is_scalar<Float>) return *p; else return Int<Float>::load_aligned(p);
+}
+template <class Float>
+inline void store(float* p, const Float& x) {
+    if constexpr (is_scalar<Float>) *p = x; else x.store_aligned(p);
+}
+template <class Float>
+inline void store(std::int32_t* p, const Int<Float>& x) {
+    if constexpr (is_scalar<Float>) *p = x; else x.store_aligned(p);
+}
+/// Store only the lanes in `active`; the others keep what memory held.
+template <class Float>
+inline void store(float* p, const Float& x, const Mask<Float>& active) {
+    store<Float>(p, select(active, x, load<Float>(p)));
+}
+template <class Float>
+inline void store(std::int32_t* p, const Int<Float>& x, const Mask<Float>& active) {
+    store<Float>(p, select(active, x, load<Float>(p)));
+}
+
+/// Number of set lanes.
+template <class M>
+[[nodiscard]] inline int popcount(const M& m) { return __builtin_popcount(bitmask(m)); }
+
+RT_ISA_END
+}  // namespace rt::simd
