@@ -32,7 +32,10 @@ target_compile_options(rt_fp INTERFACE -ffp-contract=off -fno-fast-math)
 
 add_library(rt_simd INTERFACE)
 target_include_directories(rt_simd INTERFACE ${PROJECT_SOURCE_DIR})
-target_link_libraries(rt_simd INTERFACE xsimd)
+# Debian's xsimd target lists `xtl` as a link library without providing it; xsimd is
+# header-only, so take only its include directory.
+get_target_property(RT_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
+target_include_directories(rt_simd SYSTEM INTERFACE ${RT_XSIMD_INCLUDE})
 
 # ---- per-ISA kernels: one OBJECT library per ISA, each in namespace rt::<isa> -------------
 set(RT_ISAS sse42 avx2 avx512)
@@ -55,6 +58,7 @@ list(FILTER RT_CORE_SOURCES EXCLUDE REGEX "isa_[a-z0-9]+\\.cpp$")
 
 # The built-in default scene is scenes/showcase.json, embedded at build time.
 file(READ ${PROJECT_SOURCE_DIR}/scenes/showcase.json RT_SHOWCASE_JSON)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS scenes/showcase.json)
 configure_file(src/scene/default_scene.cpp.in ${PROJECT_BINARY_DIR}/generated/default_scene.cpp @ONLY)
 
 add_library(rt_core STATIC ${RT_CORE_SOURCES} ${PROJECT_BINARY_DIR}/generated/default_scene.cpp

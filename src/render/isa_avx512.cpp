@@ -1,0 +1,1 @@
+// Kernels compiled for avx512 (filled in by the render layer).

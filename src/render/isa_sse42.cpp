@@ -1,0 +1,1 @@
+// Kernels compiled for sse42 (filled in by the render layer).
