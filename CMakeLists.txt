@@ -41,7 +41,10 @@ target_include_directories(rt_simd SYSTEM INTERFACE ${RT_XSIMD_INCLUDE})
 set(RT_ISAS sse42 avx2 avx512)
 set(RT_ISA_FLAGS_sse42 -msse4.2 -mpopcnt)
 set(RT_ISA_FLAGS_avx2 -mavx2 -mfma -mbmi -mbmi2 -mpopcnt)
-set(RT_ISA_FLAGS_avx512 -mavx512f -mavx512cd -mavx512dq -mavx512bw -mavx2 -mfma -mbmi -mbmi2 -mpopcnt)
+# -Wno-maybe-uninitialized: g++ 12 warns inside its own avx512fintrin.h (the _mm512_undefined
+# operand of the masked intrinsics xsimd uses), not in our code.
+set(RT_ISA_FLAGS_avx512 -mavx512f -mavx512cd -mavx512dq -mavx512bw -mavx2 -mfma -mbmi -mbmi2 -mpopcnt
+    -Wno-maybe-uninitialized)
 foreach(isa IN LISTS RT_ISAS)
   add_library(rt_isa_${isa} OBJECT src/render/isa_${isa}.cpp)
   target_include_directories(rt_isa_${isa} PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -68,8 +71,9 @@ target_link_libraries(rt_core PUBLIC rt_simd rt_fp Threads::Threads
   PRIVATE rt_warnings nlohmann_json::nlohmann_json PkgConfig::STB)
 target_compile_definitions(rt_core PUBLIC RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-add_executable(raylanes src/app/main.cpp)
-target_link_libraries(raylanes PRIVATE rt_core rt_warnings)
+file(GLOB RT_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
+add_executable(raylanes ${RT_APP_SOURCES})
+target_link_libraries(raylanes PRIVATE rt_core rt_warnings nlohmann_json::nlohmann_json)
 
 if(RAYLANES_TESTS)
   enable_testing()

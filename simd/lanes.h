@@ -1,6 +1,7 @@
 // Lane types: one vocabulary (select, any, none, sqrt, ...) for `float` and for xsimd batches.
 #pragma once
 
+#include <immintrin.h>
 #include <xsimd/xsimd.hpp>
 
 #include <cstdint>
@@ -72,6 +73,9 @@ inline constexpr bool is_scalar = std::is_same_v<Float, float>;
 [[nodiscard]] inline float to_float(std::int32_t i) { return float(i); }
 /// Truncation toward zero, as cvttps2dq.
 [[nodiscard]] inline std::int32_t to_int(float f) { return std::int32_t(f); }
+/// A mask computed on integer lanes as the mask of the float lanes (identity at width 1).
+template <class Float>
+[[nodiscard]] inline auto float_mask(const bool& m) { return m; }
 /// `m` as the mask of the integer lane type (identity at width 1).
 [[nodiscard]] inline bool int_mask(bool m) { return m; }
 [[nodiscard]] inline float lane(float x, int) { return x; }
@@ -116,16 +120,17 @@ template <class A>
 template <class A>
 [[nodiscard]] inline xsimd::batch<float, A> sqrt(const xsimd::batch<float, A>& x) { return xsimd::sqrt(x); }
 
-/// Bit mask of the lanes set in `m` (bit i = lane i). xsimd 8.1 has no `mask()`; a store
-/// and a loop is what the compiler turns into movmskps / kmov.
+/// Bit mask of the lanes set in `m` (bit i = lane i). xsimd 8.1 has no `mask()`: movmskps on
+/// SSE and AVX; on AVX-512 the batch_bool already is a __mmask16.
 template <class A>
 [[nodiscard]] inline std::uint32_t bitmask(const xsimd::batch_bool<float, A>& m) {
-    constexpr int n = int(xsimd::batch<float, A>::size);
-    alignas(64) std::int32_t v[n];
-    xsimd::bitwise_cast<xsimd::batch<std::int32_t, A>>(xsimd::bool_cast(m)).store_aligned(v);
-    std::uint32_t bits = 0;
-    for (int i = 0; i < n; ++i) bits |= std::uint32_t(v[i] != 0) << i;
-    return bits;
+    if constexpr (std::is_base_of_v<xsimd::avx512f, A>) {
+        return std::uint32_t(__mmask16(m));
+    } else if constexpr (std::is_base_of_v<xsimd::avx, A>) {
+        return std::uint32_t(_mm256_movemask_ps(m));
+    } else {
+        return std::uint32_t(_mm_movemask_ps(m));
+    }
 }
 template <class A>
 [[nodiscard]] inline xsimd::batch<float, A> as_float(const xsimd::batch<std::int32_t, A>& i) {
@@ -151,6 +156,10 @@ template <class A>
 [[nodiscard]] inline xsimd::batch<std::int32_t, A> to_int(const xsimd::batch<float, A>& f) {
     return xsimd::to_int(f);
 }
+template <class Float, class A>
+[[nodiscard]] inline xsimd::batch_bool<float, A> float_mask(const xsimd::batch_bool<std::int32_t, A>& m) {
+    return xsimd::bool_cast(m);
+}
 template <class A>
 [[nodiscard]] inline xsimd::batch_bool<std::int32_t, A> int_mask(const xsimd::batch_bool<float, A>& m) {
     return xsimd::bool_cast(m);
@@ -169,11 +178,11 @@ template <class A>
 
 /// min/max with one NaN rule for every width: `a < b ? a : b` (returns b if either is NaN).
 template <class Float>
-[[nodiscard]] inline Float min(const Float& a, const Float& b) { return select(a < b, a, b); }
+[[nodiscard]] inline Float min(const Float& a, const Float& b) { return simd::select(a < b, a, b); }
 template <class Float>
-[[nodiscard]] inline Float max(const Float& a, const Float& b) { return select(a > b, a, b); }
+[[nodiscard]] inline Float max(const Float& a, const Float& b) { return simd::select(a > b, a, b); }
 template <class Float>
-[[nodiscard]] inline Float abs(const Float& x) { return select(x < Float(0.f), -x, x); }
+[[nodiscard]] inline Float abs(const Float& x) { return simd::select(x < Float(0.f), -x, x); }
 
 /// Lane i set for i < n (n may exceed the lane count): the active mask of a partial packet.
 template <class Float>
@@ -208,16 +217,56 @@ inline void store(std::int32_t* p, const Int<Float>& x) {
 /// Store only the lanes in `active`; the others keep what memory held.
 template <class Float>
 inline void store(float* p, const Float& x, const Mask<Float>& active) {
-    store<Float>(p, select(active, x, load<Float>(p)));
+    store<Float>(p, simd::select(active, x, load<Float>(p)));
 }
 template <class Float>
 inline void store(std::int32_t* p, const Int<Float>& x, const Mask<Float>& active) {
-    store<Float>(p, select(active, x, load<Float>(p)));
+    store<Float>(p, simd::select(active, x, load<Float>(p)));
 }
 
 /// Number of set lanes.
 template <class M>
 [[nodiscard]] inline int popcount(const M& m) { return __builtin_popcount(bitmask(m)); }
+
+RT_ISA_END
+}  // namespace rt::simd
+
+namespace rt::simd {
+RT_ISA_BEGIN
+
+/// base[idx] per lane. xsimd 8.1's gather is scalar inserts anyway; the lane loop says so.
+/// Used for material and primitive fields in shading, never in the intersection loops.
+template <class Float>
+[[nodiscard]] inline Float gather(const float* base, const Int<Float>& idx) {
+    if constexpr (is_scalar<Float>) {
+        return base[idx];
+    } else {
+        constexpr int w = lanes<Float>;
+        alignas(64) std::int32_t i[w];
+        alignas(64) float v[w];
+        idx.store_aligned(i);
+        for (int k = 0; k < w; ++k) v[k] = base[i[k]];
+        return Float::load_aligned(v);
+    }
+}
+template <class Float>
+[[nodiscard]] inline Int<Float> gather(const std::int32_t* base, const Int<Float>& idx) {
+    if constexpr (is_scalar<Float>) {
+        return base[idx];
+    } else {
+        constexpr int w = lanes<Float>;
+        alignas(64) std::int32_t i[w];
+        idx.store_aligned(i);
+        for (int k = 0; k < w; ++k) i[k] = base[i[k]];
+        return Int<Float>::load_aligned(i);
+    }
+}
+
+/// Calls f(lane) for every lane set in `m`, lowest first (scatters to scalar sinks).
+template <class M, class F>
+inline void for_each_lane(const M& m, F&& f) {
+    for (std::uint32_t bits = bitmask(m); bits != 0; bits &= bits - 1) f(__builtin_ctz(bits));
+}
 
 RT_ISA_END
 }  // namespace rt::simd

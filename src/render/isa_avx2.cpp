@@ -1,1 +1,7 @@
-// Kernels compiled for avx2 (filled in by the render layer).
+// Kernels compiled for AVX2 + FMA (8 lanes), namespace rt::avx2. FMA is available but never
+// contracted into (-ffp-contract=off): identical images across widths.
+#include "render/kernels_impl.h"
+
+namespace rt {
+extern const Kernels kernels_avx2 = make_kernels<simd::Batch<xsimd::fma3<xsimd::avx2>>>(simd::Isa::avx2);
+}

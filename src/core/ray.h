@@ -1,0 +1,42 @@
+// Ray<Float> and Hit<Float>: e + t d per lane (FoCG 4.3), and the closest hit found so far.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+
+#include "core/vec3.h"
+
+namespace rt {
+RT_ISA_BEGIN
+
+/// One ray per lane: points e + t d for t in (t_min, hit.t). `dir` is unit length.
+template <class Float>
+struct Ray {
+    Vec3<Float> org, dir;
+    Float t_min = Float(0.f);
+};
+
+/// Primitive ids: spheres first, then triangles offset by the sphere count.
+inline constexpr std::int32_t no_hit = -1;
+
+/// Closest hit so far, per lane. `prim` is no_hit while nothing is hit; `t` starts at t_max.
+/// Equal distances go to the lower primitive id, so the answer never depends on the order
+/// primitives are visited in.
+template <class Float>
+struct Hit {
+    Float t = Float(std::numeric_limits<float>::infinity());
+    simd::Int<Float> prim = simd::Int<Float>(no_hit);
+};
+
+/// Lanes where a candidate at distance `t` with id `prim` beats `hit`: nearer, or as near with
+/// a lower id. SIMD: the compare against the current best comes last in the mask chain.
+template <class Float>
+[[nodiscard]] inline simd::Mask<Float> closer(const Hit<Float>& hit, const Float& t, std::int32_t prim) {
+    // A lane with no hit yet has prim == no_hit (-1), which no id is below: a candidate
+    // exactly at t_max is rejected, as (t_min, t_max) is open.
+    const simd::Mask<Float> lower_id = simd::float_mask<Float>(simd::Int<Float>(prim) < hit.prim);
+    return (t < hit.t) || ((t == hit.t) && lower_id);
+}
+
+RT_ISA_END
+}  // namespace rt

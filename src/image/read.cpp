@@ -1,0 +1,179 @@
+// Image readers: PNG and Radiance HDR through stb_image, binary PPM (P6) by hand; the format is
+// told by the file's first bytes, not its name.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <stb_image.h>
+
+#include <cerrno>
+#include <climits>
+#include <cstring>
+#include <memory>
+
+#include "core/error.h"
+#include "image/image.h"
+
+namespace rt {
+
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+Bytes read_file(const std::string& path) {
+    const auto failure = [&path](int err) { return Error(path + ": cannot read: " + std::strerror(err), 2); };
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw failure(errno);
+    struct stat info {};
+    if (::fstat(fd, &info) != 0 || S_ISDIR(info.st_mode)) {
+        const int err = S_ISDIR(info.st_mode) ? EISDIR : errno;
+        ::close(fd);
+        throw failure(err);
+    }
+    Bytes bytes;
+    std::uint8_t chunk[1 << 16];
+    for (;;) {
+        const ssize_t n = ::read(fd, chunk, sizeof chunk);
+        if (n == 0) break;
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            const int err = errno;
+            ::close(fd);
+            throw failure(err);
+        }
+        bytes.insert(bytes.end(), chunk, chunk + n);
+    }
+    ::close(fd);
+    return bytes;
+}
+
+bool starts_with(const Bytes& bytes, const char* magic) {
+    const std::size_t n = std::strlen(magic);
+    return bytes.size() >= n && std::memcmp(bytes.data(), magic, n) == 0;
+}
+
+/// A PNG or HDR decoded by stb_image into 3 channels, each divided by `divisor`;
+/// `what` names the format in errors.
+template <class T, class Load>
+Image load_with_stb(const std::string& path, const Bytes& bytes, const char* what, Load load, float divisor) {
+    if (bytes.size() > static_cast<std::size_t>(INT_MAX))
+        throw Error(path + ": cannot read: " + what + " file larger than 2 GiB", 2);
+    int width = 0, height = 0, channels = 0;
+    const std::unique_ptr<T, void (*)(void*)> data(
+        load(bytes.data(), static_cast<int>(bytes.size()), &width, &height, &channels, 3), stbi_image_free);
+    if (!data) throw Error(path + ": malformed " + what + ": " + stbi_failure_reason(), 2);
+    Image image;
+    image.width = width;
+    image.height = height;
+    const std::size_t n = std::size_t(width) * std::size_t(height) * 3;
+    image.rgb.resize(n);
+    for (std::size_t i = 0; i < n; ++i) image.rgb[i] = static_cast<float>(data.get()[i]) / divisor;
+    return image;
+}
+
+/// Binary PPM: "P6", width, height, maxval (255), each separated by whitespace and `#` comments
+/// (netpbm), then exactly one whitespace character and width x height x 3 bytes, top row first.
+class PpmReader {
+public:
+    PpmReader(const std::string& path, const Bytes& bytes) : path_(path), bytes_(bytes) {}
+
+    Image read() {
+        pos_ = 2;  // past "P6"
+        if (!at_separator()) throw malformed("expected whitespace after P6");
+        const long long width = number("width");
+        const long long height = number("height");
+        const long long maxval = number("maxval");
+        if (width < 1 || height < 1)
+            throw malformed("size " + std::to_string(width) + "x" + std::to_string(height) + " is empty");
+        if (maxval != 255)
+            throw Error(path_ + ": unsupported PPM maxval " + std::to_string(maxval) + " (only 255)", 2);
+        // One whitespace character ends the header; netpbm reads a comment there as that character.
+        if (pos_ < bytes_.size() && bytes_[pos_] == '#') {
+            skip_comment();
+        } else if (!at_space()) {
+            throw malformed("expected whitespace after the maxval");
+        }
+        ++pos_;
+        const unsigned long long needed = static_cast<unsigned long long>(width) *
+                                          static_cast<unsigned long long>(height) * 3ULL;
+        const std::size_t available = bytes_.size() > pos_ ? bytes_.size() - pos_ : 0;
+        if (needed > available)
+            throw Error(path_ + ": truncated PPM: " + std::to_string(width) + "x" + std::to_string(height) +
+                            " needs " + std::to_string(needed) + " bytes of pixels, found " +
+                            std::to_string(available),
+                        2);
+        Image image;
+        image.width = static_cast<int>(width);
+        image.height = static_cast<int>(height);
+        image.rgb.resize(needed);
+        for (std::size_t i = 0; i < needed; ++i) image.rgb[i] = static_cast<float>(bytes_[pos_ + i]) / 255.f;
+        return image;
+    }
+
+private:
+    Error malformed(const std::string& what) const {
+        return Error(path_ + ": malformed PPM header: " + what, 2);
+    }
+
+    bool at_space() const {
+        if (pos_ >= bytes_.size()) return false;
+        const std::uint8_t c = bytes_[pos_];
+        return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f';
+    }
+    bool at_separator() const { return at_space() || (pos_ < bytes_.size() && bytes_[pos_] == '#'); }
+
+    /// Moves to the newline (or end) that closes the comment starting at pos_.
+    void skip_comment() {
+        while (pos_ < bytes_.size() && bytes_[pos_] != '\n' && bytes_[pos_] != '\r') ++pos_;
+        if (pos_ >= bytes_.size()) throw malformed("unterminated comment");
+    }
+
+    /// Whitespace and comments, then a decimal number up to INT_MAX followed by a separator.
+    long long number(const char* what) {
+        while (at_separator()) {
+            if (bytes_[pos_] == '#') skip_comment();
+            ++pos_;
+        }
+        if (pos_ >= bytes_.size() || bytes_[pos_] < '0' || bytes_[pos_] > '9')
+            throw malformed(std::string("expected the ") + what);
+        long long value = 0;
+        while (pos_ < bytes_.size() && bytes_[pos_] >= '0' && bytes_[pos_] <= '9') {
+            value = value * 10 + (bytes_[pos_] - '0');
+            if (value > INT_MAX) throw malformed(std::string(what) + " too large");
+            ++pos_;
+        }
+        if (!at_separator()) throw malformed(std::string("expected whitespace after the ") + what);
+        return value;
+    }
+
+    const std::string& path_;
+    const Bytes& bytes_;
+    std::size_t pos_ = 0;
+};
+
+}  // namespace
+
+Image read_image(const std::string& path, bool* is_hdr) {
+    const Bytes bytes = read_file(path);
+    bool hdr = false;
+    Image image;
+    if (starts_with(bytes, "\x89PNG\r\n\x1a\n")) {
+        image = load_with_stb<stbi_uc>(path, bytes, "PNG", stbi_load_from_memory, 255.f);
+    } else if (starts_with(bytes, "P6")) {
+        image = PpmReader(path, bytes).read();
+    } else if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] >= '1' && bytes[1] <= '7') {
+        throw Error(path + ": unsupported netpbm format P" + std::string(1, char(bytes[1])) +
+                        " (only binary PPM, P6)",
+                    2);
+    } else if (bytes.size() <= static_cast<std::size_t>(INT_MAX) &&
+               stbi_is_hdr_from_memory(bytes.data(), static_cast<int>(bytes.size()))) {
+        image = load_with_stb<float>(path, bytes, "HDR", stbi_loadf_from_memory, 1.f);
+        hdr = true;
+    } else {
+        throw Error(path + ": not a PNG, PPM (P6) or Radiance HDR image", 2);
+    }
+    if (is_hdr) *is_hdr = hdr;
+    return image;
+}
+
+}  // namespace rt

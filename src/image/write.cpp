@@ -1,0 +1,100 @@
+// Image writers: PNG (stb_image_write), binary PPM (P6) and Radiance HDR (RGBE), all written atomically.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <stb_image_write.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+#include "core/error.h"
+#include "image/atomic_file.h"
+#include "image/format.h"
+#include "image/image.h"
+
+namespace rt {
+
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+/// stb_image_write's output callback: appends to the Bytes behind `context`.
+void append_bytes(void* context, void* data, int size) {
+    auto* out = static_cast<Bytes*>(context);
+    const auto* first = static_cast<const std::uint8_t*>(data);
+    out->insert(out->end(), first, first + size);
+}
+
+Bytes encode_png(const Image& image, Tonemap tonemap) {
+    const Bytes pixels = to_8bit(image, tonemap);
+    Bytes out;
+    if (stbi_write_png_to_func(append_bytes, &out, image.width, image.height, 3, pixels.data(),
+                               image.width * 3) == 0)
+        out.clear();
+    return out;
+}
+
+Bytes encode_ppm(const Image& image, Tonemap tonemap) {
+    const std::string header =
+        "P6\n" + std::to_string(image.width) + " " + std::to_string(image.height) + "\n255\n";
+    const Bytes pixels = to_8bit(image, tonemap);
+    Bytes out(header.begin(), header.end());
+    out.insert(out.end(), pixels.begin(), pixels.end());
+    return out;
+}
+
+/// RGBE stores non-negative finite values below 2^127 only: NaN and negatives become 0,
+/// larger values (and +inf) the largest representable. The tonemap does not apply: HDR is linear.
+Bytes encode_hdr(const Image& image) {
+    std::vector<float> linear(image.rgb.size());
+    std::transform(image.rgb.begin(), image.rgb.end(), linear.begin(), [](float c) {
+        return std::isnan(c) ? 0.f : std::clamp(c, 0.f, 1e38f);
+    });
+    Bytes out;
+    if (stbi_write_hdr_to_func(append_bytes, &out, image.width, image.height, 3, linear.data()) == 0)
+        out.clear();
+    return out;
+}
+
+/// Throws rt::Error(1) when `image` has no pixels or its buffer does not match its size.
+void check_image(const std::string& path, const Image& image) {
+    const std::string size = std::to_string(image.width) + "x" + std::to_string(image.height);
+    if (image.width <= 0 || image.height <= 0)
+        throw Error(path + ": cannot write: the image is empty (" + size + ")", 1);
+    const std::size_t expected = std::size_t(image.width) * std::size_t(image.height) * 3;
+    if (image.rgb.size() != expected)
+        throw Error(path + ": cannot write: a " + size + " image needs " + std::to_string(expected) +
+                        " values, got " + std::to_string(image.rgb.size()),
+                    1);
+}
+
+}  // namespace
+
+void write_image(const std::string& path, const Image& image, Tonemap tonemap) {
+    const ImageFormat format = image_format(path);
+    check_image(path, image);
+    Bytes bytes;
+    switch (format) {
+        case ImageFormat::png: bytes = encode_png(image, tonemap); break;
+        case ImageFormat::ppm: bytes = encode_ppm(image, tonemap); break;
+        case ImageFormat::hdr: bytes = encode_hdr(image); break;
+    }
+    if (bytes.empty()) throw Error(path + ": cannot write: encoding failed", 1);
+    write_file_atomically(path, bytes);
+}
+
+void check_output_path(const std::string& path) {
+    (void)image_format(path);
+    const auto failure = [&path](int err) { return Error(path + ": cannot write: " + std::strerror(err), 1); };
+    const std::string folder = folder_of(path);
+    struct stat info {};
+    if (::stat(folder.c_str(), &info) != 0) throw failure(errno);
+    if (!S_ISDIR(info.st_mode)) throw failure(ENOTDIR);
+    // Creating the temporary file needs write and search permission on the folder.
+    if (::access(folder.c_str(), W_OK | X_OK) != 0) throw failure(errno);
+    if (::stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode)) throw failure(EISDIR);
+}
+
+}  // namespace rt

@@ -1,0 +1,55 @@
+// Film: per-tile radiance sums in 64-bit fixed point, so the sum of a pixel's contributions is the
+// same whatever order rays finish in (the wavefront, packet and scalar renderers all differ there).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/vec3.h"
+
+namespace rt {
+
+/// A tile of the image being accumulated. Each contribution (a weight times a colour, always
+/// >= 0) is rounded once to a multiple of 2^-32 and added as an integer: integer addition is
+/// associative, float addition is not. Values are clamped to [0, 2^30] per contribution.
+struct FilmTile {
+    int x0 = 0, y0 = 0, width = 0, height = 0;
+    std::vector<std::int64_t> sum;  ///< 3 per pixel, row-major within the tile
+
+    void reset(int x, int y, int w, int h) {
+        x0 = x; y0 = y; width = w; height = h;
+        sum.assign(std::size_t(3) * std::size_t(w) * std::size_t(h), 0);
+    }
+};
+
+RT_ISA_BEGIN
+
+/// One channel in fixed point: round(c * 2^32), NaN and negatives to 0, large values clamped.
+[[nodiscard]] inline std::int64_t to_fixed(float c) {
+    if (!(c > 0.f)) return 0;
+    const double d = c < 1073741824.f ? double(c) : 1073741824.0;
+    return std::int64_t(d * 4294967296.0 + 0.5);
+}
+
+/// Adds `color` of each lane in `active` to that lane's pixel (an index into `film`).
+template <class Float>
+inline void deposit(FilmTile& film, const simd::Int<Float>& pixel, const Vec3<Float>& color,
+                    const simd::Mask<Float>& active) {
+    if (simd::none(active)) return;
+    constexpr int w = simd::lanes<Float>;
+    alignas(64) float r[w], g[w], b[w];
+    alignas(64) std::int32_t p[w];
+    simd::store<Float>(r, color.x);
+    simd::store<Float>(g, color.y);
+    simd::store<Float>(b, color.z);
+    simd::store<Float>(p, pixel);
+    simd::for_each_lane(active, [&](int k) {
+        std::int64_t* s = film.sum.data() + std::size_t(3) * std::size_t(p[k]);
+        s[0] += to_fixed(r[k]);
+        s[1] += to_fixed(g[k]);
+        s[2] += to_fixed(b[k]);
+    });
+}
+
+RT_ISA_END
+}  // namespace rt

@@ -1,0 +1,188 @@
+// Path rays and shading of one bounce (Whitted 1980; FoCG 4.5-4.8, 13.1): what a hit deposits
+// on the film, which shadow rays it casts, and which reflect/refract rays it spawns.
+#pragma once
+
+#include "render/film.h"
+#include "render/intersect.h"
+#include "shading/blinn_phong.h"
+#include "shading/dielectric.h"
+#include "shading/mirror.h"
+
+namespace rt {
+RT_ISA_BEGIN
+
+/// A ray of the Whitted tree with what travels along it: `weight` is the product of the
+/// coefficients on its path (throughput), `medium` the Beer attenuation of the medium it
+/// travels through (0 in vacuum), `pixel` the film pixel it adds to.
+template <class Float>
+struct PathRay {
+    Ray<Float> ray;
+    Vec3<Float> weight, medium;
+    simd::Int<Float> pixel;
+};
+
+/// A shadow ray towards one light; `contribution` lands on the film if nothing blocks it.
+template <class Float>
+struct ShadowRay {
+    Ray<Float> ray;
+    Float t_max;
+    Vec3<Float> contribution;
+    simd::Int<Float> pixel;
+};
+
+/// The rays one bounce spawns, each with the lanes where it exists.
+template <class Float>
+struct Spawned {
+    PathRay<Float> reflect, refract;
+    simd::Mask<Float> reflect_active, refract_active;
+};
+
+template <class Float>
+[[nodiscard]] inline Vec3<Float> gather3(const std::vector<float>& x, const std::vector<float>& y,
+                                         const std::vector<float>& z, const simd::Int<Float>& i) {
+    return {simd::gather<Float>(x.data(), i), simd::gather<Float>(y.data(), i), simd::gather<Float>(z.data(), i)};
+}
+
+/// Offset of a new ray's origin from the surface, relative to the point's magnitude, so that
+/// it does not hit the surface it leaves.
+template <class Float>
+[[nodiscard]] inline Float surface_epsilon(const Vec3<Float>& p) {
+    return Float(1e-4f) * (Float(1.f) + max_component(Vec3<Float>(simd::abs(p.x), simd::abs(p.y), simd::abs(p.z))));
+}
+
+/// Shades the rays in `active` after their closest-hit query returned `hit`: escaped rays add
+/// the background; hits add ambient and flat terms directly and hand one shadow ray per light
+/// to `cast_shadow(ShadowRay, lanes)`; returns the reflect/refract rays of this bounce
+/// (none at depth == max_depth, none below min_weight).
+template <class Float, class CastShadow>
+[[nodiscard]] inline Spawned<Float> shade(const SceneData& scene, const PathRay<Float>& in, const Hit<Float>& hit,
+                                          int depth, FilmTile& film, CastShadow&& cast_shadow,
+                                          simd::Mask<Float> active) {
+    using Int = simd::Int<Float>;
+    using V = Vec3<Float>;
+    const Float zero(0.f), one(1.f);
+    const V zero3(zero, zero, zero);
+    const RenderSettings& rs = scene.render;
+    Spawned<Float> out;
+    out.reflect_active = simd::Mask<Float>(false);
+    out.refract_active = simd::Mask<Float>(false);
+
+    const simd::Mask<Float> escaped = active && simd::float_mask<Float>(hit.prim == Int(no_hit));
+    // Beer's law over the ray's whole length: an escaped ray inside a medium is absorbed.
+    deposit(film, in.pixel, in.weight * beer(in.medium, Float(__builtin_inff())) * V(rs.background), escaped);
+    active = active && !escaped;
+    if (simd::none(active)) return out;
+
+    const V weight = in.weight * beer(in.medium, hit.t);
+    const V& d = in.ray.dir;
+    const V p = in.ray.org + d * hit.t;
+
+    // Surface: spheres have ids below the sphere count, triangles above.
+    const auto n_spheres = Int(std::int32_t(scene.spheres->size()));
+    const simd::Mask<Float> on_sphere = simd::float_mask<Float>(hit.prim < n_spheres);
+    const Int sphere_id = simd::select(on_sphere && active, hit.prim, Int(0));
+    const Int tri_id = simd::select(!on_sphere && active, hit.prim - n_spheres, Int(0));
+    V n = zero3;
+    Int material(0);
+    if (simd::any(on_sphere && active)) {
+        const Spheres& s = *scene.spheres;
+        n = sphere_normal(gather3<Float>(s.cx, s.cy, s.cz, sphere_id), p);
+        material = simd::gather<Float>(scene.sphere_material.data(), sphere_id);
+    }
+    if (simd::any(!on_sphere && active)) {
+        const Triangles& t = *scene.triangles;
+        n = select(on_sphere, n, gather3<Float>(t.nx, t.ny, t.nz, tri_id));
+        material = simd::select(on_sphere, material, simd::gather<Float>(scene.triangle_material.data(), tri_id));
+    }
+    const MaterialTable& mt = scene.materials;
+    const Int type = simd::gather<Float>(mt.type.data(), material);
+    const simd::Mask<Float> phong = active && simd::float_mask<Float>(type == Int(std::int32_t(MaterialType::phong)));
+    const simd::Mask<Float> mirror = active && simd::float_mask<Float>(type == Int(std::int32_t(MaterialType::mirror)));
+    const simd::Mask<Float> glass = active && !phong && !mirror;
+
+    const Float d_dot_n = dot(d, n);
+    const simd::Mask<Float> entering = d_dot_n < zero;
+    const V n_f = select(entering, n, -n);  // faces the incoming ray
+
+    if (rs.shading == Shading::flat) {
+        const V kd = gather3<Float>(mt.kd_r, mt.kd_g, mt.kd_b, material);
+        const V km = gather3<Float>(mt.km_r, mt.km_g, mt.km_b, material);
+        deposit(film, in.pixel, weight * select(phong, kd, select(mirror, km, V(one, one, one))), active);
+        return out;
+    }
+
+    const Float eps = surface_epsilon(p);
+    const V above = p + n_f * eps;  // origin of rays leaving on the incoming side
+    const V km = gather3<Float>(mt.km_r, mt.km_g, mt.km_b, material);
+    if (simd::any(phong)) {
+        const V ka = gather3<Float>(mt.ka_r, mt.ka_g, mt.ka_b, material);
+        deposit(film, in.pixel, weight * ka * V(rs.ambient), phong);
+        const V kd = gather3<Float>(mt.kd_r, mt.kd_g, mt.kd_b, material);
+        const V ks = gather3<Float>(mt.ks_r, mt.ks_g, mt.ks_b, material);
+        const Float shininess = simd::gather<Float>(mt.shininess.data(), material);
+        for (const Light& light : scene.lights) {
+            ShadowRay<Float> sr;
+            sr.ray.org = above;
+            sr.ray.t_min = zero;
+            sr.pixel = in.pixel;
+            if (light.type == LightType::point) {
+                const V to_light = V(light.position) - p;
+                sr.t_max = length(to_light);
+                sr.ray.dir = to_light / sr.t_max;
+            } else {
+                sr.t_max = Float(__builtin_inff());
+                sr.ray.dir = -V(light.direction);
+            }
+            const simd::Mask<Float> lit = phong && dot(n_f, sr.ray.dir) > zero;
+            if (simd::none(lit)) continue;
+            sr.contribution = weight * blinn_phong(n_f, sr.ray.dir, d, kd, ks, shininess, V(light.intensity));
+            if (rs.shadows) {
+                cast_shadow(sr, lit);
+            } else {
+                deposit(film, in.pixel, sr.contribution, lit);
+            }
+        }
+    }
+    if (depth >= rs.max_depth) return out;
+
+    // Mirror term (phong with km > 0, mirror) and the dielectric's reflected share.
+    const simd::Mask<Float> dielectric = glass;
+    V reflect_weight = select(dielectric, zero3, weight * km);
+    if (simd::any(dielectric)) {
+        const Float ior = simd::gather<Float>(mt.ior.data(), material);
+        const Float eta = simd::select(entering, one / ior, ior);
+        V t_dir;
+        const simd::Mask<Float> refracts = dielectric && refract(d, n_f, eta, t_dir);
+        const Float cos_outside = simd::select(entering, -d_dot_n, dot(t_dir, n));
+        const Float fresnel = simd::select(simd::gather<Float>(mt.schlick.data(), material) > zero,
+                                           schlick(cos_outside, ior),
+                                           simd::gather<Float>(mt.reflectance.data(), material));
+        // Total internal reflection sends everything to the reflected ray.
+        const Float r = simd::select(refracts, fresnel, one);
+        reflect_weight = select(dielectric, weight * r, reflect_weight);
+
+        PathRay<Float>& t = out.refract;
+        t.ray.org = p - n_f * eps;
+        t.ray.dir = t_dir;
+        t.ray.t_min = zero;
+        t.weight = weight * (one - r);
+        // Entering: the ray now travels in this material; leaving: in vacuum.
+        t.medium = select(entering, gather3<Float>(mt.att_r, mt.att_g, mt.att_b, material), zero3);
+        t.pixel = in.pixel;
+        const Float tw = max_component(t.weight);
+        out.refract_active = refracts && tw >= Float(rs.min_weight) && tw > zero;
+    }
+    PathRay<Float>& r = out.reflect;
+    r.ray.org = above;
+    r.ray.dir = reflect(d, n_f);
+    r.ray.t_min = zero;
+    r.weight = reflect_weight;
+    r.medium = in.medium;  // a reflected ray stays on the side it came from
+    r.pixel = in.pixel;
+    const Float rw = max_component(reflect_weight);
+    out.reflect_active = active && rw >= Float(rs.min_weight) && rw > zero;
+    return out;
+}
+
+RT_ISA_END
+}  // namespace rt

@@ -1,0 +1,35 @@
+// The renderer: tiles handed to threads, each tile rendered by the chosen mode and ISA's kernels.
+#pragma once
+
+#include <functional>
+
+#include "image/image.h"
+#include "render/kernels.h"
+#include "scene/scene.h"
+
+namespace rt {
+
+struct RenderOptions {
+    Mode mode = Mode::wavefront;
+    simd::Isa isa = simd::Isa::scalar;  ///< resolved (never "auto"); ignored in scalar mode (width 1)
+    int threads = 1;
+    int tile_size = 16;
+    /// Called now and then from the rendering threads with the share of tiles done (0..1).
+    std::function<void(double)> progress;
+};
+
+struct RenderResult {
+    Image image;
+    RenderCounters counters;
+    simd::Isa isa = simd::Isa::scalar;  ///< the kernels actually used
+    int lanes = 1;
+    double seconds = 0;
+};
+
+/// Renders `scene` (its camera size and render settings as given). The image is the same,
+/// byte for byte, for every mode, ISA and thread count.
+[[nodiscard]] RenderResult render(const Scene& scene, const RenderOptions& options);
+
+[[nodiscard]] const char* mode_name(Mode mode);
+
+}  // namespace rt

@@ -1,0 +1,61 @@
+// SceneData construction: flattening a validated Scene for the kernels.
+#include "render/scene_data.h"
+
+#include <cmath>
+
+namespace rt {
+namespace {
+
+Float3 sub(Float3 a, Float3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Float3 cross3(Float3 a, Float3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+Float3 unit(Float3 a) {
+    const float len = std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z);
+    return {a.x / len, a.y / len, a.z / len};
+}
+
+}  // namespace
+
+SceneData make_scene_data(const Scene& scene) {
+    SceneData data;
+    data.spheres = &scene.spheres;
+    data.triangles = &scene.triangles;
+    data.sphere_material.assign(scene.spheres.material.begin(), scene.spheres.material.end());
+    data.triangle_material.assign(scene.triangles.material.begin(), scene.triangles.material.end());
+    MaterialTable& t = data.materials;
+    for (const Material& m : scene.materials) {
+        t.type.push_back(std::int32_t(m.type));
+        t.ka_r.push_back(m.ka.x); t.ka_g.push_back(m.ka.y); t.ka_b.push_back(m.ka.z);
+        t.kd_r.push_back(m.kd.x); t.kd_g.push_back(m.kd.y); t.kd_b.push_back(m.kd.z);
+        t.ks_r.push_back(m.ks.x); t.ks_g.push_back(m.ks.y); t.ks_b.push_back(m.ks.z);
+        t.shininess.push_back(m.shininess);
+        t.km_r.push_back(m.km.x); t.km_g.push_back(m.km.y); t.km_b.push_back(m.km.z);
+        t.ior.push_back(m.ior);
+        t.reflectance.push_back(m.reflectance);
+        t.schlick.push_back(m.fresnel == Fresnel::schlick ? 1.f : 0.f);
+        t.att_r.push_back(m.attenuation.x); t.att_g.push_back(m.attenuation.y); t.att_b.push_back(m.attenuation.z);
+    }
+    data.lights = scene.lights;
+    for (Light& l : data.lights)
+        if (l.type == LightType::directional) l.direction = unit(l.direction);
+
+    const CameraSpec& c = scene.camera;
+    CameraFrame& f = data.camera;
+    f.eye = c.eye;
+    f.forward = unit(sub(c.look_at, c.eye));
+    f.right = unit(cross3(f.forward, c.up));
+    f.up = cross3(f.right, f.forward);
+    f.half_h = float(std::tan(double(c.fov_y) * 3.14159265358979323846 / 360.0));
+    f.half_w = f.half_h * float(c.width) / float(c.height);
+    f.width = c.width;
+    f.height = c.height;
+
+    data.render = scene.render;
+    data.sampler.kind = int(scene.render.sampler);
+    data.sampler.seed = scene.render.seed;
+    data.sampler.strata = 1;
+    if (scene.render.sampler == Sampler::jittered)
+        while ((data.sampler.strata + 1) * (data.sampler.strata + 1) <= scene.render.samples) ++data.sampler.strata;
+    return data;
+}
+
+}  // namespace rt

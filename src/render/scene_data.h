@@ -1,0 +1,35 @@
+// SceneData: the kernel-facing view of a Scene (flat SoA arrays, materials as a table, a camera frame).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/camera.h"
+#include "scene/scene.h"
+
+namespace rt {
+
+/// Materials as SoA columns, so a lane can fetch its material's field by index (a gather).
+struct MaterialTable {
+    std::vector<std::int32_t> type;  ///< MaterialType as an int
+    std::vector<float> ka_r, ka_g, ka_b, kd_r, kd_g, kd_b, ks_r, ks_g, ks_b, shininess;
+    std::vector<float> km_r, km_g, km_b, ior, reflectance, schlick;  ///< schlick: 1 for Schlick, 0 for constant
+    std::vector<float> att_r, att_g, att_b;
+};
+
+/// Everything the kernels read; built once per render, immutable while rendering.
+struct SceneData {
+    const Spheres* spheres = nullptr;
+    const Triangles* triangles = nullptr;
+    std::vector<std::int32_t> sphere_material, triangle_material;
+    MaterialTable materials;
+    std::vector<Light> lights;
+    CameraFrame camera;
+    RenderSettings render;
+    SamplerSpec sampler;
+};
+
+/// Builds the kernel view of `scene`; `scene` must outlive the result.
+[[nodiscard]] SceneData make_scene_data(const Scene& scene);
+
+}  // namespace rt

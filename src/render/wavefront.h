@@ -1,0 +1,208 @@
+// The wavefront renderer: per tile, one SoA ray queue per bounce; each bounce intersects whole
+// queues in full packets, bins hits by material, traces a shadow queue, and compacts the surviving
+// reflect/refract rays into the next queue, so lanes stay full (Laine, Karras, Aila 2013; pbrt-v4).
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+
+#include "render/queue.h"
+#include "render/tile.h"
+
+namespace rt {
+RT_ISA_BEGIN
+
+/// Rays processed per chunk of a queue. A chunk spawns at most 2 rays per ray, so a queue that
+/// is flushed once it holds more than one chunk never exceeds 3 chunks (see `flush`).
+inline constexpr int wavefront_chunk = 512;
+
+/// Queues of one thread, reused from tile to tile (sized to stay in L2).
+struct WavefrontQueues {
+    std::vector<std::unique_ptr<RayQueue>> depth;  ///< ray queue per bounce, made on first use
+    RayQueue bin[4];                               ///< escaped, phong, mirror, dielectric
+    HitQueue bin_hits[4];
+    HitQueue hits;
+    ShadowQueue shadow;
+    int lights = -1;
+
+    RayQueue& at(int d) {
+        while (depth.size() <= std::size_t(d)) {
+            depth.push_back(std::make_unique<RayQueue>());
+            depth.back()->reserve(3 * wavefront_chunk);
+        }
+        return *depth[std::size_t(d)];
+    }
+    void prepare(int light_count) {
+        if (lights == light_count) return;
+        for (int b = 0; b < 4; ++b) { bin[b].reserve(wavefront_chunk); bin_hits[b].reserve(wavefront_chunk); }
+        hits.reserve(wavefront_chunk);
+        shadow.reserve(wavefront_chunk);
+        lights = light_count;
+    }
+};
+
+template <class Float>
+class Wavefront {
+public:
+    Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
+        : scene_(scene), film_(film), counters_(counters), q_(q) {}
+
+    /// Camera rays for every sample of every pixel of the tile, queued a chunk at a time.
+    void render_tile() {
+        using Int = simd::Int<Float>;
+        RayQueue& primary = q_.at(0);
+        counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
+        for (int s = 0; s < scene_.render.samples; ++s) {
+            for (int by = 0; by < film_.height; by += block_height<Float>) {
+                for (int bx = 0; bx < film_.width; bx += block_width<Float>) {
+                    Int x, y;
+                    simd::Mask<Float> inside;
+                    block_lanes<Float>(film_, bx, by, x, y, inside);
+                    const PathRay<Float> rays = primary_rays<Float>(
+                        scene_, x + Int(film_.x0), y + Int(film_.y0), y * Int(film_.width) + x,
+                        simd::UInt<Float>(std::uint32_t(s)));
+                    push(primary, rays, inside);
+                    if (primary.size >= wavefront_chunk) flush(0);
+                }
+            }
+        }
+        flush(0);
+    }
+
+private:
+    using Clock = std::chrono::steady_clock;
+    static double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+    /// Traces every ray queued at `depth`, chunk by chunk. Children go to depth + 1, which is
+    /// flushed (depth first) whenever it holds more than a chunk: its size stays below 3 chunks.
+    void flush(int depth) {
+        RayQueue& q = q_.at(depth);
+        for (int start = 0; start < q.size; start += wavefront_chunk) {
+            bounce(depth, q, start, std::min(wavefront_chunk, q.size - start));
+            if (depth < scene_.render.max_depth && q_.at(depth + 1).size > wavefront_chunk) flush(depth + 1);
+        }
+        q.size = 0;
+        if (depth < scene_.render.max_depth && q_.at(depth + 1).size > 0) flush(depth + 1);
+    }
+
+    /// One bounce over rays [start, start + count) of `q`.
+    void bounce(int depth, const RayQueue& q, int start, int count) {
+        constexpr int w = simd::lanes<Float>;
+        BounceStats& stats = counters_.at(depth);
+        stats.rays += std::uint64_t(count);
+        stats.lanes_live += std::uint64_t(count);
+        stats.lanes_issued += std::uint64_t((count + w - 1) / w * w);
+
+        // Intersect: the whole chunk in full packets; only the last one is partial.
+        auto t0 = Clock::now();
+        for (int i = 0; i < count; i += w) {
+            const PathRay<Float> r = load_ray<Float>(q, start + i);
+            const Hit<Float> h = intersect_closest(scene_, r.ray, simd::first_lanes<Float>(count - i));
+            simd::store<Float>(q_.hits.t.data() + i, h.t);
+            simd::store<Float>(q_.hits.prim.data() + i, h.prim);
+        }
+        stats.seconds_intersect += since(t0);
+
+        // Bin by what was hit, compacting rays and hits into one queue per material kind.
+        t0 = Clock::now();
+        for (int b = 0; b < 4; ++b) q_.bin[b].size = 0;
+        for (int i = 0; i < count; i += w) {
+            const simd::Mask<Float> live = simd::first_lanes<Float>(count - i);
+            const PathRay<Float> r = load_ray<Float>(q, start + i);
+            const Float t = simd::load<Float>(q_.hits.t.data() + i);
+            const simd::Int<Float> prim = simd::load<Float>(q_.hits.prim.data() + i);
+            const simd::Int<Float> kind = material_kind(prim);
+            for (int b = 0; b < 4; ++b) {
+                const simd::Mask<Float> keep = live && simd::float_mask<Float>(kind == simd::Int<Float>(b));
+                const int at = q_.bin[b].size;
+                simd::compress_store<Float>(q_.bin_hits[b].t.data() + at, t, keep);
+                simd::compress_store<Float>(q_.bin_hits[b].prim.data() + at, prim, keep);
+                push(q_.bin[b], r, keep);
+            }
+        }
+        stats.seconds_compact += since(t0);
+
+        // Shade each bin; shadow rays go to the shadow queue, reflect/refract rays to depth + 1.
+        RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
+        for (int b = 0; b < 4; ++b) {
+            const RayQueue& bin = q_.bin[b];
+            for (int i = 0; i < bin.size; i += w) {
+                t0 = Clock::now();
+                const simd::Mask<Float> live = simd::first_lanes<Float>(bin.size - i);
+                const PathRay<Float> r = load_ray<Float>(bin, i);
+                Hit<Float> h;
+                h.t = simd::load<Float>(q_.bin_hits[b].t.data() + i);
+                h.prim = simd::load<Float>(q_.bin_hits[b].prim.data() + i);
+                const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
+                    stats.shadow_rays += std::uint64_t(simd::popcount(lit));
+                    push(q_.shadow, s, lit);
+                    if (q_.shadow.size + w > q_.shadow.capacity) trace_shadows(stats);
+                };
+                const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
+                stats.seconds_shade += since(t0);
+                t0 = Clock::now();
+                // Before compaction each branch would occupy a packet of its own (as in packet mode).
+                BounceStats& child = counters_.at(depth + 1);
+                if (simd::any(spawned.reflect_active)) child.lanes_uncompacted += w;
+                if (simd::any(spawned.refract_active)) child.lanes_uncompacted += w;
+                push(next, spawned.reflect, spawned.reflect_active);
+                push(next, spawned.refract, spawned.refract_active);
+                stats.seconds_compact += since(t0);
+            }
+        }
+        trace_shadows(stats);
+    }
+
+    /// Kind of material hit (0 escaped, 1 phong, 2 mirror, 3 dielectric) per lane.
+    [[nodiscard]] simd::Int<Float> material_kind(const simd::Int<Float>& prim) const {
+        using Int = simd::Int<Float>;
+        const Int n_spheres(std::int32_t(scene_.spheres->size()));
+        const Int none(no_hit);
+        const Int max_sphere(std::max<std::int32_t>(std::int32_t(scene_.spheres->size()) - 1, 0));
+        const Int max_tri(std::max<std::int32_t>(std::int32_t(scene_.triangles->size()) - 1, 0));
+        const auto on_sphere = prim < n_spheres;
+        Int material(0);
+        if (!scene_.sphere_material.empty())
+            material = simd::gather<Float>(scene_.sphere_material.data(),
+                                           simd::select(simd::float_mask<Float>(on_sphere && prim != none),
+                                                        simd::min(prim, max_sphere), Int(0)));
+        if (!scene_.triangle_material.empty())
+            material = simd::select(simd::float_mask<Float>(on_sphere), material,
+                                    simd::gather<Float>(scene_.triangle_material.data(),
+                                                        simd::max(simd::min(prim - n_spheres, max_tri), Int(0))));
+        const Int type = simd::gather<Float>(scene_.materials.type.data(), material);
+        return simd::select(simd::float_mask<Float>(prim == none), Int(0), type + Int(1));
+    }
+
+    /// Any-hit tests for every queued shadow ray; unblocked ones add their contribution.
+    void trace_shadows(BounceStats& stats) {
+        constexpr int w = simd::lanes<Float>;
+        const auto t0 = Clock::now();
+        ShadowQueue& sq = q_.shadow;
+        for (int i = 0; i < sq.size; i += w) {
+            const simd::Mask<Float> live = simd::first_lanes<Float>(sq.size - i);
+            const ShadowRay<Float> s = load_shadow<Float>(sq, i);
+            const simd::Mask<Float> blocked = occluded(scene_, s.ray, s.t_max, live);
+            deposit(film_, s.pixel, s.contribution, live && !blocked);
+        }
+        sq.size = 0;
+        stats.seconds_shadow += since(t0);
+    }
+
+    const SceneData& scene_;
+    FilmTile& film_;
+    RenderCounters& counters_;
+    WavefrontQueues& q_;
+};
+
+/// The wavefront renderer over one tile.
+template <class Float>
+void render_tile_wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters) {
+    thread_local WavefrontQueues queues;  // per thread: no locks, no sharing
+    queues.prepare(int(scene.lights.size()));
+    Wavefront<Float>(scene, film, counters, queues).render_tile();
+}
+
+RT_ISA_END
+}  // namespace rt

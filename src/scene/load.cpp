@@ -1,0 +1,301 @@
+// Scene loading: JSON (with comments) -> validated Scene, or an rt::Error naming file:line:col (DESIGN.md, Scene format).
+#include "scene/load.h"
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <string_view>
+#include <unordered_map>
+#include <utility>
+
+#include "core/error.h"
+#include "scene/append_triangle.h"
+#include "scene/json_positions.h"
+#include "scene/json_reader.h"
+#include "scene/load_mesh.h"
+#include "scene/name_suggestions.h"
+
+namespace rt {
+
+namespace {
+
+constexpr std::int64_t int_max = std::numeric_limits<int>::max();
+
+/// A string that must name one of `options`, as its enum value.
+template <class Enum, std::size_t N>
+Enum read_enum(const JsonReader& r, const JsonNode& node,
+               const std::array<std::pair<std::string_view, Enum>, N>& options) {
+    std::vector<std::string> names;
+    for (const auto& option : options) names.emplace_back(option.first);
+    return options[r.choice(node, names)].second;
+}
+
+constexpr std::array<std::pair<std::string_view, Sampler>, 3> samplers{
+    {{"center", Sampler::center}, {"jittered", Sampler::jittered}, {"random", Sampler::random}}};
+constexpr std::array<std::pair<std::string_view, Shading>, 2> shadings{
+    {{"blinn-phong", Shading::blinn_phong}, {"flat", Shading::flat}}};
+constexpr std::array<std::pair<std::string_view, Tonemap>, 2> tonemaps{
+    {{"clamp", Tonemap::clamp}, {"srgb", Tonemap::srgb}}};
+constexpr std::array<std::pair<std::string_view, MaterialType>, 3> material_types{
+    {{"phong", MaterialType::phong}, {"mirror", MaterialType::mirror}, {"dielectric", MaterialType::dielectric}}};
+constexpr std::array<std::pair<std::string_view, Fresnel>, 2> fresnels{
+    {{"schlick", Fresnel::schlick}, {"constant", Fresnel::constant}}};
+constexpr std::array<std::pair<std::string_view, LightType>, 2> light_types{
+    {{"point", LightType::point}, {"directional", LightType::directional}}};
+
+enum class ObjectType : std::uint8_t { sphere, triangle, mesh };
+constexpr std::array<std::pair<std::string_view, ObjectType>, 3> object_types{
+    {{"sphere", ObjectType::sphere}, {"triangle", ObjectType::triangle}, {"mesh", ObjectType::mesh}}};
+
+bool is_zero(const Float3& v) { return v.x == 0.f && v.y == 0.f && v.z == 0.f; }
+
+/// `v / |v|` in float, as a camera computes it; false when that is not a finite unit vector.
+bool normalize_in_float(Float3& v) {
+    const float length = std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
+    if (!(length > 0.f) || !std::isfinite(length)) return false;
+    v = {v.x / length, v.y / length, v.z / length};
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+/// The view must have a direction, and `up` must leave a right vector: the camera builds
+/// forward = normalize(look_at - eye), right = normalize(cross(forward, up)).
+void check_view(const JsonReader& r, const CameraSpec& c, const JsonNode& look_at, const JsonNode& up) {
+    Float3 forward{c.look_at.x - c.eye.x, c.look_at.y - c.eye.y, c.look_at.z - c.eye.z};
+    if (is_zero(forward))
+        r.fail(look_at, "camera.look_at must differ from camera.eye (the view direction has zero length)");
+    if (is_zero(c.up)) r.fail(up, "camera.up must not be zero-length");
+    // Parallel: the sine of the angle between them, in double so that only the geometry counts.
+    const double fx = forward.x, fy = forward.y, fz = forward.z, ux = c.up.x, uy = c.up.y, uz = c.up.z;
+    const double sx = fy * uz - fz * uy, sy = fz * ux - fx * uz, sz = fx * uy - fy * ux;
+    const double sine_squared = (sx * sx + sy * sy + sz * sz) / ((fx * fx + fy * fy + fz * fz) * (ux * ux + uy * uy + uz * uz));
+    if (!(sine_squared > 1e-12))
+        r.fail(up, "camera.up must not be parallel to the view direction (camera.look_at - camera.eye)");
+    if (!normalize_in_float(forward))
+        r.fail(look_at, "camera.look_at - camera.eye cannot be normalized in 32-bit floats (too long or too short)");
+    Float3 right{forward.y * c.up.z - forward.z * c.up.y, forward.z * c.up.x - forward.x * c.up.z,
+                 forward.x * c.up.y - forward.y * c.up.x};
+    if (!normalize_in_float(right))
+        r.fail(up, "camera.up cannot be normalized in 32-bit floats (too long or too short)");
+}
+
+CameraSpec read_camera(const JsonReader& r, const JsonNode& node) {
+    r.check_keys(node, {"eye", "look_at", "up", "fov_y", "width", "height"}, {});
+    CameraSpec c;
+    const JsonNode look_at = r.member(node, "look_at"), up = r.member(node, "up");
+    c.eye = r.float3(r.member(node, "eye"));
+    c.look_at = r.float3(look_at);
+    c.up = r.float3(up);
+    const JsonNode fov_y = r.member(node, "fov_y");
+    c.fov_y = r.number(fov_y);
+    if (!(c.fov_y > 0.f && c.fov_y < 180.f)) r.fail_value(fov_y, "must be in (0, 180) degrees");
+    const JsonNode height = r.member(node, "height");
+    c.width = static_cast<int>(r.integer(r.member(node, "width"), 1, 65536));
+    c.height = static_cast<int>(r.integer(height, 1, 65536));
+    const std::int64_t pixels = std::int64_t{c.width} * c.height;
+    if (pixels > (std::int64_t{1} << 28))
+        r.fail(height, "camera.width x camera.height must be <= 268435456 (2^28), got " + std::to_string(c.width) +
+                           " x " + std::to_string(c.height) + " = " + std::to_string(pixels));
+    check_view(r, c, look_at, up);
+    return c;
+}
+
+RenderSettings read_render(const JsonReader& r, const JsonNode& node) {
+    r.check_keys(node, {"samples", "sampler", "max_depth", "background", "ambient", "shading"},
+                 {"shadows", "tonemap", "seed", "min_weight"});
+    RenderSettings s;
+    const JsonNode samples = r.member(node, "samples");
+    s.samples = static_cast<int>(r.integer(samples, 1, int_max));
+    s.sampler = read_enum(r, r.member(node, "sampler"), samplers);
+    if (s.sampler == Sampler::jittered) {
+        const auto n = static_cast<int>(std::lround(std::sqrt(static_cast<double>(s.samples))));
+        if (std::int64_t{n} * n != s.samples)
+            r.fail_value(samples, "must be a perfect square (n x n strata) for sampler \"jittered\"");
+    }
+    s.max_depth = static_cast<int>(r.integer(r.member(node, "max_depth"), 0, int_max));
+    s.background = r.colour(r.member(node, "background"));
+    s.ambient = r.colour(r.member(node, "ambient"));
+    s.shading = read_enum(r, r.member(node, "shading"), shadings);
+    if (const auto shadows = r.find(node, "shadows")) s.shadows = r.boolean(*shadows);
+    if (const auto tonemap = r.find(node, "tonemap")) s.tonemap = read_enum(r, *tonemap, tonemaps);
+    if (const auto seed = r.find(node, "seed"))
+        s.seed = static_cast<std::uint32_t>(r.integer(*seed, 0, std::numeric_limits<std::uint32_t>::max()));
+    if (const auto min_weight = r.find(node, "min_weight")) s.min_weight = r.non_negative(*min_weight);
+    return s;
+}
+
+Material read_material(const JsonReader& r, const std::string& name, const JsonNode& node) {
+    Material m;
+    m.name = name;
+    r.expect_object(node);
+    m.type = read_enum(r, r.member(node, "type"), material_types);
+    switch (m.type) {
+    case MaterialType::phong:
+        r.check_keys(node, {"type", "ka", "kd", "ks", "shininess"}, {"km"});
+        m.ka = r.colour(r.member(node, "ka"));
+        m.kd = r.colour(r.member(node, "kd"));
+        m.ks = r.colour(r.member(node, "ks"));
+        m.shininess = r.non_negative(r.member(node, "shininess"));
+        if (const auto km = r.find(node, "km")) m.km = r.colour(*km);
+        break;
+    case MaterialType::mirror:
+        r.check_keys(node, {"type", "km"}, {});
+        m.km = r.colour(r.member(node, "km"));
+        break;
+    case MaterialType::dielectric: {
+        r.check_keys(node, {"type", "ior", "fresnel"}, {"attenuation", "reflectance"});
+        m.ior = r.positive(r.member(node, "ior"));
+        m.fresnel = read_enum(r, r.member(node, "fresnel"), fresnels);
+        const auto reflectance = r.find(node, "reflectance");
+        if (m.fresnel == Fresnel::constant) {
+            if (!reflectance)
+                r.fail(node, member_path(node.path, "reflectance") + ": missing required key (fresnel is \"constant\")");
+            m.reflectance = r.number(*reflectance);
+            if (!(m.reflectance >= 0.f && m.reflectance <= 1.f)) r.fail_value(*reflectance, "must be in [0, 1]");
+        } else if (reflectance) {
+            r.fail_at_key(*reflectance, reflectance->path + ": only allowed when fresnel is \"constant\"");
+        }
+        if (const auto attenuation = r.find(node, "attenuation")) m.attenuation = r.colour(*attenuation);
+        break;
+    }
+    }
+    return m;
+}
+
+Light read_light(const JsonReader& r, const JsonNode& node) {
+    Light l;
+    r.expect_object(node);
+    l.type = read_enum(r, r.member(node, "type"), light_types);
+    if (l.type == LightType::point) {
+        r.check_keys(node, {"type", "position", "intensity"}, {});
+        l.position = r.float3(r.member(node, "position"));
+    } else {
+        r.check_keys(node, {"type", "direction", "intensity"}, {});
+        const JsonNode direction = r.member(node, "direction");
+        const Float3 d = r.float3(direction);
+        if (is_zero(d)) r.fail(direction, direction.path + " must not be zero-length");
+        // Normalized in double, so that tiny or huge vectors still give a unit direction.
+        const double x = d.x, y = d.y, z = d.z, length = std::sqrt(x * x + y * y + z * z);
+        l.direction = {static_cast<float>(x / length), static_cast<float>(y / length), static_cast<float>(z / length)};
+    }
+    l.intensity = r.colour(r.member(node, "intensity"));
+    return l;
+}
+
+/// Material names to their index in Scene::materials.
+class MaterialNames {
+public:
+    explicit MaterialNames(const std::vector<Material>& materials) {
+        for (std::size_t i = 0; i < materials.size(); ++i) {
+            names_.push_back(materials[i].name);
+            index_.emplace(materials[i].name, static_cast<std::uint32_t>(i));
+        }
+    }
+
+    /// The index of the material that the string `node` names.
+    [[nodiscard]] std::uint32_t index(const JsonReader& r, const JsonNode& node) const {
+        const std::string name = r.string(node);
+        const auto it = index_.find(name);
+        if (it != index_.end()) return it->second;
+        const std::string nearest = nearest_name(name, names_);
+        const std::string hint = !nearest.empty() ? "did you mean " + quote_name(nearest) + "?"
+                                 : names_.empty() ? "no materials are defined"
+                                                  : "defined materials are " + quote_names(names_);
+        r.fail(node, node.path + ": undefined material " + quote_name(name) + "; " + hint);
+    }
+
+private:
+    std::vector<std::string> names_;
+    std::unordered_map<std::string, std::uint32_t> index_;
+};
+
+void read_sphere(const JsonReader& r, const JsonNode& node, const MaterialNames& materials, Spheres& spheres) {
+    r.check_keys(node, {"type", "center", "radius", "material"}, {});
+    const Float3 center = r.float3(r.member(node, "center"));
+    const float radius = r.positive(r.member(node, "radius"));
+    const std::uint32_t material = materials.index(r, r.member(node, "material"));
+    spheres.cx.push_back(center.x);
+    spheres.cy.push_back(center.y);
+    spheres.cz.push_back(center.z);
+    spheres.radius.push_back(radius);
+    spheres.material.push_back(material);
+}
+
+void read_triangle(const JsonReader& r, const JsonNode& node, const MaterialNames& materials, Triangles& triangles) {
+    r.check_keys(node, {"type", "vertices", "material"}, {});
+    const JsonNode vertices = r.member(node, "vertices");
+    if (!vertices.value->is_array() || vertices.value->size() != 3)
+        r.fail_value(vertices, "must be an array of 3 points");
+    const Float3 a = r.float3(r.element(vertices, 0));
+    const Float3 b = r.float3(r.element(vertices, 1));
+    const Float3 c = r.float3(r.element(vertices, 2));
+    const std::uint32_t material = materials.index(r, r.member(node, "material"));
+    // A triangle written by hand with no area is a mistake, not something to skip silently.
+    switch (append_triangle(triangles, a, b, c, material)) {
+    case TriangleShape::ok: break;
+    case TriangleShape::zero_area:
+        r.fail(vertices, vertices.path + " form a degenerate triangle (zero area: the vertices are collinear or coincide)");
+    case TriangleShape::not_finite:
+        r.fail(vertices, vertices.path + " form a triangle whose normal is not finite in 32-bit floats (coordinates too large)");
+    }
+}
+
+void read_objects(const JsonReader& r, const JsonNode& node, Scene& scene) {
+    const MaterialNames materials(scene.materials);
+    const std::size_t count = r.array_size(node);
+    for (std::size_t i = 0; i < count; ++i) {
+        const JsonNode object = r.element(node, i);
+        r.expect_object(object);
+        switch (read_enum(r, r.member(object, "type"), object_types)) {
+        case ObjectType::sphere: read_sphere(r, object, materials, scene.spheres); break;
+        case ObjectType::triangle: read_triangle(r, object, materials, scene.triangles); break;
+        case ObjectType::mesh: {
+            r.check_keys(object, {"type", "file", "material"}, {"scale", "rotate_y", "translate"});
+            const std::uint32_t material = materials.index(r, r.member(object, "material"));
+            scene.degenerate_triangles_skipped += append_mesh(r, object, material, scene.triangles);
+            break;
+        }
+        }
+    }
+}
+
+}  // namespace
+
+Scene parse_scene(const std::string& text, const std::string& path) {
+    const JsonDocument doc(text, path);
+    const JsonReader r(doc, path);
+    const JsonNode root = r.root();
+    if (!root.value->is_object()) r.fail(root, "the scene must be a JSON object, got " + JsonReader::describe(*root.value));
+    r.check_keys(root, {"camera", "render", "materials", "objects"}, {"lights"});
+
+    Scene scene;
+    scene.path = path;
+    scene.camera = read_camera(r, r.member(root, "camera"));
+    scene.render = read_render(r, r.member(root, "render"));
+    for (const auto& [name, material] : r.members(r.member(root, "materials")))
+        scene.materials.push_back(read_material(r, name, material));
+    if (const auto lights = r.find(root, "lights")) {
+        const std::size_t count = r.array_size(*lights);
+        for (std::size_t i = 0; i < count; ++i) scene.lights.push_back(read_light(r, r.element(*lights, i)));
+    }
+    read_objects(r, r.member(root, "objects"), scene);
+    return scene;
+}
+
+Scene load_scene_file(const std::string& path) {
+    std::FILE* file = std::fopen(path.c_str(), "rb");
+    if (file == nullptr) throw Error(path + ": cannot read scene file: " + std::strerror(errno));
+    std::string text;
+    char buffer[1 << 16];
+    std::size_t n = 0;
+    while ((n = std::fread(buffer, 1, sizeof buffer, file)) > 0) text.append(buffer, n);
+    const bool failed = std::ferror(file) != 0;
+    const int error = errno;
+    std::fclose(file);
+    if (failed) throw Error(path + ": cannot read scene file: " + std::strerror(error));
+    return parse_scene(text, path);
+}
+
+}  // namespace rt

@@ -1,0 +1,21 @@
+// Mesh objects: an OBJ file's triangles, scaled, rotated about y and translated into the scene.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "scene/json_reader.h"
+#include "scene/scene.h"
+
+namespace rt {
+
+/// Appends the triangles of the `mesh` object `mesh` (whose key set the caller has checked)
+/// with material index `material` to `triangles`, reading its `file` relative to the folder of
+/// reader.file(), each vertex v becoming translate + rotate_y(scale * v) (degrees, about +y).
+/// Degenerate mesh triangles are skipped, not errors; returns how many were skipped.
+/// Throws rt::Error at the offending value for a bad `file`, `scale`, `rotate_y` or `translate`,
+/// and, until meshes arrive with the BVH, at the object itself for any mesh.
+[[nodiscard]] std::size_t append_mesh(const JsonReader& reader, const JsonNode& mesh, std::uint32_t material,
+                                      Triangles& triangles);
+
+}  // namespace rt
