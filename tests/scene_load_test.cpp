@@ -275,21 +275,30 @@ TEST_CASE("malformed JSON reports where the parser stopped and what it expected"
     // A trailing comma: the parser stops at the "}" on line 9, column 3, wanting a key.
     CHECK(error_of(scene_with(8, R"(    "height": 60,)")) ==
           "t.json:9:3: invalid JSON: syntax error while parsing object key - unexpected '}'; expected string literal");
-    // A missing colon: stops at the number, line 6 column 13.
+    // A missing colon: the number is unexpected, at line 6 column 13.
     CHECK(error_of(scene_with(6, R"(    "fov_y" 45,)")) ==
           "t.json:6:13: invalid JSON: syntax error while parsing object separator - unexpected number literal; expected ':'");
     // An unterminated string runs to the end of the text.
     CHECK(error_of("{\n  \"camera\": \"abc") ==
           "t.json:2:17: invalid JSON: syntax error while parsing value - invalid string: missing closing quote; last read: '\"abc'");
+    // An object where an array was opened: the ":" after "red" on line 19 is unexpected.
+    CHECK(error_of(scene_with(18, R"(  "materials": [)")) ==
+          "t.json:19:10: invalid JSON: syntax error while parsing array - unexpected ':'; expected ']'");
+    // A misspelt literal: the lexer fails at the "," after "tru", column 38.
+    CHECK_THAT(error_of(scene_with(16, R"(    "shading": "flat", "shadows": tru,)")),
+               Catch::StartsWith("t.json:16:38: invalid JSON: syntax error while parsing value - invalid literal;"));
+    // Text after the scene object.
+    CHECK_THAT(error_of(scene_with(28, "} }")),
+               Catch::StartsWith("t.json:28:3: invalid JSON: syntax error while parsing value - unexpected '}'; expected end of input"));
     // A number no double holds: at its first digit.
     CHECK(error_of(scene_with(6, R"(    "fov_y": 1e400,)")) ==
           "t.json:6:14: number 1e400 is out of range; numbers must be finite as 32-bit floats");
 }
 
 TEST_CASE("columns count UTF-8 characters, not bytes", "[scene]") {
-    // "é" is two bytes but one column: the value 0 starts at column 29.
+    // "é" is two bytes but one column: the value 0 starts at column 46 (it would be byte 47).
     CHECK(error_of(scene_with(20, "    \"verre \xC3\xA9\": {\"type\": \"dielectric\", \"ior\": 0, \"fresnel\": \"schlick\"}")) ==
-          "t.json:20:50: materials[\"verre \xC3\xA9\"].ior must be > 0, got 0");
+          "t.json:20:46: materials[\"verre \xC3\xA9\"].ior must be > 0, got 0");
 }
 
 TEST_CASE("a repeated key is an error at its second occurrence", "[scene]") {
@@ -301,7 +310,7 @@ TEST_CASE("unknown keys are errors at the key, with the nearest valid key", "[sc
     CHECK(error_of(scene_with(25, R"(  "objcts": [)")) == "t.json:25:3: objcts: unknown key; did you mean \"objects\"?");
     CHECK(error_of(scene_with(6, R"(    "fov": 45,)")) == "t.json:6:5: camera.fov: unknown key; did you mean \"fov_y\"?");
     CHECK(error_of(scene_with(19, R"(    "red": {"type": "phong", "ka": [0, 0, 0], "kd": [0, 0, 0], "ks": [0, 0, 0], "shinyness": 8},)")) ==
-          "t.json:19:79: materials.red.shinyness: unknown key; did you mean \"shininess\"?");
+          "t.json:19:81: materials.red.shinyness: unknown key; did you mean \"shininess\"?");
     CHECK(error_of(scene_with(23, R"(    {"type": "point", "positon": [5, 5, 5], "intensity": [1, 1, 1]})")) ==
           "t.json:23:23: lights[0].positon: unknown key; did you mean \"position\"?");
     CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "Material": "red"})")) ==
@@ -318,7 +327,9 @@ TEST_CASE("unknown keys are errors at the key, with the nearest valid key", "[sc
 TEST_CASE("missing required keys are errors at the enclosing object", "[scene]") {
     CHECK(error_of(scene_with(6, "")) == "t.json:2:13: camera.fov_y: missing required key");
     CHECK(error_of(scene_with({{10, R"(  "rendering": {)"}})) == "t.json:10:3: rendering: unknown key; did you mean \"render\"?");
-    CHECK(error_of("{\n  \"camera\": {}\n}") == "t.json:2:13: camera.eye: missing required key");
+    CHECK(error_of(scene_with({{2, R"(  "camera": {},)"}, {3, ""}, {4, ""}, {5, ""}, {6, ""}, {7, ""}, {8, ""}, {9, ""}})) ==
+          "t.json:2:13: camera.eye: missing required key");
+    CHECK(error_of("{\n  \"camera\": {}\n}") == "t.json:1:1: render: missing required key");
     CHECK(error_of("{ \"lights\": [] }") == "t.json:1:1: camera: missing required key");
     CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1})")) ==
           "t.json:26:5: objects[0].material: missing required key");
@@ -338,9 +349,10 @@ TEST_CASE("values of the wrong type name what was expected and what was found", 
     CHECK(error_of(scene_with(3, R"(    "eye": [0, null, 6],)")) == "t.json:3:16: camera.eye[1] must be a number, got null");
     CHECK(error_of(scene_with(16, R"(    "shading": "blinn-phong", "shadows": "yes")")) ==
           "t.json:16:42: render.shadows must be true or false, got string \"yes\"");
-    CHECK(error_of(scene_with(18, R"(  "materials": [)")) == "t.json:18:16: invalid JSON: syntax error while parsing array - unexpected ':'; expected ']'");
-    CHECK(error_of(scene_with(25, R"(  "objects": {"a": 1}, "x": [)")) != "no error");
-    CHECK(error_of("{\"camera\": 5}") == "t.json:1:12: camera must be an object, got 5");
+    CHECK(error_of(scene_with({{2, R"(  "camera": 5,)"}, {3, ""}, {4, ""}, {5, ""}, {6, ""}, {7, ""}, {8, ""}, {9, ""}})) ==
+          "t.json:2:13: camera must be an object, got 5");
+    CHECK(error_of(scene_with({{18, R"(  "materials": 5,)"}, {19, ""}, {20, ""}, {21, ""}})) ==
+          "t.json:18:16: materials must be an object, got 5");
     CHECK(error_of(scene_with({{25, R"(  "objects": 7)"}, {26, ""}, {27, ""}})) == "t.json:25:14: objects must be an array, got 7");
     CHECK(error_of(scene_with({{22, R"(  "lights": {},)"}, {23, ""}, {24, ""}})) == "t.json:22:13: lights must be an array, got object");
     CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": 0})")) ==
@@ -348,7 +360,7 @@ TEST_CASE("values of the wrong type name what was expected and what was found", 
     CHECK(error_of(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1, 0, 0]], "material": "red"})")) ==
           "t.json:26:38: objects[0].vertices must be an array of 3 points, got array of 2 elements");
     CHECK(error_of(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1, 0, 0], 5], "material": "red"})")) ==
-          "t.json:26:62: objects[0].vertices[2] must be an array of 3 numbers, got 5");
+          "t.json:26:61: objects[0].vertices[2] must be an array of 3 numbers, got 5");
 }
 
 TEST_CASE("numbers must be finite as 32-bit floats", "[scene]") {
@@ -357,7 +369,6 @@ TEST_CASE("numbers must be finite as 32-bit floats", "[scene]") {
     CHECK(error_of(scene_with(3, R"(    "eye": [0, -3.5e38, 6],)")) ==
           "t.json:3:16: camera.eye[1] must be finite as a 32-bit float, got -3.5e+38");
     // FLT_MAX itself is fine.
-    CHECK(error_of(scene_with(3, R"(    "eye": [0, 1, 3.4028234e38],)")) != "no error");  // too far for the view, see below
     CHECK_NOTHROW(rt::parse_scene(scene_with(23, R"(    {"type": "point", "position": [3.4028234e38, 5, 5], "intensity": [1, 1, 1]})"), "t.json"));
 }
 
@@ -408,15 +419,15 @@ TEST_CASE("material, light and object values outside their ranges are errors", "
     CHECK(error_of(scene_with(19, R"(    "red": {"type": "phong", "ka": [0, 0, 0], "kd": [0, -1, 0], "ks": [0, 0, 0], "shininess": 8},)")) ==
           "t.json:19:57: materials.red.kd[1] must be >= 0, got -1");
     CHECK(error_of(scene_with(19, R"(    "red": {"type": "phong", "ka": [0, 0, 0], "kd": [0, 0, 0], "ks": [0, 0, 0], "shininess": -8},)")) ==
-          "t.json:19:92: materials.red.shininess must be >= 0, got -8");
+          "t.json:19:94: materials.red.shininess must be >= 0, got -8");
     CHECK(error_of(scene_with(19, R"(    "red": {"type": "mirror", "km": [0.5, 0.5, -0.5]},)")) ==
-          "t.json:19:45: materials.red.km[2] must be >= 0, got -0.5");
+          "t.json:19:48: materials.red.km[2] must be >= 0, got -0.5");
     CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 0, "fresnel": "schlick"})")) ==
-          "t.json:20:45: materials.glass.ior must be > 0, got 0");
+          "t.json:20:44: materials.glass.ior must be > 0, got 0");
     CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "schlick", "attenuation": [-1, 0, 0]})")) ==
-          "t.json:20:84: materials.glass.attenuation[0] must be >= 0, got -1");
+          "t.json:20:87: materials.glass.attenuation[0] must be >= 0, got -1");
     CHECK(error_of(scene_with(23, R"(    {"type": "point", "position": [5, 5, 5], "intensity": [1, 1, -1]})")) ==
-          "t.json:23:65: lights[0].intensity[2] must be >= 0, got -1");
+          "t.json:23:66: lights[0].intensity[2] must be >= 0, got -1");
     CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 0, "material": "red"})")) ==
           "t.json:26:55: objects[0].radius must be > 0, got 0");
     CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": -1, "material": "red"})")) ==
@@ -433,19 +444,19 @@ TEST_CASE("a directional light needs a direction, which is normalized", "[scene]
 
 TEST_CASE("enumerated strings must be one of their values, with a suggestion", "[scene]") {
     CHECK(error_of(scene_with(12, R"(    "sampler": "jitterd",)")) ==
-          "t.json:12:16: render.sampler must be one of \"center\", \"jittered\", \"random\", got string \"jitterd\"; did you mean \"jittered\"?");
+          "t.json:12:16: render.sampler must be one of \"center\", \"jittered\", \"random\", got \"jitterd\"; did you mean \"jittered\"?");
     CHECK(error_of(scene_with(16, R"(    "shading": "phong")")) ==
-          "t.json:16:16: render.shading must be one of \"blinn-phong\", \"flat\", got string \"phong\"");
+          "t.json:16:16: render.shading must be one of \"blinn-phong\", \"flat\", got \"phong\"");
     CHECK(error_of(scene_with(16, R"(    "shading": "flat", "tonemap": "sRGB")")) ==
-          "t.json:16:35: render.tonemap must be one of \"clamp\", \"srgb\", got string \"sRGB\"; did you mean \"srgb\"?");
+          "t.json:16:35: render.tonemap must be one of \"clamp\", \"srgb\", got \"sRGB\"; did you mean \"srgb\"?");
     CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "shlick"})")) ==
-          "t.json:20:60: materials.glass.fresnel must be one of \"schlick\", \"constant\", got string \"shlick\"; did you mean \"schlick\"?");
+          "t.json:20:60: materials.glass.fresnel must be one of \"schlick\", \"constant\", got \"shlick\"; did you mean \"schlick\"?");
     CHECK(error_of(scene_with(20, R"(    "glass": {"type": "glass", "ior": 1.5})")) ==
-          "t.json:20:23: materials.glass.type must be one of \"phong\", \"mirror\", \"dielectric\", got string \"glass\"");
+          "t.json:20:23: materials.glass.type must be one of \"phong\", \"mirror\", \"dielectric\", got \"glass\"");
     CHECK(error_of(scene_with(23, R"(    {"type": "spot", "position": [5, 5, 5], "intensity": [1, 1, 1]})")) ==
-          "t.json:23:14: lights[0].type must be one of \"point\", \"directional\", got string \"spot\"; did you mean \"point\"?");
+          "t.json:23:14: lights[0].type must be one of \"point\", \"directional\", got \"spot\"");
     CHECK(error_of(scene_with(26, R"(    {"type": "spehre", "center": [0, 0, 0], "radius": 1, "material": "red"})")) ==
-          "t.json:26:14: objects[0].type must be one of \"sphere\", \"triangle\", \"mesh\", got string \"spehre\"; did you mean \"sphere\"?");
+          "t.json:26:14: objects[0].type must be one of \"sphere\", \"triangle\", \"mesh\", got \"spehre\"; did you mean \"sphere\"?");
     CHECK(error_of(scene_with(12, R"(    "sampler": 3,)")) ==
           "t.json:12:16: render.sampler must be one of \"center\", \"jittered\", \"random\", got 3");
 }
@@ -492,7 +503,7 @@ TEST_CASE("mesh objects are checked, then rejected until the BVH arrives", "[sce
     CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "red", "scale": 0})")) ==
           "t.json:26:71: objects[0].scale must be > 0, got 0");
     CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "rde"})")) ==
-          "t.json:26:54: objects[0].material: undefined material \"rde\"; did you mean \"red\"?");
+          "t.json:26:55: objects[0].material: undefined material \"rde\"; did you mean \"red\"?");
 }
 
 TEST_CASE("describe_scene prints settings, counts, bounds and materials", "[scene]") {

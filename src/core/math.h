@@ -70,7 +70,9 @@ template <class Float>
 [[nodiscard]] inline Float pow(const Float& x, const Float& p) {
     const simd::Mask<Float> tiny = x < Float(7.8886091e-31f);
     const Float safe = simd::select(tiny, Float(1.f), x);
-    return simd::select(tiny, Float(0.f), exp(p * log_positive(safe)));
+    // Qualified: unqualified exp(batch) would find xsimd::exp by argument-dependent lookup,
+    // whose last bit differs from ours (and from the width-1 result).
+    return simd::select(tiny, Float(0.f), rt::exp(p * log_positive(safe)));
 }
 
 RT_ISA_END

@@ -25,6 +25,25 @@ struct ProbeHits {
     std::int32_t* prim;
 };
 
+/// Lane kernels exposed for lane-equivalence tests and benchmarks. Columns, in -> out:
+enum class Probe {
+    exp,           ///< x -> exp(x)
+    pow,           ///< x, p -> x^p
+    schlick,       ///< cos, ior -> R
+    beer,          ///< ar, ag, ab, t -> exp(-a t) per channel (3 outputs)
+    reflect,       ///< dx, dy, dz, nx, ny, nz -> rx, ry, rz
+    refract,       ///< dx, dy, dz, nx, ny, nz, eta -> tx, ty, tz, refracts (1 or 0)
+    blinn_phong,   ///< nx, ny, nz, lx, ly, lz, dx, dy, dz, kd, ks, p, I (grey) -> r, g, b
+    hash,          ///< seed, pixel, sample, dimension (as floats holding integers < 2^24) -> bits as float (bit cast)
+    camera_ray,    ///< px, py (image-plane point) -> ox, oy, oz, dx, dy, dz; uses the probe camera
+    sample_offset, ///< pixel, sample (integers as floats), kind, strata, seed -> u, v
+    sphere_occludes,    ///< ray (6) + t_max -> 1 or 0, against the unit sphere at the origin
+    triangle_occludes,  ///< ray (6) + t_max -> 1 or 0, against triangle (0,0,0) (1,0,0) (0,1,0)
+};
+
+/// The fixed camera of Probe::camera_ray: eye (0,0,5) looking at the origin, fov_y 60, 64x48.
+[[nodiscard]] CameraFrame probe_camera();
+
 /// What one ISA's translation unit provides. All functions are thread-safe.
 struct Kernels {
     simd::Isa isa;
@@ -40,8 +59,12 @@ struct Kernels {
     /// Ray-triangle test of each ray against one triangle (id 0), updating `hits` where closer.
     void (*triangle_hits)(const Float3& a, const Float3& b, const Float3& c, const ProbeRays& rays,
                           const std::int32_t* active, ProbeHits hits);
-    /// Element-wise math probes: out[i] = f(x[i], y[i]) for f in exp(x), pow(x, y), schlick(x, y).
-    void (*math)(int which, const float* x, const float* y, float* out, int count);
+    /// Runs one lane kernel element-wise over SoA columns (see Probe for each layout), in
+    /// packets with the last one partial; outputs of lanes where active[i] == 0 are not written.
+    void (*probe)(Probe kernel, const float* const* in, float* const* out, const std::int32_t* active, int count);
+    /// Compaction probe: writes the lanes of in[0 .. lanes) selected by bit mask `keep` to `out`,
+    /// in order, through simd::compress_store; returns the count (also checks bitmask/popcount).
+    int (*compact)(const float* in, std::uint32_t keep, float* out);
 };
 
 /// The kernels of `isa` (which must be built; cpu support is the caller's check).

@@ -73,19 +73,92 @@ void triangle_hits(const Float3& a, const Float3& b, const Float3& c, const Prob
 }
 
 template <class Float>
-void math(int which, const float* x, const float* y, float* out, int count) {
+void probe(Probe kernel, const float* const* in, float* const* out, const std::int32_t* active_in, int count) {
+    using V = Vec3<Float>;
+    using Int = simd::Int<Float>;
+    static const CameraFrame camera = probe_camera();
     for (int i = 0; i < count; i += simd::lanes<Float>) {
-        const Float a = simd::load<Float>(x + i), b = simd::load<Float>(y + i);
-        const Float r = which == 0 ? rt::exp(a) : which == 1 ? rt::pow(a, b) : schlick(a, b);
-        simd::store<Float>(out + i, r);
+        const simd::Mask<Float> active = simd::first_lanes<Float>(count - i) &&
+                                         simd::float_mask<Float>(simd::load<Float>(active_in + i) != Int(0));
+        const auto col = [&](int k) { return simd::load<Float>(in[k] + i); };
+        const auto vec = [&](int k) { return V(col(k), col(k + 1), col(k + 2)); };
+        const auto put = [&](int k, const Float& v) { simd::store<Float>(out[k] + i, v, active); };
+        const auto put3 = [&](int k, const V& v) { put(k, v.x); put(k + 1, v.y); put(k + 2, v.z); };
+        const auto flag = [](const simd::Mask<Float>& m) { return simd::select(m, Float(1.f), Float(0.f)); };
+        const auto as_uint = [&](int k) { return simd::as_uint(simd::to_int(col(k))); };
+        switch (kernel) {
+            case Probe::exp: put(0, rt::exp(col(0))); break;
+            case Probe::pow: put(0, rt::pow(col(0), col(1))); break;
+            case Probe::schlick: put(0, schlick(col(0), col(1))); break;
+            case Probe::beer: put3(0, beer(vec(0), col(3))); break;
+            case Probe::reflect: put3(0, reflect(vec(0), vec(3))); break;
+            case Probe::refract: {
+                V t;
+                const simd::Mask<Float> ok = refract(vec(0), vec(3), col(6), t);
+                put3(0, t);
+                put(3, flag(ok));
+                break;
+            }
+            case Probe::blinn_phong:
+                put3(0, blinn_phong(vec(0), vec(3), vec(6), V(col(9), col(9), col(9)), V(col(10), col(10), col(10)),
+                                    col(11), V(col(12), col(12), col(12))));
+                break;
+            case Probe::hash: {
+                alignas(64) float seed[simd::lanes<Float>];
+                simd::store<Float>(seed, col(0));
+                // The seed is uniform per render: take it from the first lane.
+                const auto h = hash4(std::uint32_t(seed[0]), as_uint(1), as_uint(2), std::uint32_t(in[3][i]));
+                put(0, simd::as_float(simd::as_int(h)));
+                break;
+            }
+            case Probe::camera_ray: {
+                const Ray<Float> r = camera_ray(camera, col(0), col(1));
+                put3(0, r.org);
+                put3(3, r.dir);
+                break;
+            }
+            case Probe::sample_offset: {
+                const SamplerSpec spec{int(in[2][i]), int(in[3][i]), std::uint32_t(in[4][i])};
+                Float u, v;
+                sample_offset<Float>(spec, as_uint(0), as_uint(1), u, v);
+                put(0, u);
+                put(1, v);
+                break;
+            }
+            case Probe::sphere_occludes: {
+                Ray<Float> r{vec(0), vec(3), Float(0.f)};
+                put(0, flag(occludes(SphereData{Float3{0, 0, 0}, 1.f}, r, col(6), active)));
+                break;
+            }
+            case Probe::triangle_occludes: {
+                Ray<Float> r{vec(0), vec(3), Float(0.f)};
+                const TriangleData tri{Float3{0, 0, 0}, Float3{1, 0, 0}, Float3{0, 1, 0}};
+                put(0, flag(occludes(tri, r, col(6), active)));
+                break;
+            }
+        }
     }
+}
+
+template <class Float>
+int compact(const float* in, std::uint32_t keep_bits, float* out) {
+    constexpr int w = simd::lanes<Float>;
+    alignas(64) float k[w];
+    for (int i = 0; i < w; ++i) k[i] = (keep_bits >> i) & 1u ? 1.f : 0.f;
+    const simd::Mask<Float> keep = simd::load<Float>(k) > Float(0.f);
+    alignas(64) float v[w];
+    for (int i = 0; i < w; ++i) v[i] = in[i];
+    const int n = simd::compress_store<Float>(out, simd::load<Float>(v), keep);
+    // bitmask and popcount must agree with the mask we built and with the count stored.
+    if (simd::bitmask(keep) != (keep_bits & ((w == 32 ? 0u : (1u << w)) - 1u)) || simd::popcount(keep) != n) return -1;
+    return n;
 }
 
 /// The table for lane type `Float`.
 template <class Float>
 [[nodiscard]] inline Kernels make_kernels(simd::Isa isa) {
     return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &closest_hits<Float>,
-                   &sphere_hits<Float>, &triangle_hits<Float>, &math<Float>};
+                   &sphere_hits<Float>, &triangle_hits<Float>, &probe<Float>, &compact<Float>};
 }
 
 RT_ISA_END

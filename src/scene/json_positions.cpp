@@ -1,6 +1,7 @@
 // JSON with source positions: nlohmann's DOM (comments allowed) plus the line:column of every value and key.
 #include "scene/json_positions.h"
 
+#include <algorithm>
 #include <vector>
 
 #include "core/error.h"
@@ -62,6 +63,34 @@ bool skip_space(std::string_view text, std::size_t& i) {
         }
     }
     return true;
+}
+
+bool is_delimiter(char c) {
+    return c == ',' || c == ':' || c == '[' || c == ']' || c == '{' || c == '}' || c == '"' || c == ' ' ||
+           c == '\t' || c == '\n' || c == '\r' || c == '/';
+}
+
+/// The offset where the token holding byte `target` starts (`target` itself when it lies in
+/// whitespace, a comment or past the end). Tokens: structural characters, strings, and runs
+/// of other characters (numbers and literals).
+std::size_t token_start(std::string_view text, std::size_t target) {
+    std::size_t i = has_bom(text) ? 3 : 0;
+    while (skip_space(text, i) && i <= target && i < text.size()) {
+        const std::size_t start = i;
+        const char c = text[i];
+        if (c == '"') {
+            ++i;
+            while (i < text.size() && text[i] != '"') i += text[i] == '\\' ? 2 : 1;
+            if (i >= text.size()) return start;  // unterminated: the rest of the text is this token
+            ++i;
+        } else if (is_delimiter(c)) {
+            ++i;
+        } else {
+            while (i < text.size() && !is_delimiter(text[i])) ++i;
+        }
+        if (target < i) return start;
+    }
+    return target;
 }
 
 /// Builds an ordered_json from nlohmann's SAX events and keeps the first parse error.
@@ -167,8 +196,10 @@ public:
         skip_space(text_, i_);
         const TextPosition at = tracker_.at(i_);
         if (depth > max_depth)
-            throw Error(located(file_, at, path + ": nested deeper than " + std::to_string(max_depth) + " levels"));
-        doc_.value_positions_[&value] = at;
+            throw Error(located(file_, at, "JSON nested deeper than " + std::to_string(max_depth) + " levels"));
+        // The key, if any, was recorded just before: keep it and add the value.
+        auto [it, fresh] = doc_.positions_.try_emplace(&value, JsonDocument::Positions{at, at});
+        if (!fresh) it->second.value = at;
         const char c = text_[i_];
         if (c == '{') {
             ++i_;
@@ -198,14 +229,16 @@ private:
             if (text_[i_] == ',') { ++i_; continue; }
             const std::size_t key_start = i_;
             skip_string();
-            // The raw token is valid JSON by itself; let nlohmann decode its escapes.
-            const std::string key =
-                ordered_json::parse(text_.substr(key_start, i_ - key_start)).get<std::string>();
+            const std::string_view raw = text_.substr(key_start, i_ - key_start);
+            // The raw token is valid JSON by itself; let nlohmann decode any escapes.
+            const std::string key = raw.find('\\') == std::string_view::npos
+                                        ? std::string(raw.substr(1, raw.size() - 2))
+                                        : ordered_json::parse(raw).get<std::string>();
             skip_space(text_, i_);
             ++i_;  // ':'
             const ordered_json& member = object.find(key).value();
             const TextPosition at = tracker_.at(key_start);
-            if (!doc_.key_positions_.emplace(&member, at).second)
+            if (!doc_.positions_.try_emplace(&member, JsonDocument::Positions{at, at}).second)
                 throw Error(located(file_, at, member_path(path, key) + ": duplicate key " + quote_name(key)));
             scan(member, member_path(path, key), depth + 1);
         }
@@ -215,10 +248,6 @@ private:
         ++i_;  // opening quote
         while (text_[i_] != '"') i_ += text_[i_] == '\\' ? 2 : 1;
         ++i_;
-    }
-
-    static bool is_delimiter(char c) {
-        return c == ',' || c == ']' || c == '}' || c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '/';
     }
 
     static constexpr int max_depth = 256;  // scenes nest 4 deep; this bounds the recursion
@@ -242,30 +271,33 @@ JsonDocument::JsonDocument(std::string_view text, const std::string& file) {
         // nlohmann counts the characters it read; the last one is where it stopped.
         std::size_t offset = builder.error_position == 0 ? 0 : builder.error_position - 1;
         if (offset > text.size()) offset = text.size();
+        std::string explanation = parser_explanation(builder.error_message);
         if (builder.error_id == 406) {
-            // Number overflow: point at the start of the number, not past its end.
-            std::size_t end = offset < text.size() ? offset + 1 : offset;
-            while (end > 0 && std::string_view("0123456789+-.eE").find(text[end - 1]) == std::string_view::npos) --end;
-            std::size_t start = end;
-            while (start > 0 && std::string_view("0123456789+-.eE").find(text[start - 1]) != std::string_view::npos) --start;
+            const std::size_t start = token_start(text, offset);
+            std::size_t end = start;
+            while (end < text.size() && !is_delimiter(text[end])) ++end;
             throw Error(located(file, position_of_offset(text, start),
                                 "number " + std::string(text.substr(start, end - start)) +
                                     " is out of range; numbers must be finite as 32-bit floats"));
         }
-        throw Error(located(file, position_of_offset(text, offset),
-                            "invalid JSON: " + parser_explanation(builder.error_message)));
+        // A token of the wrong kind is reported where it starts; a malformed one (invalid
+        // string, literal or number) at the character that broke it.
+        if (explanation.find(" - unexpected ") != std::string::npos) offset = token_start(text, offset);
+        throw Error(located(file, position_of_offset(text, offset), "invalid JSON: " + explanation));
     }
+    // About one value per comma, plus the containers: spare the map its rehashing.
+    positions_.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), ',')) + 16);
     PositionScanner(text, file, *this).scan(root_, "");
 }
 
 TextPosition JsonDocument::value_position(const ordered_json& value) const {
-    const auto it = value_positions_.find(&value);
-    return it == value_positions_.end() ? TextPosition{} : it->second;
+    const auto it = positions_.find(&value);
+    return it == positions_.end() ? TextPosition{} : it->second.value;
 }
 
 TextPosition JsonDocument::key_position(const ordered_json& member) const {
-    const auto it = key_positions_.find(&member);
-    return it == key_positions_.end() ? value_position(member) : it->second;
+    const auto it = positions_.find(&member);
+    return it == positions_.end() ? TextPosition{} : it->second.key;
 }
 
 std::string member_path(const std::string& parent, std::string_view key) {

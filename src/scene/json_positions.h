@@ -37,9 +37,11 @@ public:
 
 private:
     friend class PositionScanner;
+    struct Positions {
+        TextPosition value, key;  ///< `key` equals `value` for array elements and the root
+    };
     nlohmann::ordered_json root_;
-    std::unordered_map<const nlohmann::ordered_json*, TextPosition> value_positions_;
-    std::unordered_map<const nlohmann::ordered_json*, TextPosition> key_positions_;
+    std::unordered_map<const nlohmann::ordered_json*, Positions> positions_;
 };
 
 /// The path of member `key` of the value at `parent`, as messages show it: "camera.fov_y",

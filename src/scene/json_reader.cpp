@@ -171,7 +171,8 @@ std::size_t JsonReader::choice(const JsonNode& node, const std::vector<std::stri
     for (std::size_t i = 0; i < names.size(); ++i)
         if (names[i] == value) return i;
     const std::string nearest = nearest_name(value, names);
-    fail(node, node.path + " " + requirement + ", got " + describe(*node.value) +
+    fail(node, node.path + " " + requirement + ", got " +
+                   (node.value->is_string() ? node.value->dump() : describe(*node.value)) +
                    (nearest.empty() ? "" : "; did you mean " + quote_name(nearest) + "?"));
 }
 

@@ -9,6 +9,14 @@ namespace {
 
 char lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
 
+/// Whether `prefix`, 3 characters or more, begins `name` (case-insensitively).
+bool is_prefix(std::string_view prefix, std::string_view name) {
+    if (prefix.size() < 3 || prefix.size() > name.size()) return false;
+    for (std::size_t i = 0; i < prefix.size(); ++i)
+        if (lower(prefix[i]) != lower(name[i])) return false;
+    return true;
+}
+
 }  // namespace
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {
@@ -35,9 +43,10 @@ std::string nearest_name(std::string_view wrong, const std::vector<std::string>&
     std::size_t best_distance = 0;
     for (const std::string& candidate : candidates) {
         const std::size_t distance = edit_distance(wrong, candidate);
-        // A likely typo changes a third of the name at most (one character for short names).
+        // A likely typo changes a third of the name at most (one character for short names),
+        // or adds to or cuts a name of 3 or more characters ("fov" for "fov_y").
         const std::size_t allowed = candidate.size() <= 3 ? 1 : std::max<std::size_t>(2, candidate.size() / 3);
-        if (distance > allowed) continue;
+        if (distance > allowed && !is_prefix(wrong, candidate) && !is_prefix(candidate, wrong)) continue;
         if (best == nullptr || distance < best_distance) {
             best = &candidate;
             best_distance = distance;

@@ -1,0 +1,184 @@
+// Kernel throughput per ISA, data in L1, one thread: ray-sphere and ray-triangle tests/s through
+// the probe entry points (Kernels::sphere_hits, Kernels::triangle_hits), and closest-hit tests/s
+// of one ray against every primitive of a scene (Kernels::closest_hits).
+//
+// Each sphere/triangle iteration is one call: 1024 rays (SoA, 64-byte aligned, padded to 16)
+// against one primitive. About half the rays hit, in random order, so no packet is all-miss
+// and the kernels' early exit never fires. The probe loop loads the hit record (t, prim) and
+// the active flags of every packet and stores the hit record back: that memory traffic is part
+// of what these numbers measure (see docs/benchmarks.md).
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "bench/bench_common.h"
+#include "render/kernels.h"
+#include "render/scene_data.h"
+#include "scene/load.h"
+#include "simd/aligned.h"
+
+namespace {
+
+using rt::simd::Isa;
+
+constexpr int ray_count = 1024;  // 6 x 4 KiB of rays + 8 KiB of hit record + 4 KiB flags: in L1
+
+/// Rays in SoA form, each array 64-byte aligned and padded, with their hit record.
+struct RaySet {
+    rt::simd::AlignedArray<float> ox{ray_count}, oy{ray_count}, oz{ray_count}, dx{ray_count}, dy{ray_count},
+        dz{ray_count}, t{ray_count};
+    rt::simd::AlignedArray<std::int32_t> prim{ray_count}, active{ray_count};
+
+    [[nodiscard]] rt::ProbeRays rays() const {
+        return {ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), ray_count};
+    }
+    [[nodiscard]] rt::ProbeHits hits() { return {t.data(), prim.data()}; }
+    void reset_hits() {
+        for (int i = 0; i < ray_count; ++i) {
+            t[std::size_t(i)] = std::numeric_limits<float>::infinity();
+            prim[std::size_t(i)] = -1;
+        }
+    }
+    [[nodiscard]] double hit_share() const {
+        int n = 0;
+        for (int i = 0; i < ray_count; ++i) n += prim[std::size_t(i)] == 0;
+        return double(n) / ray_count;
+    }
+};
+
+/// Rays from origins jittered around (0,0,0) towards points of the square [-s, s]^2 in the
+/// plane z = -5, in random order; `s` picks the share that hits the primitive there.
+RaySet make_rays(float s, std::uint32_t seed) {
+    RaySet r;
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> jitter(-0.05f, 0.05f), target(-s, s);
+    for (int i = 0; i < ray_count; ++i) {
+        const auto k = std::size_t(i);
+        r.ox[k] = jitter(rng);
+        r.oy[k] = jitter(rng);
+        r.oz[k] = jitter(rng);
+        const float x = target(rng) - r.ox[k], y = target(rng) - r.oy[k], z = -5.f - r.oz[k];
+        const float len = std::sqrt(x * x + y * y + z * z);
+        r.dx[k] = x / len;
+        r.dy[k] = y / len;
+        r.dz[k] = z / len;
+        r.active[k] = 1;
+    }
+    r.reset_hits();
+    return r;
+}
+
+// Unit sphere at (0,0,-5): its silhouette covers pi/(4 s^2) of the square, 1/2 for s = sqrt(pi/2).
+const rt::Float3 sphere_center{0.f, 0.f, -5.f};
+constexpr float sphere_radius = 1.f;
+const float sphere_square = std::sqrt(3.14159265f / 2.f);
+// Triangle (-1,-1) (1,-1) (0,1) in z = -5: half of the square [-1, 1]^2.
+const rt::Float3 tri_a{-1.f, -1.f, -5.f}, tri_b{1.f, -1.f, -5.f}, tri_c{0.f, 1.f, -5.f};
+
+void set_kernel_counters(benchmark::State& state, const rt::Kernels& k, double hit_share) {
+    state.SetItemsProcessed(std::int64_t(state.iterations()) * ray_count);
+    state.SetLabel(std::string(rt::simd::isa_name(k.isa)) + " x" + std::to_string(k.lanes) + ", tests/s");
+    state.counters["lanes"] = k.lanes;
+    state.counters["hit_share"] = hit_share;
+}
+
+void BM_sphere(benchmark::State& state, Isa isa) {
+    if (!rt::bench::isa_available(state, isa)) return;
+    const rt::Kernels& k = rt::kernels_for(isa);
+    RaySet r = make_rays(sphere_square, 1);
+    const rt::ProbeRays rays = r.rays();
+    const rt::ProbeHits hits = r.hits();
+    for (auto _ : state) {
+        k.sphere_hits(sphere_center, sphere_radius, rays, r.active.data(), hits);
+        benchmark::ClobberMemory();
+    }
+    set_kernel_counters(state, k, r.hit_share());
+}
+
+void BM_triangle(benchmark::State& state, Isa isa) {
+    if (!rt::bench::isa_available(state, isa)) return;
+    const rt::Kernels& k = rt::kernels_for(isa);
+    RaySet r = make_rays(1.f, 2);
+    const rt::ProbeRays rays = r.rays();
+    const rt::ProbeHits hits = r.hits();
+    for (auto _ : state) {
+        k.triangle_hits(tri_a, tri_b, tri_c, rays, r.active.data(), hits);
+        benchmark::ClobberMemory();
+    }
+    set_kernel_counters(state, k, r.hit_share());
+}
+
+/// Closest hit of 1024 camera-like rays against every primitive of scenes/bench/many_spheres.json
+/// (brute force, as the renderer does): items = ray-primitive tests. Here the hit record stays
+/// in registers across all primitives, so this is the kernels' inner-loop rate.
+void BM_closest(benchmark::State& state, Isa isa) {
+    if (!rt::bench::isa_available(state, isa)) return;
+    static const std::string file = "scenes/bench/many_spheres.json";
+    static rt::Scene scene;
+    static std::string error;
+    static bool loaded = false;
+    if (!loaded) {
+        loaded = true;
+        try {
+            scene = rt::load_scene_file(file);
+        } catch (const std::exception& e) {
+            error = e.what();
+        }
+    }
+    if (!error.empty()) {
+        state.SkipWithError(("cannot load " + file + ": " + error).c_str());
+        return;
+    }
+    const rt::SceneData data = rt::make_scene_data(scene);
+    const rt::Kernels& k = rt::kernels_for(isa);
+    // Rays from the scene's eye through a 32x32 grid of image points: coherent, like primary rays.
+    RaySet r;
+    const rt::CameraFrame& cam = data.camera;
+    for (int i = 0; i < ray_count; ++i) {
+        const auto idx = std::size_t(i);
+        const float u = (float(i % 32) + 0.5f) / 32.f * 2.f - 1.f, v = 1.f - (float(i / 32) + 0.5f) / 32.f * 2.f;
+        float x = cam.forward.x + u * cam.half_w * cam.right.x + v * cam.half_h * cam.up.x;
+        float y = cam.forward.y + u * cam.half_w * cam.right.y + v * cam.half_h * cam.up.y;
+        float z = cam.forward.z + u * cam.half_w * cam.right.z + v * cam.half_h * cam.up.z;
+        const float len = std::sqrt(x * x + y * y + z * z);
+        r.ox[idx] = cam.eye.x;
+        r.oy[idx] = cam.eye.y;
+        r.oz[idx] = cam.eye.z;
+        r.dx[idx] = x / len;
+        r.dy[idx] = y / len;
+        r.dz[idx] = z / len;
+        r.active[idx] = 1;
+    }
+    const rt::ProbeRays rays = r.rays();
+    const rt::ProbeHits hits = r.hits();
+    for (auto _ : state) {
+        r.reset_hits();
+        k.closest_hits(data, rays, r.active.data(), hits);
+        benchmark::ClobberMemory();
+    }
+    const auto prims = std::int64_t(scene.spheres.size() + scene.triangles.size());
+    state.SetItemsProcessed(std::int64_t(state.iterations()) * ray_count * prims);
+    state.SetLabel(std::string(rt::simd::isa_name(k.isa)) + " x" + std::to_string(k.lanes) + ", " +
+                   std::to_string(prims) + " prims, tests/s");
+    state.counters["lanes"] = k.lanes;
+}
+
+void register_kernels() {
+    for (Isa isa : rt::bench::all_isas) {
+        const std::string name = rt::simd::isa_name(isa);
+        benchmark::RegisterBenchmark(("BM_sphere/" + name).c_str(), BM_sphere, isa);
+        benchmark::RegisterBenchmark(("BM_triangle/" + name).c_str(), BM_triangle, isa);
+    }
+    // Not "many_spheres" in the name: the CTest smoke filter matches "sphere".
+    for (Isa isa : rt::bench::all_isas)
+        benchmark::RegisterBenchmark(("BM_closest/many_balls/" + std::string(rt::simd::isa_name(isa))).c_str(),
+                                     BM_closest, isa)->Unit(benchmark::kMicrosecond);
+}
+
+const bool registered = (register_kernels(), true);
+
+}  // namespace

@@ -1,0 +1,177 @@
+// Whole renders: every scene, every mode, every ISA the CPU has, 1 and 2 threads, bit for bit.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "render/renderer.h"
+#include "scene/load.h"
+
+namespace {
+
+using rt::Mode;
+using rt::simd::Isa;
+
+/// Every scene file under scenes/, in a fixed order.
+std::vector<std::string> all_scene_files() {
+    std::vector<std::string> files;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(RT_SOURCE_DIR "/scenes"))
+        if (e.is_regular_file() && e.path().extension() == ".json") files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+    return files;
+}
+
+/// A small version of `scene`: the image scaled down to about `pixels` wide, samples capped at 4.
+void shrink(rt::Scene& scene, int pixels) {
+    const double aspect = double(scene.camera.height) / double(scene.camera.width);
+    scene.camera.width = pixels;
+    scene.camera.height = std::max(1, int(std::lround(pixels * aspect)));
+    if (scene.render.samples > 4) scene.render.samples = 4;
+}
+
+rt::RenderResult render(const rt::Scene& scene, Mode mode, Isa isa, int threads) {
+    rt::RenderOptions o;
+    o.mode = mode;
+    o.isa = isa;
+    o.threads = threads;
+    return rt::render(scene, o);
+}
+
+/// Index of the first float whose bits differ, or -1.
+long first_difference(const rt::Image& a, const rt::Image& b) {
+    if (a.rgb.size() != b.rgb.size()) return 0;
+    for (std::size_t i = 0; i < a.rgb.size(); ++i)
+        if (std::memcmp(&a.rgb[i], &b.rgb[i], sizeof(float)) != 0) return long(i);
+    return -1;
+}
+
+std::uint64_t total_rays(const rt::RenderResult& r) {
+    std::uint64_t n = 0;
+    for (const rt::BounceStats& b : r.counters.bounces) n += b.rays + b.shadow_rays;
+    return n;
+}
+
+}  // namespace
+
+TEST_CASE("every scene renders the same bits in every mode, ISA and thread count", "[render][image]") {
+    const std::vector<std::string> files = all_scene_files();
+    REQUIRE(!files.empty());
+    for (const std::string& file : files) {
+        rt::Scene scene = rt::load_scene_file(file);
+        shrink(scene, 40);
+        const rt::RenderResult reference = render(scene, Mode::scalar, Isa::scalar, 1);
+        for (Isa isa : rt::simd::built_isas()) {
+            if (!rt::simd::cpu_supports(isa)) {
+                WARN("skipping " << rt::simd::isa_name(isa) << ": this CPU lacks it");
+                continue;
+            }
+            for (Mode mode : {Mode::packet, Mode::wavefront}) {
+                for (int threads : {1, 2}) {
+                    const rt::RenderResult r = render(scene, mode, isa, threads);
+                    INFO(file << " mode " << rt::mode_name(mode) << " isa " << rt::simd::isa_name(isa) << " threads "
+                              << threads);
+                    const long at = first_difference(reference.image, r.image);
+                    if (at >= 0) {
+                        FAIL_CHECK("pixel " << at / 3 << " channel " << at % 3 << ": scalar " << reference.image.rgb[std::size_t(at)]
+                                      << " vs " << r.image.rgb[std::size_t(at)]);
+                    }
+                    CHECK(total_rays(r) == total_rays(reference));
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("the same render twice is identical, and the scalar mode ignores the thread count", "[render]") {
+    rt::Scene scene = rt::load_scene_file(RT_SOURCE_DIR "/scenes/showcase.json");
+    shrink(scene, 48);
+    const rt::RenderResult a = render(scene, Mode::scalar, Isa::scalar, 1);
+    const rt::RenderResult b = render(scene, Mode::scalar, Isa::scalar, 2);
+    CHECK(first_difference(a.image, b.image) == -1);
+    // A different seed moves the jittered samples: the image changes.
+    scene.render.seed = 7;
+    const rt::RenderResult c = render(scene, Mode::scalar, Isa::scalar, 1);
+    CHECK(first_difference(a.image, c.image) != -1);
+}
+
+namespace {
+
+/// A scene built by hand: `spheres` as (x, y, z, r, material) and the camera at the origin looking down -z.
+rt::Scene hand_scene(std::vector<rt::Material> materials, std::vector<std::array<float, 5>> spheres) {
+    rt::Scene s;
+    s.path = "<test>";
+    s.camera.eye = {0, 0, 0};
+    s.camera.look_at = {0, 0, -1};
+    s.camera.up = {0, 1, 0};
+    s.camera.fov_y = 60;
+    s.camera.width = 16;
+    s.camera.height = 12;
+    s.render.samples = 1;
+    s.render.sampler = rt::Sampler::center;
+    s.render.max_depth = 5;
+    s.render.background = {0.25f, 0.5f, 0.75f};
+    s.render.ambient = {0.1f, 0.1f, 0.1f};
+    s.materials = std::move(materials);
+    for (const auto& sp : spheres) {
+        s.spheres.cx.push_back(sp[0]);
+        s.spheres.cy.push_back(sp[1]);
+        s.spheres.cz.push_back(sp[2]);
+        s.spheres.radius.push_back(sp[3]);
+        s.spheres.material.push_back(std::uint32_t(sp[4]));
+    }
+    return s;
+}
+
+rt::Material glass(float ior) {
+    rt::Material m;
+    m.name = "glass";
+    m.type = rt::MaterialType::dielectric;
+    m.ior = ior;
+    m.fresnel = rt::Fresnel::schlick;
+    return m;
+}
+
+}  // namespace
+
+TEST_CASE("a tile whose rays all miss is background only, and one bounce ends the loop", "[render][wavefront]") {
+    rt::Scene scene = hand_scene({glass(1.5f)}, {{0, 0, 10, 1, 0}});  // behind the camera
+    for (Isa isa : rt::simd::built_isas()) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        const rt::RenderResult r = render(scene, Mode::wavefront, isa, 1);
+        for (std::size_t i = 0; i < r.image.rgb.size(); i += 3) {
+            REQUIRE(r.image.rgb[i] == Approx(0.25f).epsilon(1e-6));
+            REQUIRE(r.image.rgb[i + 1] == Approx(0.5f).epsilon(1e-6));
+            REQUIRE(r.image.rgb[i + 2] == Approx(0.75f).epsilon(1e-6));
+        }
+        // Only primary rays were traced: the empty next queue ended the bounce loop.
+        std::uint64_t deeper = 0;
+        for (std::size_t d = 1; d < r.counters.bounces.size(); ++d) deeper += r.counters.bounces[d].rays;
+        CHECK(r.counters.bounces.at(0).rays == 16u * 12u);
+        CHECK(deeper == 0);
+    }
+}
+
+TEST_CASE("queues never overflow when every ray hits glass at every depth", "[render][wavefront]") {
+    // The camera sits inside a clear glass sphere inside another: every ray splits in two at
+    // every hit (reflect + refract, or TIR), so depth d holds up to 2^d rays per primary ray.
+    rt::Scene scene = hand_scene({glass(1.5f), glass(1.2f)}, {{0, 0, 0, 3, 0}, {0, 0, 0, 6, 1}});
+    scene.render.max_depth = 9;
+    scene.render.min_weight = 0.f;
+    scene.camera.width = 24;
+    scene.camera.height = 24;
+    const rt::RenderResult reference = render(scene, Mode::scalar, Isa::scalar, 1);
+    // Depth 9 of a full binary tree: far more rays than one queue chunk.
+    REQUIRE(reference.counters.bounces.size() >= 10);
+    CHECK(reference.counters.bounces[9].rays > 20000u);
+    for (Isa isa : rt::simd::built_isas()) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        const rt::RenderResult r = render(scene, Mode::wavefront, isa, 2);
+        INFO("isa " << rt::simd::isa_name(isa));
+        CHECK(first_difference(reference.image, r.image) == -1);
+        for (std::size_t d = 0; d < reference.counters.bounces.size(); ++d)
+            CHECK(r.counters.bounces[d].rays == reference.counters.bounces[d].rays);
+        // Compaction keeps lanes full: every bounce but a few partial packets is live.
+        CHECK(double(r.counters.bounces[5].lanes_live) / double(r.counters.bounces[5].lanes_issued) > 0.9);
+    }
+}
