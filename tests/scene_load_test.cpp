@@ -237,8 +237,9 @@ TEST_CASE("line and block comments are accepted anywhere whitespace is", "[scene
         {27, R"(  ] /* multi)"},
         {28, "line */ }\n// the end, no newline after this"},
     });
-    // "{" was line 1: put it back after the comment.
-    const rt::Scene s = rt::parse_scene("{" + text, "t.json");
+    // "{" was line 1: put it back before the comment, and end the text inside the last comment.
+    REQUIRE(text.back() == '\n');
+    const rt::Scene s = rt::parse_scene("{" + text.substr(0, text.size() - 1), "t.json");
     CHECK(s.camera.fov_y == 45.f);
     CHECK(s.spheres.size() == 1);
 }
