@@ -6,14 +6,18 @@
 // against one primitive. About half the rays hit, in random order, so no packet is all-miss
 // and the kernels' early exit never fires. The probe loop loads the hit record (t, prim) and
 // the active flags of every packet and stores the hit record back: that memory traffic is part
-// of what these numbers measure (see docs/benchmarks.md).
+// of what these numbers measure (see docs/benchmarks.md). The *_sorted variants put the same
+// rays in hit-first order: branches become predictable (the scalar kernel's main cost on mixed
+// rays) and all-miss packets take the kernels' early exit.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "bench/bench_common.h"
 #include "render/kernels.h"
@@ -79,6 +83,31 @@ const float sphere_square = std::sqrt(3.14159265f / 2.f);
 // Triangle (-1,-1) (1,-1) (0,1) in z = -5: half of the square [-1, 1]^2.
 const rt::Float3 tri_a{-1.f, -1.f, -5.f}, tri_b{1.f, -1.f, -5.f}, tri_c{0.f, 1.f, -5.f};
 
+/// The same rays reordered hits first (by one scalar pass of `test`), hit record reset.
+template <class Test>
+void sort_hits_first(RaySet& r, Test&& test) {
+    test(rt::kernels_for(Isa::scalar), r);
+    std::vector<int> order(ray_count);
+    for (int i = 0; i < ray_count; ++i) order[std::size_t(i)] = i;
+    std::stable_partition(order.begin(), order.end(), [&](int i) { return r.prim[std::size_t(i)] == 0; });
+    RaySet sorted;
+    for (int k = 0; k < ray_count; ++k) {
+        const auto i = std::size_t(order[std::size_t(k)]), j = std::size_t(k);
+        sorted.ox[j] = r.ox[i]; sorted.oy[j] = r.oy[i]; sorted.oz[j] = r.oz[i];
+        sorted.dx[j] = r.dx[i]; sorted.dy[j] = r.dy[i]; sorted.dz[j] = r.dz[i];
+        sorted.active[j] = 1;
+    }
+    sorted.reset_hits();
+    r = std::move(sorted);
+}
+
+void call_sphere(const rt::Kernels& k, RaySet& r) {
+    k.sphere_hits(sphere_center, sphere_radius, r.rays(), r.active.data(), r.hits());
+}
+void call_triangle(const rt::Kernels& k, RaySet& r) {
+    k.triangle_hits(tri_a, tri_b, tri_c, r.rays(), r.active.data(), r.hits());
+}
+
 void set_kernel_counters(benchmark::State& state, const rt::Kernels& k, double hit_share) {
     state.SetItemsProcessed(std::int64_t(state.iterations()) * ray_count);
     state.SetLabel(std::string(rt::simd::isa_name(k.isa)) + " x" + std::to_string(k.lanes) + ", tests/s");
@@ -86,27 +115,15 @@ void set_kernel_counters(benchmark::State& state, const rt::Kernels& k, double h
     state.counters["hit_share"] = hit_share;
 }
 
-void BM_sphere(benchmark::State& state, Isa isa) {
+/// One primitive against 1024 rays per iteration; `sorted`: hits first (see the top of the file).
+void BM_primitive(benchmark::State& state, Isa isa, bool triangle, bool sorted) {
     if (!rt::bench::isa_available(state, isa)) return;
     const rt::Kernels& k = rt::kernels_for(isa);
-    RaySet r = make_rays(sphere_square, 1);
-    const rt::ProbeRays rays = r.rays();
-    const rt::ProbeHits hits = r.hits();
+    const auto call = triangle ? &call_triangle : &call_sphere;
+    RaySet r = triangle ? make_rays(1.f, 2) : make_rays(sphere_square, 1);
+    if (sorted) sort_hits_first(r, call);
     for (auto _ : state) {
-        k.sphere_hits(sphere_center, sphere_radius, rays, r.active.data(), hits);
-        benchmark::ClobberMemory();
-    }
-    set_kernel_counters(state, k, r.hit_share());
-}
-
-void BM_triangle(benchmark::State& state, Isa isa) {
-    if (!rt::bench::isa_available(state, isa)) return;
-    const rt::Kernels& k = rt::kernels_for(isa);
-    RaySet r = make_rays(1.f, 2);
-    const rt::ProbeRays rays = r.rays();
-    const rt::ProbeHits hits = r.hits();
-    for (auto _ : state) {
-        k.triangle_hits(tri_a, tri_b, tri_c, rays, r.active.data(), hits);
+        call(k, r);
         benchmark::ClobberMemory();
     }
     set_kernel_counters(state, k, r.hit_share());
@@ -170,8 +187,13 @@ void BM_closest(benchmark::State& state, Isa isa) {
 void register_kernels() {
     for (Isa isa : rt::bench::all_isas) {
         const std::string name = rt::simd::isa_name(isa);
-        benchmark::RegisterBenchmark(("BM_sphere/" + name).c_str(), BM_sphere, isa);
-        benchmark::RegisterBenchmark(("BM_triangle/" + name).c_str(), BM_triangle, isa);
+        benchmark::RegisterBenchmark(("BM_sphere/" + name).c_str(), BM_primitive, isa, false, false);
+        benchmark::RegisterBenchmark(("BM_triangle/" + name).c_str(), BM_primitive, isa, true, false);
+    }
+    for (Isa isa : rt::bench::all_isas) {
+        const std::string name = rt::simd::isa_name(isa);
+        benchmark::RegisterBenchmark(("BM_sphere_sorted/" + name).c_str(), BM_primitive, isa, false, true);
+        benchmark::RegisterBenchmark(("BM_triangle_sorted/" + name).c_str(), BM_primitive, isa, true, true);
     }
     // Not "many_spheres" in the name: the CTest smoke filter matches "sphere".
     for (Isa isa : rt::bench::all_isas)

@@ -43,6 +43,34 @@ template <class Float>
     return {simd::gather<Float>(x.data(), i), simd::gather<Float>(y.data(), i), simd::gather<Float>(z.data(), i)};
 }
 
+/// Material fields per lane. SIMD: when every live lane hit the same material (the common
+/// case in a coherent packet or a wavefront bin) a field is one broadcast, not a lane-by-lane
+/// gather; the live lanes get the same bits either way.
+template <class Float>
+class MaterialLanes {
+public:
+    MaterialLanes(const simd::Int<Float>& index, const simd::Mask<Float>& active) : index_(index) {
+        const std::uint32_t bits = simd::bitmask(active);
+        first_ = bits ? simd::lane(index, __builtin_ctz(bits)) : 0;
+        uniform_ = simd::all(!active || simd::float_mask<Float>(index == simd::Int<Float>(first_)));
+    }
+    [[nodiscard]] Float operator()(const std::vector<float>& column) const {
+        return uniform_ ? Float(column[std::size_t(first_)]) : simd::gather<Float>(column.data(), index_);
+    }
+    [[nodiscard]] simd::Int<Float> operator()(const std::vector<std::int32_t>& column) const {
+        return uniform_ ? simd::Int<Float>(column[std::size_t(first_)]) : simd::gather<Float>(column.data(), index_);
+    }
+    [[nodiscard]] Vec3<Float> operator()(const std::vector<float>& x, const std::vector<float>& y,
+                                         const std::vector<float>& z) const {
+        return {(*this)(x), (*this)(y), (*this)(z)};
+    }
+
+private:
+    simd::Int<Float> index_;
+    std::int32_t first_ = 0;
+    bool uniform_ = true;
+};
+
 /// Offset of a new ray's origin from the surface, relative to the point's magnitude, so that
 /// it does not hit the surface it leaves.
 template <class Float>
@@ -95,7 +123,8 @@ template <class Float, class CastShadow>
         material = simd::select(on_sphere, material, simd::gather<Float>(scene.triangle_material.data(), tri_id));
     }
     const MaterialTable& mt = scene.materials;
-    const Int type = simd::gather<Float>(mt.type.data(), material);
+    const MaterialLanes<Float> fetch(material, active);
+    const Int type = fetch(mt.type);
     const simd::Mask<Float> phong = active && simd::float_mask<Float>(type == Int(std::int32_t(MaterialType::phong)));
     const simd::Mask<Float> mirror = active && simd::float_mask<Float>(type == Int(std::int32_t(MaterialType::mirror)));
     const simd::Mask<Float> glass = active && !phong && !mirror;
@@ -105,21 +134,21 @@ template <class Float, class CastShadow>
     const V n_f = select(entering, n, -n);  // faces the incoming ray
 
     if (rs.shading == Shading::flat) {
-        const V kd = gather3<Float>(mt.kd_r, mt.kd_g, mt.kd_b, material);
-        const V km = gather3<Float>(mt.km_r, mt.km_g, mt.km_b, material);
+        const V kd = fetch(mt.kd_r, mt.kd_g, mt.kd_b);
+        const V km = fetch(mt.km_r, mt.km_g, mt.km_b);
         deposit(film, in.pixel, weight * select(phong, kd, select(mirror, km, V(one, one, one))), active);
         return out;
     }
 
     const Float eps = surface_epsilon(p);
     const V above = p + n_f * eps;  // origin of rays leaving on the incoming side
-    const V km = gather3<Float>(mt.km_r, mt.km_g, mt.km_b, material);
+    const V km = fetch(mt.km_r, mt.km_g, mt.km_b);
     if (simd::any(phong)) {
-        const V ka = gather3<Float>(mt.ka_r, mt.ka_g, mt.ka_b, material);
+        const V ka = fetch(mt.ka_r, mt.ka_g, mt.ka_b);
         deposit(film, in.pixel, weight * ka * V(rs.ambient), phong);
-        const V kd = gather3<Float>(mt.kd_r, mt.kd_g, mt.kd_b, material);
-        const V ks = gather3<Float>(mt.ks_r, mt.ks_g, mt.ks_b, material);
-        const Float shininess = simd::gather<Float>(mt.shininess.data(), material);
+        const V kd = fetch(mt.kd_r, mt.kd_g, mt.kd_b);
+        const V ks = fetch(mt.ks_r, mt.ks_g, mt.ks_b);
+        const Float shininess = fetch(mt.shininess);
         for (const Light& light : scene.lights) {
             ShadowRay<Float> sr;
             sr.ray.org = above;
@@ -149,14 +178,14 @@ template <class Float, class CastShadow>
     const simd::Mask<Float> dielectric = glass;
     V reflect_weight = select(dielectric, zero3, weight * km);
     if (simd::any(dielectric)) {
-        const Float ior = simd::gather<Float>(mt.ior.data(), material);
+        const Float ior = fetch(mt.ior);
         const Float eta = simd::select(entering, one / ior, ior);
         V t_dir;
         const simd::Mask<Float> refracts = dielectric && refract(d, n_f, eta, t_dir);
         const Float cos_outside = simd::select(entering, -d_dot_n, dot(t_dir, n));
-        const Float fresnel = simd::select(simd::gather<Float>(mt.schlick.data(), material) > zero,
+        const Float fresnel = simd::select(fetch(mt.schlick) > zero,
                                            schlick(cos_outside, ior),
-                                           simd::gather<Float>(mt.reflectance.data(), material));
+                                           fetch(mt.reflectance));
         // Total internal reflection sends everything to the reflected ray.
         const Float r = simd::select(refracts, fresnel, one);
         reflect_weight = select(dielectric, weight * r, reflect_weight);
@@ -167,7 +196,7 @@ template <class Float, class CastShadow>
         t.ray.t_min = zero;
         t.weight = weight * (one - r);
         // Entering: the ray now travels in this material; leaving: in vacuum.
-        t.medium = select(entering, gather3<Float>(mt.att_r, mt.att_g, mt.att_b, material), zero3);
+        t.medium = select(entering, fetch(mt.att_r, mt.att_g, mt.att_b), zero3);
         t.pixel = in.pixel;
         const Float tw = max_component(t.weight);
         out.refract_active = refracts && tw >= Float(rs.min_weight) && tw > zero;

@@ -24,6 +24,8 @@ struct WavefrontQueues {
     HitQueue bin_hits[4];
     HitQueue hits;
     ShadowQueue shadow;
+    RayQueue staged;                          ///< spawned rays of a chunk before compaction
+    simd::AlignedArray<std::int32_t> staged_keep;
     int lights = -1;
 
     RayQueue& at(int d) {
@@ -37,6 +39,9 @@ struct WavefrontQueues {
         if (lights == light_count) return;
         for (int b = 0; b < 4; ++b) { bin[b].reserve(wavefront_chunk); bin_hits[b].reserve(wavefront_chunk); }
         hits.reserve(wavefront_chunk);
+        // Each of the (at most chunk / lanes + 4) packets of the bins stages two packets.
+        staged.reserve(2 * (wavefront_chunk + 4 * simd::max_lanes));
+        staged_keep.reset(std::size_t(2 * (wavefront_chunk + 4 * simd::max_lanes)));
         shadow.reserve(wavefront_chunk);
         lights = light_count;
     }
@@ -123,12 +128,15 @@ private:
         }
         stats.seconds_compact += since(t0);
 
-        // Shade each bin; shadow rays go to the shadow queue, reflect/refract rays to depth + 1.
-        RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
+        // Shade each bin: shadow rays go to the shadow queue; reflect/refract rays are staged
+        // as they come out of the packets, with their masks (what packet mode would trace).
+        // SIMD: no calls (timers included) inside the packet loops: every call spills the
+        // vector registers, as the ABI makes them caller-saved.
+        t0 = Clock::now();
+        int staged = 0;
         for (int b = 0; b < 4; ++b) {
             const RayQueue& bin = q_.bin[b];
             for (int i = 0; i < bin.size; i += w) {
-                t0 = Clock::now();
                 const simd::Mask<Float> live = simd::first_lanes<Float>(bin.size - i);
                 const PathRay<Float> r = load_ray<Float>(bin, i);
                 Hit<Float> h;
@@ -140,18 +148,37 @@ private:
                     if (q_.shadow.size + w > q_.shadow.capacity) trace_shadows(stats);
                 };
                 const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
-                stats.seconds_shade += since(t0);
-                t0 = Clock::now();
-                // Before compaction each branch would occupy a packet of its own (as in packet mode).
-                BounceStats& child = counters_.at(depth + 1);
-                if (simd::any(spawned.reflect_active)) child.lanes_uncompacted += w;
-                if (simd::any(spawned.refract_active)) child.lanes_uncompacted += w;
-                push(next, spawned.reflect, spawned.reflect_active);
-                push(next, spawned.refract, spawned.refract_active);
-                stats.seconds_compact += since(t0);
+                stage(staged, spawned.reflect, spawned.reflect_active);
+                stage(staged + w, spawned.refract, spawned.refract_active);
+                staged += 2 * w;
             }
         }
+        stats.seconds_shade += since(t0);
+
+        // Compact the staged rays into the next queue: only live lanes survive.
+        t0 = Clock::now();
+        RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
+        BounceStats& child = counters_.at(depth + 1);
+        for (int i = 0; i < staged; i += w) {
+            const simd::Mask<Float> keep = simd::float_mask<Float>(simd::load<Float>(q_.staged_keep.data() + i) != simd::Int<Float>(0));
+            // Before compaction each branch with a live lane occupies a packet of its own.
+            if (simd::any(keep)) child.lanes_uncompacted += std::uint64_t(w);
+            push(next, load_ray<Float>(q_.staged, i), keep);
+        }
+        stats.seconds_compact += since(t0);
         trace_shadows(stats);
+    }
+
+    /// Stores a packet of spawned rays and its mask, uncompacted, at `at` in the staging queue.
+    void stage(int at, const PathRay<Float>& r, const simd::Mask<Float>& keep) {
+        RayQueue& q = q_.staged;
+        const auto put = [&](simd::AlignedArray<float>& a, const Float& v) { simd::store<Float>(a.data() + at, v); };
+        put(q.ox, r.ray.org.x); put(q.oy, r.ray.org.y); put(q.oz, r.ray.org.z);
+        put(q.dx, r.ray.dir.x); put(q.dy, r.ray.dir.y); put(q.dz, r.ray.dir.z);
+        put(q.wr, r.weight.x); put(q.wg, r.weight.y); put(q.wb, r.weight.z);
+        put(q.mr, r.medium.x); put(q.mg, r.medium.y); put(q.mb, r.medium.z);
+        simd::store<Float>(q.pixel.data() + at, r.pixel);
+        simd::store<Float>(q_.staged_keep.data() + at, simd::select(keep, simd::Int<Float>(1), simd::Int<Float>(0)));
     }
 
     /// Kind of material hit (0 escaped, 1 phong, 2 mirror, 3 dielectric) per lane.
