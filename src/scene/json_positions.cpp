@@ -120,6 +120,14 @@ public:
         error_position = position;
         error_id = ex.id;
         error_message = ex.what();
+        // nlohmann quotes everything it read of the bad token ("last read: '...'"); an
+        // unclosed comment or string would put the rest of the file into a one-line error.
+        const std::size_t quote = error_message.find("last read: '");
+        if (quote != std::string::npos && error_message.size() > quote + 12 + 40) {
+            const std::size_t end = error_message.find("'", quote + 12);
+            const std::size_t len = end == std::string::npos ? error_message.size() - quote - 12 : end - quote - 12;
+            if (len > 40) error_message.replace(quote + 12, len, error_message.substr(quote + 12, 37) + "...");
+        }
         return false;
     }
 

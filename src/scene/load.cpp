@@ -114,7 +114,9 @@ RenderSettings read_render(const JsonReader& r, const JsonNode& node) {
         if (std::int64_t{n} * n != s.samples)
             r.fail_value(samples, "must be a perfect square (n x n strata) for sampler \"jittered\"");
     }
-    s.max_depth = static_cast<int>(r.integer(r.member(node, "max_depth"), 0, int_max));
+    // Capped like --max-depth: a ray's weight falls below any useful min_weight long before,
+    // and the renderer keeps per-depth counters and queues.
+    s.max_depth = static_cast<int>(r.integer(r.member(node, "max_depth"), 0, 1000));
     s.background = r.colour(r.member(node, "background"));
     s.ambient = r.colour(r.member(node, "ambient"));
     s.shading = read_enum(r, r.member(node, "shading"), shadings);
