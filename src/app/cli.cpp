@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "app/stats_json.h"
+#include "bvh/bvh.h"
 #include "core/error.h"
 #include "image/image.h"
 #include "render/renderer.h"
@@ -257,7 +258,7 @@ int cmd_render(RenderArgs r) {
                             scene.camera.height,
                             scene.render.samples,
                             load_s,
-                            0.0,
+                            result.build_seconds,
                             result.seconds,
                             write_s};
         const std::string text = stats_json(in, result);
@@ -284,6 +285,9 @@ int cmd_info(Args& args) {
     if (!args.done()) throw Error("info: unexpected argument '" + args.next() + "'");
     const Scene scene = load_scene_file(path);
     describe_scene(scene, std::cout);
+    std::cout << describe_bvh(build_bvh(scene.spheres, scene.triangles,
+                                        int(std::max(1u, std::thread::hardware_concurrency())))
+                                  .stats);
     std::cout << "isa: " << simd::isa_report() << "\n";
     return 0;
 }

@@ -1,34 +1,19 @@
-// Closest-hit and any-hit queries against every primitive of the scene, one ray per lane.
+// Closest-hit and any-hit queries against the scene (through its BVH), one ray per lane.
 #pragma once
 
-#include "geometry/sphere.h"
-#include "geometry/triangle.h"
+#include "bvh/traverse.h"
 #include "render/scene_data.h"
 
 namespace rt {
 RT_ISA_BEGIN
-
-[[nodiscard]] inline SphereData sphere_at(const Spheres& s, std::size_t i) {
-    return {Float3{s.cx[i], s.cy[i], s.cz[i]}, s.radius[i]};
-}
-[[nodiscard]] inline TriangleData triangle_at(const Triangles& t, std::size_t i) {
-    return {Float3{t.ax[i], t.ay[i], t.az[i]}, Float3{t.bx[i], t.by[i], t.bz[i]}, Float3{t.cx[i], t.cy[i], t.cz[i]}};
-}
 
 /// The closest hit of each ray in `active`; lanes outside `active` come back as misses.
 /// Primitive ids: sphere i is i, triangle j is (sphere count + j).
 template <class Float>
 [[nodiscard]] inline Hit<Float> intersect_closest(const SceneData& scene, const Ray<Float>& ray,
                                                   simd::Mask<Float> active) {
-    Hit<Float> hit;
-    if (simd::none(active)) return hit;
-    const Spheres& s = *scene.spheres;
-    for (std::size_t i = 0; i < s.size(); ++i) (void)intersect(sphere_at(s, i), std::int32_t(i), ray, hit, active);
-    const Triangles& t = *scene.triangles;
-    const auto first = std::int32_t(s.size());
-    for (std::size_t j = 0; j < t.size(); ++j)
-        (void)intersect(triangle_at(t, j), first + std::int32_t(j), ray, hit, active);
-    return hit;
+    if (simd::none(active)) return Hit<Float>();
+    return bvh_closest(BvhScene{&scene.bvh, scene.spheres, scene.triangles}, ray, active);
 }
 
 /// Lanes in `active` whose segment (t_min, t_max) is blocked by any primitive. Every object,
@@ -36,18 +21,22 @@ template <class Float>
 template <class Float>
 [[nodiscard]] inline simd::Mask<Float> occluded(const SceneData& scene, const Ray<Float>& ray, const Float& t_max,
                                                 simd::Mask<Float> active) {
-    simd::Mask<Float> blocked(false);
+    if (simd::none(active)) return active;
+    return bvh_occluded(BvhScene{&scene.bvh, scene.spheres, scene.triangles}, ray, t_max, active);
+}
+
+/// Reference: the closest hit by testing every primitive in id order (tests compare the BVH with it).
+template <class Float>
+[[nodiscard]] inline Hit<Float> brute_force_closest(const SceneData& scene, const Ray<Float>& ray,
+                                                    simd::Mask<Float> active) {
+    Hit<Float> hit;
     const Spheres& s = *scene.spheres;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-        blocked = blocked || occludes(sphere_at(s, i), ray, t_max, active && !blocked);
-        if (simd::all(blocked || !active)) return blocked;  // SIMD: stop once every live lane is blocked
-    }
+    for (std::size_t i = 0; i < s.size(); ++i) (void)intersect(sphere_at(s, i), std::int32_t(i), ray, hit, active);
     const Triangles& t = *scene.triangles;
-    for (std::size_t j = 0; j < t.size(); ++j) {
-        blocked = blocked || occludes(triangle_at(t, j), ray, t_max, active && !blocked);
-        if (simd::all(blocked || !active)) return blocked;
-    }
-    return blocked;
+    const auto first = std::int32_t(s.size());
+    for (std::size_t j = 0; j < t.size(); ++j)
+        (void)intersect(triangle_at(t, j), first + std::int32_t(j), ray, hit, active);
+    return hit;
 }
 
 RT_ISA_END

@@ -21,12 +21,13 @@ const char* mode_name(Mode mode) {
 }
 
 RenderResult render(const Scene& scene, const RenderOptions& options) {
-    const SceneData data = make_scene_data(scene);
+    const SceneData data = make_scene_data(scene, std::max(1, options.threads));
     const simd::Isa isa = options.mode == Mode::scalar ? simd::Isa::scalar : options.isa;
     const Kernels& kernels = kernels_for(isa);
 
     RenderResult result;
     result.isa = isa;
+    result.build_seconds = data.bvh.stats.build_seconds;
     result.lanes = kernels.lanes;
     const int width = scene.camera.width, height = scene.camera.height;
     result.image.width = width;

@@ -23,7 +23,8 @@ struct RenderResult {
     RenderCounters counters;
     simd::Isa isa = simd::Isa::scalar;  ///< the kernels actually used
     int lanes = 1;
-    double seconds = 0;
+    double seconds = 0;        ///< rendering, BVH build excluded
+    double build_seconds = 0;  ///< BVH build
 };
 
 /// Renders `scene` (its camera size and render settings as given). The image is the same,

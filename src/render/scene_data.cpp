@@ -15,7 +15,7 @@ Float3 unit(Float3 a) {
 
 }  // namespace
 
-SceneData make_scene_data(const Scene& scene) {
+SceneData make_scene_data(const Scene& scene, int threads) {
     SceneData data;
     data.spheres = &scene.spheres;
     data.triangles = &scene.triangles;
@@ -49,6 +49,7 @@ SceneData make_scene_data(const Scene& scene) {
     f.width = c.width;
     f.height = c.height;
 
+    data.bvh = build_bvh(scene.spheres, scene.triangles, threads);
     data.render = scene.render;
     data.sampler.kind = int(scene.render.sampler);
     data.sampler.seed = scene.render.seed;

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "bvh/bvh.h"
 #include "core/camera.h"
 #include "scene/scene.h"
 
@@ -27,9 +28,11 @@ struct SceneData {
     CameraFrame camera;
     RenderSettings render;
     SamplerSpec sampler;
+    Bvh bvh;  ///< over spheres and triangles together
 };
 
-/// Builds the kernel view of `scene`; `scene` must outlive the result.
-[[nodiscard]] SceneData make_scene_data(const Scene& scene);
+/// Builds the kernel view of `scene`, its BVH included (with `threads` threads); `scene` must
+/// outlive the result.
+[[nodiscard]] SceneData make_scene_data(const Scene& scene, int threads = 2);
 
 }  // namespace rt
