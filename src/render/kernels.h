@@ -53,6 +53,10 @@ struct Kernels {
     /// Closest hit of each ray against every primitive of `scene` (brute force or BVH, as the
     /// renderer does), in packets of `lanes`; lanes where active[i] == 0 are left untouched.
     void (*closest_hits)(const SceneData& scene, const ProbeRays& rays, const std::int32_t* active, ProbeHits hits);
+    /// Any hit of each ray within (0, t_max[i]) through the scene's BVH: occluded[i] = 1 or 0,
+    /// for lanes where active[i] != 0 (others untouched).
+    void (*any_hits)(const SceneData& scene, const ProbeRays& rays, const float* t_max, const std::int32_t* active,
+                     std::int32_t* occluded);
     /// Ray-sphere test of each ray against one sphere (id 0), updating `hits` where closer.
     void (*sphere_hits)(const Float3& center, float radius, const ProbeRays& rays, const std::int32_t* active,
                         ProbeHits hits);

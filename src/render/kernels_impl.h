@@ -55,6 +55,18 @@ void closest_hits(const SceneData& scene, const ProbeRays& rays, const std::int3
 }
 
 template <class Float>
+void any_hits(const SceneData& scene, const ProbeRays& rays, const float* t_max, const std::int32_t* active_in,
+              std::int32_t* occluded_out) {
+    using Int = simd::Int<Float>;
+    for (int i = 0; i < rays.count; i += simd::lanes<Float>) {
+        const simd::Mask<Float> active =
+            simd::first_lanes<Float>(rays.count - i) && simd::float_mask<Float>(simd::load<Float>(active_in + i) != Int(0));
+        const simd::Mask<Float> blocked = occluded(scene, probe_ray<Float>(rays, i), simd::load<Float>(t_max + i), active);
+        simd::store<Float>(occluded_out + i, simd::select(blocked, Int(1), Int(0)), active);
+    }
+}
+
+template <class Float>
 void sphere_hits(const Float3& center, float radius, const ProbeRays& rays, const std::int32_t* active,
                  ProbeHits hits) {
     const SphereData s{center, radius};
@@ -157,7 +169,7 @@ int compact(const float* in, std::uint32_t keep_bits, float* out) {
 /// The table for lane type `Float`.
 template <class Float>
 [[nodiscard]] inline Kernels make_kernels(simd::Isa isa) {
-    return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &closest_hits<Float>,
+    return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &closest_hits<Float>, &any_hits<Float>,
                    &sphere_hits<Float>, &triangle_hits<Float>, &probe<Float>, &compact<Float>};
 }
 
