@@ -404,8 +404,9 @@ TEST_CASE("render values outside their ranges are errors", "[scene]") {
           "t.json:11:16: render.samples must be a perfect square (n x n strata) for sampler \"jittered\", got 8");
     CHECK_NOTHROW(rt::parse_scene(scene_with({{11, R"(    "samples": 8,)"}, {12, R"(    "sampler": "random",)"}}), "t.json"));
     CHECK_NOTHROW(rt::parse_scene(scene_with(11, R"(    "samples": 1,)"), "t.json"));
-    CHECK(error_of(scene_with(13, R"(    "max_depth": -1,)")) == "t.json:13:18: render.max_depth must be >= 0, got -1");
-    CHECK(error_of(scene_with(13, R"(    "max_depth": 3000000000,)")) == "t.json:13:18: render.max_depth must be <= 2147483647, got 3000000000");
+    CHECK(error_of(scene_with(13, R"(    "max_depth": -1,)")) == "t.json:13:18: render.max_depth must be an integer in 0..1000, got -1");
+    CHECK(error_of(scene_with(13, R"(    "max_depth": 3000000000,)")) == "t.json:13:18: render.max_depth must be an integer in 0..1000, got 3000000000");
+    CHECK(error_of(scene_with(13, R"(    "max_depth": 1001,)")) == "t.json:13:18: render.max_depth must be an integer in 0..1000, got 1001");
     CHECK(error_of(scene_with(14, R"(    "background": [0.1, -0.2, 0.3],)")) == "t.json:14:25: render.background[1] must be >= 0, got -0.2");
     CHECK(error_of(scene_with(15, R"(    "ambient": [0.1, 0.1],)")) == "t.json:15:16: render.ambient must be an array of 3 numbers, got array of 2 elements");
     CHECK(error_of(scene_with(16, R"(    "shading": "blinn-phong", "seed": -1)")) ==
@@ -495,9 +496,9 @@ TEST_CASE("a degenerate triangle written in the scene is an error", "[scene]") {
           "t.json:26:38: objects[0].vertices form a triangle whose normal is not finite in 32-bit floats (coordinates too large)");
 }
 
-TEST_CASE("mesh objects are checked, then rejected until the BVH arrives", "[scene]") {
+TEST_CASE("mesh objects are checked: keys, values, and the file", "[scene]") {
     CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "red", "scale": 2, "rotate_y": 90, "translate": [0, 1, 0]})")) ==
-          "t.json:26:5: objects[0]: mesh objects are not supported yet (they arrive with the BVH)");
+          "t.json:26:30: objects[0].file: cannot load mesh \"bunny.obj\": cannot read bunny.obj: No such file or directory");
     CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "red", "scael": 2})")) ==
           "t.json:26:62: objects[0].scael: unknown key; did you mean \"scale\"?");
     CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "material": "red"})")) == "t.json:26:5: objects[0].file: missing required key");

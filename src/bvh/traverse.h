@@ -84,6 +84,7 @@ template <class Float>
     Hit<Float> hit;
     const auto n_spheres = std::int32_t(s.spheres->size());
     const std::int32_t* prims = s.bvh->prims.data();
+    const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);  // once per ray, not per triangle
     traverse<Float>(
         *s.bvh, ray, [&] { return active; }, [&] { return hit.t; },
         [&](std::int32_t first, int count, const simd::Mask<Float>& reach) {
@@ -92,7 +93,7 @@ template <class Float>
                 if (id < n_spheres) {
                     (void)intersect(sphere_at(*s.spheres, std::size_t(id)), id, ray, hit, reach);
                 } else {
-                    (void)intersect(triangle_at(*s.triangles, std::size_t(id - n_spheres)), id, ray, hit, reach);
+                    (void)intersect(triangle_at(*s.triangles, std::size_t(id - n_spheres)), id, tri_ray, hit, reach);
                 }
             }
         });
@@ -106,6 +107,7 @@ template <class Float>
     simd::Mask<Float> blocked(false);
     const auto n_spheres = std::int32_t(s.spheres->size());
     const std::int32_t* prims = s.bvh->prims.data();
+    const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);
     traverse<Float>(
         *s.bvh, ray, [&] { return active && !blocked; }, [&] { return t_max; },
         [&](std::int32_t first, int count, const simd::Mask<Float>& reach) {
@@ -115,7 +117,7 @@ template <class Float>
                 if (id < n_spheres) {
                     blocked = blocked || occludes(sphere_at(*s.spheres, std::size_t(id)), ray, t_max, open);
                 } else {
-                    blocked = blocked || occludes(triangle_at(*s.triangles, std::size_t(id - n_spheres)), ray, t_max, open);
+                    blocked = blocked || occludes(triangle_at(*s.triangles, std::size_t(id - n_spheres)), tri_ray, t_max, open);
                 }
             }
         });

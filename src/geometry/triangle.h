@@ -1,4 +1,5 @@
-// Ray-triangle intersection by Cramer's rule on the barycentric system (FoCG 4.4.2), one ray per lane.
+// Ray-triangle intersection, one ray per lane: Cramer's rule on the barycentric system as the
+// assignment derives it (FoCG 4.4.2), and the watertight test the renderer uses (Woop et al. 2013).
 #pragma once
 
 #include "core/ray.h"
@@ -23,6 +24,11 @@ struct Cramer {
     simd::Mask<Float> valid;
 };
 
+/// The assignment's derivation, kept as the reference for the known-answer tests: in floating
+/// point two triangles sharing an edge compute beta and gamma differently, so a ray through the
+/// edge can miss both (a crack). The renderer therefore uses `solve_watertight` below, which
+/// agrees with Cramer's rule on t and on which side of each edge a point lies, except within
+/// rounding of an edge, where it is consistent between neighbours.
 template <class Float>
 [[nodiscard]] inline Cramer<Float> solve_cramer(const TriangleData& tri, const Ray<Float>& ray) {
     const Float a = Float(tri.a.x - tri.b.x), b = Float(tri.a.y - tri.b.y), c = Float(tri.a.z - tri.b.z);
@@ -43,24 +49,107 @@ template <class Float>
     return out;
 }
 
-/// Nearest hit with triangle `tri` (id `prim`); updates lanes in `active` that hit it closer
-/// than `hit` within (t_min, hit.t); returns those lanes.
+/// A ray prepared for the watertight test (Woop, Benthin, Wald 2013, "Watertight ray/triangle
+/// intersection", JCGT 2(1)): per lane, the axes permuted so that the direction's largest
+/// component is z (kx, ky, kz), and the shear that makes the ray the +z axis.
 template <class Float>
-[[nodiscard]] inline simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim, const Ray<Float>& ray,
-                                                 Hit<Float>& hit, simd::Mask<Float> active) {
-    const Cramer<Float> s = solve_cramer(tri, ray);
+struct TriangleRay {
+    Vec3<Float> org;
+    Float t_min;
+    simd::Mask<Float> kz_is_x, kz_is_y, swap;  ///< kz == x / y (else z); swap kx, ky (d[kz] < 0)
+    Float sx, sy, sz;
+};
+
+/// (v[kx], v[ky], v[kz]) per lane.
+template <class Float>
+[[nodiscard]] inline Vec3<Float> permute(const TriangleRay<Float>& r, const Vec3<Float>& v) {
+    // kz = x: kx = y, ky = z;  kz = y: kx = z, ky = x;  kz = z: kx = x, ky = y.
+    const Float kz = simd::select(r.kz_is_x, v.x, simd::select(r.kz_is_y, v.y, v.z));
+    const Float kx = simd::select(r.kz_is_x, v.y, simd::select(r.kz_is_y, v.z, v.x));
+    const Float ky = simd::select(r.kz_is_x, v.z, simd::select(r.kz_is_y, v.x, v.y));
+    return {simd::select(r.swap, ky, kx), simd::select(r.swap, kx, ky), kz};
+}
+
+template <class Float>
+[[nodiscard]] inline TriangleRay<Float> prepare_triangle_ray(const Ray<Float>& ray) {
+    TriangleRay<Float> r;
+    r.org = ray.org;
+    r.t_min = ray.t_min;
+    const Float ax = simd::abs(ray.dir.x), ay = simd::abs(ray.dir.y), az = simd::abs(ray.dir.z);
+    r.kz_is_x = ax > ay && ax > az;
+    r.kz_is_y = !r.kz_is_x && ay > az;
+    r.swap = simd::Mask<Float>(false);
+    const Float dz = permute(r, ray.dir).z;
+    r.swap = dz < Float(0.f);  // keeps the winding: the sign of U, V, W stays meaningful
+    const Vec3<Float> d = permute(r, ray.dir);
+    r.sx = d.x / d.z;
+    r.sy = d.y / d.z;
+    r.sz = Float(1.f) / d.z;
+    return r;
+}
+
+/// The watertight test: the triangle's vertices relative to the origin, sheared into ray space,
+/// give 2D edge functions U, V, W; a point on an edge shared by two triangles gets the same edge
+/// value (up to sign) from both, so it is never rejected by both. Edges inclusive (DESIGN.md).
+/// Solves for t by barycentric interpolation of the sheared z (the division only at the end).
+template <class Float>
+struct Watertight {
+    Float t;
+    simd::Mask<Float> valid;
+};
+
+template <class Float>
+[[nodiscard]] inline Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r) {
+    const Vec3<Float> a = permute(r, Vec3<Float>(tri.a) - r.org);
+    const Vec3<Float> b = permute(r, Vec3<Float>(tri.b) - r.org);
+    const Vec3<Float> c = permute(r, Vec3<Float>(tri.c) - r.org);
+    const Float ax = a.x - r.sx * a.z, ay = a.y - r.sy * a.z;
+    const Float bx = b.x - r.sx * b.z, by = b.y - r.sy * b.z;
+    const Float cx = c.x - r.sx * c.z, cy = c.y - r.sy * c.z;
+    const Float u = cx * by - cy * bx;
+    const Float v = ax * cy - ay * cx;
+    const Float w = bx * ay - by * ax;
+    const Float zero(0.f);
+    const simd::Mask<Float> inside = (u >= zero && v >= zero && w >= zero) || (u <= zero && v <= zero && w <= zero);
+    const Float det = u + v + w;
+    const Float t_scaled = u * (r.sz * a.z) + v * (r.sz * b.z) + w * (r.sz * c.z);
+    Watertight<Float> out;
+    out.valid = inside && det != zero;
+    out.t = t_scaled / det;
+    return out;
+}
+
+/// Nearest hit with triangle `tri` (id `prim`) by the watertight test; updates lanes in
+/// `active` that hit it closer than `hit` within (t_min, hit.t); returns those lanes.
+template <class Float>
+[[nodiscard]] inline simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim,
+                                                 const TriangleRay<Float>& ray, Hit<Float>& hit,
+                                                 simd::Mask<Float> active) {
+    const Watertight<Float> s = solve_watertight(tri, ray);
     active = active && s.valid && s.t > ray.t_min && closer(hit, s.t, prim);
     hit.t = simd::select(active, s.t, hit.t);
     hit.prim = simd::select(active, simd::Int<Float>(prim), hit.prim);
     return active;
 }
 
+template <class Float>
+[[nodiscard]] inline simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim, const Ray<Float>& ray,
+                                                 Hit<Float>& hit, simd::Mask<Float> active) {
+    return intersect(tri, prim, prepare_triangle_ray(ray), hit, active);
+}
+
 /// Any hit in (t_min, t_max) for lanes in `active`.
+template <class Float>
+[[nodiscard]] inline simd::Mask<Float> occludes(const TriangleData& tri, const TriangleRay<Float>& ray,
+                                                const Float& t_max, simd::Mask<Float> active) {
+    const Watertight<Float> s = solve_watertight(tri, ray);
+    return active && s.valid && s.t > ray.t_min && s.t < t_max;
+}
+
 template <class Float>
 [[nodiscard]] inline simd::Mask<Float> occludes(const TriangleData& tri, const Ray<Float>& ray, const Float& t_max,
                                                 simd::Mask<Float> active) {
-    const Cramer<Float> s = solve_cramer(tri, ray);
-    return active && s.valid && s.t > ray.t_min && s.t < t_max;
+    return occludes(tri, prepare_triangle_ray(ray), t_max, active);
 }
 
 RT_ISA_END
