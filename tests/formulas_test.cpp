@@ -542,11 +542,9 @@ TEST_CASE("rt::exp special cases", "[formula]") {
     CHECK(rt::exp<float>(-1.f) == Approx(0.36787944117144233).epsilon(1.2e-7));
 }
 
-// rt::exp clamps its argument to 88.0 before the polynomial but only returns +inf above 88.7,
-// so e^x for x in (88.0, 88.7] comes back as e^88 = 1.6516363e38 (e^88.5 is 2.72e38, finite).
-// The renderer only calls exp with x <= 0 (Beer, pow), so images are unaffected; this test
-// holds the documented contract ("about 1 ulp over the float range") until exp is fixed.
-TEST_CASE("rt::exp is accurate up to the float overflow threshold", "[formula][!mayfail]") {
+// Regression: rt::exp once clamped its argument to 88.0, so e^x for x in (88.0, 88.7] came back
+// as e^88; 2^n is now built in two halves so n = 128 stays representable.
+TEST_CASE("rt::exp is accurate up to the float overflow threshold", "[formula]") {
     for (const float x : {88.1f, 88.3f, 88.5f, 88.7f}) {
         CAPTURE(x, rt::exp<float>(x), std::exp(double(x)));
         CHECK(rt::exp<float>(x) == Approx(std::exp(double(x))).epsilon(2.4e-7));
@@ -632,8 +630,8 @@ TEST_CASE("jittered sampling puts exactly one sample in each of the n x n strata
 // sx + r0 rounds up to sx + 1 (for sx >= 1), and u lands on or past the next stratum's lower
 // edge: seed 0, pixel 6673560, sample 1 has r0 = 0.99999994, and gives u = 0.5 exactly with
 // n = 4 (stratum 2, should be 1) and u = 0.666666687 > 2/3 with n = 3 (stratum 2, should be 1).
-// About one sample in 10^7; the render differs invisibly, but stratification is not exact.
-TEST_CASE("jittered sampling stays in its stratum when the random offset is 1 - 2^-24", "[formula][!mayfail]") {
+// About one sample in 10^7. Regression: sample_offset now keeps u just below the edge.
+TEST_CASE("jittered sampling stays in its stratum when the random offset is 1 - 2^-24", "[formula]") {
     const std::uint32_t pixel = 6673560u, sample = 1u;
     REQUIRE((rt::hash4<std::uint32_t>(0u, pixel, sample, 0u) >> 8) == 0xffffffu);  // r0 = 1 - 2^-24
     for (const int n : {3, 4}) {

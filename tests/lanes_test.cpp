@@ -74,7 +74,7 @@ struct Columns {
     std::vector<std::vector<float>> cols;
 
     void row(std::initializer_list<float> values) {
-        REQUIRE(values.size() == cols.size());
+        if (values.size() != cols.size()) FAIL("a row of " << values.size() << " values for " << cols.size() << " columns");
         std::size_t k = 0;
         for (float v : values) cols[k++].push_back(v);
     }
@@ -104,7 +104,7 @@ struct AlignedColumns {
 /// Per lane: 1 active, 0 inactive. Packets of 16 are sometimes all off, sometimes all on,
 /// otherwise each lane is on with probability 0.8.
 AlignedArray<std::int32_t> make_active(Rng& rng, int count) {
-    AlignedArray<std::int32_t> active(std::size_t(count));
+    AlignedArray<std::int32_t> active{std::size_t(count)};
     for (int block = 0; block < count; block += 16) {
         const int mode = rng.integer(0, 9);
         for (int i = block; i < block + 16 && i < count; ++i)
@@ -173,8 +173,8 @@ void make_packet_uniform(Columns& c, const std::vector<int>& per_packet) {
     }
 }
 
-/// Runs `spec` over `count` rows at every width and compares with scalar; returns rows checked.
-int check_probe(const ProbeSpec& spec, std::uint32_t seed, const Columns& in, const AlignedArray<std::int32_t>& active,
+/// Runs `spec` over the first `count` rows at every width and compares with width 1.
+void check_probe(const ProbeSpec& spec, std::uint32_t seed, const Columns& in, const AlignedArray<std::int32_t>& active,
                 int count, const std::vector<Isa>& isas) {
     const AlignedColumns ain(in);
     const std::size_t total = rt::simd::padded(std::size_t(in.size()));
@@ -203,10 +203,9 @@ int check_probe(const ProbeSpec& spec, std::uint32_t seed, const Columns& in, co
                       << bad.text);
         CHECK(bad.count == 0);
     }
-    return count;
 }
 
-/// Extreme but NaN-free arguments shared by several probes.
+/// Special and extreme arguments of exp: the clamps at -87.3 / 88 / 88.7, infinities, tiny and huge values, ln 2 multiples.
 const std::vector<float> exp_specials = {0.f,     -0.f,     1.f,      -1.f,    0.5f,    -0.5f,    87.3f,  -87.3f,
                                          -87.31f, -87.29f,  88.f,     88.0001f, 88.5f,  88.7f,    88.71f, 89.f,
                                          100.f,   -100.f,   inf,      -inf,    1e-30f,  -1e-30f,  1e30f,  -1e30f,
@@ -473,47 +472,53 @@ void vary_hits(Rng& rng, RaySet& set, const std::function<float(int)>& exact_t, 
 }
 
 /// Runs `hits_of(kernels, rays, active, hits)` at every width on copies of the incoming hits
-/// and compares t and prim bit for bit with width 1.
+/// and compares t and prim bit for bit with width 1: over the whole set, then over its first
+/// 0..33 rays (every partial packet of every width, with the rest of the arrays untouched).
 void check_hits(const char* kernel, std::uint32_t seed, const RaySet& set, const AlignedArray<std::int32_t>& active,
                 const std::vector<Isa>& isas,
                 const std::function<void(const rt::Kernels&, const rt::ProbeRays&, const std::int32_t*, rt::ProbeHits)>&
                     hits_of,
                 const std::function<void(const float*, const std::int32_t*)>& check_reference = {}) {
     const AlignedColumns cols(set.rays);
-    const int count = set.size();
-    const std::size_t total = rt::simd::padded(std::size_t(count));
-    const rt::ProbeRays rays{cols.ptrs[0], cols.ptrs[1], cols.ptrs[2], cols.ptrs[3], cols.ptrs[4], cols.ptrs[5], count};
+    const std::size_t total = rt::simd::padded(std::size_t(set.size()));
     struct Out {
         AlignedArray<float> t;
         AlignedArray<std::int32_t> prim;
     };
-    const auto run = [&](Isa isa) {
-        Out out{AlignedArray<float>(std::size_t(count)), AlignedArray<std::int32_t>(std::size_t(count))};
-        for (std::size_t j = 0; j < out.t.capacity(); ++j) {
-            out.t[j] = j < set.t.size() ? set.t[j] : rt::test::from_bits(sentinel_bits);
-            out.prim[j] = j < set.prim.size() ? set.prim[j] : sentinel_prim;
+    std::vector<int> counts = {set.size()};
+    for (int n = 0; n <= 33; ++n) counts.push_back(n);
+    for (const int count : counts) {
+        const rt::ProbeRays rays{cols.ptrs[0], cols.ptrs[1], cols.ptrs[2], cols.ptrs[3], cols.ptrs[4], cols.ptrs[5],
+                                 count};
+        const auto run = [&](Isa isa) {
+            Out out{AlignedArray<float>(std::size_t(set.size())), AlignedArray<std::int32_t>(std::size_t(set.size()))};
+            for (std::size_t j = 0; j < out.t.capacity(); ++j) {
+                const bool in_range = j < std::size_t(count);
+                out.t[j] = in_range ? set.t[j] : rt::test::from_bits(sentinel_bits);
+                out.prim[j] = in_range ? set.prim[j] : sentinel_prim;
+            }
+            hits_of(rt::kernels_for(isa), rays, active.data(), rt::ProbeHits{out.t.data(), out.prim.data()});
+            return out;
+        };
+        const Out ref = run(Isa::scalar);
+        if (check_reference && count == set.size()) check_reference(ref.t.data(), ref.prim.data());
+        const auto inputs = [&](int i) {
+            if (i >= set.size()) return std::string("(padding)");
+            return set.rays.describe_row(i) + " hit in: t " + show(set.t[std::size_t(i)]) + " prim " +
+                   show(set.prim[std::size_t(i)]);
+        };
+        for (Isa isa : isas) {
+            const Out got = run(isa);
+            Mismatches bad;
+            compare_column(kernel, isa, seed, "t", ref.t.data(), got.t.data(), rt::test::from_bits(sentinel_bits),
+                           active.data(), count, total, inputs, bad);
+            compare_column(kernel, isa, seed, "prim", ref.prim.data(), got.prim.data(), sentinel_prim, active.data(),
+                           count, total, inputs, bad);
+            INFO(kernel << " at " << rt::simd::isa_name(isa) << ", seed " << seed << ", " << count << " rays: "
+                        << bad.count << " bad elements\n"
+                        << bad.text);
+            CHECK(bad.count == 0);
         }
-        hits_of(rt::kernels_for(isa), rays, active.data(), rt::ProbeHits{out.t.data(), out.prim.data()});
-        return out;
-    };
-    const Out ref = run(Isa::scalar);
-    if (check_reference) check_reference(ref.t.data(), ref.prim.data());
-    const auto inputs = [&](int i) {
-        if (i >= count) return std::string("(padding)");
-        return set.rays.describe_row(i) + " hit in: t " + show(set.t[std::size_t(i)]) + " prim " +
-               show(set.prim[std::size_t(i)]);
-    };
-    for (Isa isa : isas) {
-        const Out got = run(isa);
-        Mismatches bad;
-        compare_column(kernel, isa, seed, "t", ref.t.data(), got.t.data(), rt::test::from_bits(sentinel_bits),
-                       active.data(), count, total, inputs, bad);
-        compare_column(kernel, isa, seed, "prim", ref.prim.data(), got.prim.data(), sentinel_prim, active.data(), count,
-                       total, inputs, bad);
-        INFO(kernel << " at " << rt::simd::isa_name(isa) << ", seed " << seed << ", " << count << " rays: " << bad.count
-                    << " bad elements\n"
-                    << bad.text);
-        CHECK(bad.count == 0);
     }
 }
 
@@ -542,11 +547,13 @@ TEST_CASE("sphere_hits is bit-equal at every width", "[lanes]") {
         const float r = s.radius;
         RaySet set;
         const auto random_ray = [&] {
-            const V org = c + rng.unit() * (r * rng.uniform(0.f, 8.f));
+            const V u = rng.unit();
+            const V org = c + u * (r * rng.uniform(0.f, 8.f));
             if (rng.chance(0.1)) {
                 set.add(org, rng.unit());
             } else {
-                set.aim(org, c + rng.unit() * (r * rng.uniform(0.f, 1.3f)));
+                const V w = rng.unit();
+                set.aim(org, c + w * (r * rng.uniform(0.f, 1.3f)));
             }
         };
         for (int i = 0; i < 2000; ++i) random_ray();
@@ -570,7 +577,8 @@ TEST_CASE("sphere_hits is bit-equal at every width", "[lanes]") {
             set.add(p, u);
             set.add(p, rt::normalize(rt::cross(u, rng.unit())));
             const V far = c + rng.unit() * (r * 1e6f);
-            set.aim(far, c + rng.unit() * (r * rng.uniform(0.f, 1.1f)));
+            const V w = rng.unit();
+            set.aim(far, c + w * (r * rng.uniform(0.f, 1.1f)));
         }
         pad_partial(set, random_ray);
         const AlignedArray<std::int32_t> active = make_active(rng, set.size());
@@ -728,7 +736,8 @@ TEST_CASE("closest_hits on a small random scene is bit-equal at every width", "[
             set.add(org, rng.unit());
         } else if (kind == 1) {
             const std::size_t i = std::size_t(rng.integer(0, int(sp.size()) - 1));
-            set.aim(org, V(sp.cx[i], sp.cy[i], sp.cz[i]) + rng.unit() * (sp.radius[i] * rng.uniform(0.f, 1.1f)));
+            const V w = rng.unit();
+            set.aim(org, V(sp.cx[i], sp.cy[i], sp.cz[i]) + w * (sp.radius[i] * rng.uniform(0.f, 1.1f)));
         } else {
             const std::size_t i = std::size_t(rng.integer(0, int(tr.size()) - 1));
             const float beta = rng.uniform(-0.1f, 1.1f), gamma = rng.uniform(-0.1f, 1.1f);
@@ -738,11 +747,13 @@ TEST_CASE("closest_hits on a small random scene is bit-equal at every width", "[
     };
     for (int i = 0; i < 10000; ++i) random_ray();
     for (int i = 0; i < 200; ++i) {
-        set.aim(V(0, 0, 9) + rng.in_box(1.f), V(0, 0, 0) + rng.in_box(0.5f));  // the coinciding spheres
+        const V from = V(0, 0, 9) + rng.in_box(1.f);
+        set.aim(from, rng.in_box(0.5f));  // the coinciding spheres
         set.aim(V(sp.cx[0], sp.cy[0], sp.cz[0]) + rng.unit() * 9.f, V(sp.cx[0], sp.cy[0], sp.cz[0]));
         const V a(tr.ax[0], tr.ay[0], tr.az[0]), b(tr.bx[0], tr.by[0], tr.bz[0]), c(tr.cx[0], tr.cy[0], tr.cz[0]);
         set.aim(rng.in_box(9.f), (a + b + c) / 3.f);                                  // the duplicated triangle
-        set.aim(V(rng.uniform(-1.f, 1.f), 2.f, 5.f), V(rng.uniform(-1.f, 1.f), 2.f, 0.f));  // the shared edge
+        const float x0 = rng.uniform(-1.f, 1.f), x1 = rng.uniform(-1.f, 1.f);
+        set.aim(V(x0, 2.f, 5.f), V(x1, 2.f, 0.f));  // through the shared edge
     }
     for (const V& axis : {V(1, 0, 0), V(0, -1, -0.f), V(-0.f, 0, 1), V(0, 0, -1)})
         for (int i = 0; i < 20; ++i) set.add(rng.in_box(9.f), axis);
@@ -775,4 +786,51 @@ TEST_CASE("closest_hits on a small random scene is bit-equal at every width", "[
                });
     CAPTURE(hits_found, set.size());
     CHECK(hits_found > set.size() / 4);  // the scene is actually hit, not a test of misses
+}
+
+// closest_hits takes incoming hits (ProbeHits is in/out) but compares the scene's nearest hit
+// with them through closer(hit, h.t, 0), i.e. as if it were primitive 0, not h.prim. With an
+// incoming hit at the same distance held by a lower id (0 < P < Q) the tie goes to the higher
+// id Q: below, sphere 5 is hit at t = 4 and an incoming (t = 4, prim 2) is replaced by 5.
+// Regression test: the probe now applies the tie rule with the lanes' own ids.
+TEST_CASE("closest_hits keeps the lower-id tie rule against an incoming hit", "[lanes]") {
+    rt::Scene scene;
+    scene.camera = rt::CameraSpec{{0, 0, 0}, {0, 0, -1}, {0, 1, 0}, 45.f, 16, 16};
+    scene.materials.push_back(rt::Material{});
+    for (int i = 0; i < 6; ++i) {
+        // Ids 0..4 far off to the side; id 5 on the -z axis, nearest point at t = 4 from the origin.
+        scene.spheres.cx.push_back(i < 5 ? 100.f + 10.f * float(i) : 0.f);
+        scene.spheres.cy.push_back(0.f);
+        scene.spheres.cz.push_back(i < 5 ? 0.f : -5.f);
+        scene.spheres.radius.push_back(1.f);
+        scene.spheres.material.push_back(0);
+    }
+    const rt::SceneData data = rt::make_scene_data(scene);
+    std::vector<Isa> isas = {Isa::scalar};
+    for (Isa isa : rt::test::runnable_simd_isas()) isas.push_back(isa);
+    for (Isa isa : isas) {
+        CAPTURE(rt::simd::isa_name(isa));
+        AlignedArray<float> ox(1), oy(1), oz(1), dx(1), dy(1), dz(1), t(1);
+        AlignedArray<std::int32_t> prim(1), active(1);
+        dz[0] = -1.f;
+        active[0] = 1;
+        // Incoming hit at exactly t = 4 held by prim 2 (< 5): it must stay.
+        t[0] = 4.f;
+        prim[0] = 2;
+        const rt::ProbeRays rays{ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), 1};
+        rt::kernels_for(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+        CHECK(t[0] == 4.f);
+        CHECK(prim[0] == 2);
+        // Held by prim 7 (> 5): sphere 5 takes over.
+        t[0] = 4.f;
+        prim[0] = 7;
+        rt::kernels_for(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+        CHECK(prim[0] == 5);
+        // No incoming hit: sphere 5 at t = 4.
+        t[0] = inf;
+        prim[0] = rt::no_hit;
+        rt::kernels_for(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+        CHECK(t[0] == 4.f);
+        CHECK(prim[0] == 5);
+    }
 }

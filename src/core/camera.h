@@ -53,8 +53,14 @@ inline void sample_offset(const SamplerSpec& spec, const simd::UInt<Float>& pixe
     // SIMD: no integer division on lanes; s / n is exact enough to floor for s < 2^22.
     const Float sy = floor_small((s + Float(0.5f)) / n);
     const Float sx = s - sy * n;
-    u = simd::min((sx + r0) / n, Float(one_minus_ulp));
-    v = simd::min((sy + r1) / n, Float(one_minus_ulp));
+    // (k + r) / n can round up to (k + 1) / n, the next stratum's edge: keep it just below.
+    const auto in_stratum = [&](const Float& k, const Float& r) {
+        const Float x = (k + r) / n, edge = (k + Float(1.f)) / n;
+        const Float below_edge = simd::as_float(simd::as_int(edge) - simd::Int<Float>(1));
+        return simd::min(simd::select(x >= edge, below_edge, x), Float(one_minus_ulp));
+    };
+    u = in_stratum(sx, r0);
+    v = in_stratum(sy, r1);
 }
 
 /// The primary ray through image-plane point (px, py) = (i + u, j + v), pixel (0,0) top-left.

@@ -15,10 +15,10 @@ template <class Float>
 }
 
 /// e^x, relative error about 1 ulp over the float range; 0 below -87.3 (and for -inf),
-/// +inf above 88.7, NaN for NaN.
+/// +inf above ln(FLT_MAX) = 88.7228, NaN for NaN.
 template <class Float>
 [[nodiscard]] inline Float exp(const Float& x_in) {
-    const Float x = simd::min(simd::max(x_in, Float(-87.3f)), Float(88.0f));
+    const Float x = simd::min(simd::max(x_in, Float(-87.3f)), Float(88.72283f));
     const Float n = floor_small(x * Float(1.44269504088896341f) + Float(0.5f));
     // Cody-Waite: subtract n ln 2 in two pieces so r keeps its low bits.
     const Float r = (x - n * Float(0.693359375f)) - n * Float(-2.12194440e-4f);
@@ -29,11 +29,14 @@ template <class Float>
     p = p * r + Float(1.6666665459e-1f);
     p = p * r + Float(5.0000001201e-1f);
     p = (p * (r * r) + r) + Float(1.f);
-    // SIMD: 2^n built from its bits, (n + 127) << 23, instead of a call to ldexp.
-    const Float scale = simd::as_float((simd::to_int(n) + simd::Int<Float>(127)) << 23);
-    Float y = p * scale;
+    // SIMD: 2^n built from its bits, (k + 127) << 23, instead of a call to ldexp; in two halves
+    // so that n = 128 (x near the overflow threshold) and n = -126 stay normal floats.
+    const Float n1 = floor_small(n * Float(0.5f));
+    const Float n2 = n - n1;
+    const auto pow2 = [](const Float& k) { return simd::as_float((simd::to_int(k) + simd::Int<Float>(127)) << 23); };
+    Float y = (p * pow2(n1)) * pow2(n2);
     y = simd::select(x_in < Float(-87.3f), Float(0.f), y);
-    y = simd::select(x_in > Float(88.7f), Float(__builtin_inff()), y);
+    y = simd::select(x_in > Float(88.72283f), Float(__builtin_inff()), y);
     return simd::select(x_in != x_in, x_in, y);
 }
 

@@ -1,0 +1,824 @@
+// BVH: build invariants (permutation, partition, nested boxes, stats) and traversal equal to brute force, bit for bit, at every width.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <random>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bvh/bvh.h"
+#include "core/vec3.h"
+#include "render/intersect.h"
+#include "render/kernels.h"
+#include "render/scene_data.h"
+#include "scene/append_triangle.h"
+#include "scene/scene.h"
+#include "simd/aligned.h"
+#include "test_util.h"
+
+namespace {
+
+using rt::simd::AlignedArray;
+using rt::simd::Isa;
+using V = rt::Vec3<float>;
+
+constexpr float inf = std::numeric_limits<float>::infinity();
+/// The traversal's fixed stack (bvh/traverse.h) holds 128 entries: a tree deeper than this
+/// would overflow it in Release (the RT_ASSERT is debug-only).
+constexpr std::size_t max_traversable_depth = 127;
+
+/// Random numbers from a fixed-seed std::mt19937: runs are repeatable, the seed is printed.
+struct Rng {
+    explicit Rng(std::uint32_t seed) : gen(seed) {}
+    std::mt19937 gen;
+    float uniform(float lo, float hi) { return std::uniform_real_distribution<float>(lo, hi)(gen); }
+    int integer(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(gen); }
+    bool chance(double p) { return std::bernoulli_distribution(p)(gen); }
+    /// A unit vector, uniform on the sphere (normalized in float, as the renderer does).
+    V unit() {
+        std::normal_distribution<float> g(0.f, 1.f);
+        for (;;) {
+            const float x = g(gen), y = g(gen), z = g(gen);
+            const V v(x, y, z);
+            if (rt::dot(v, v) > 1e-6f) return rt::normalize(v);
+        }
+    }
+    V in_box(float half) {
+        const float x = uniform(-half, half), y = uniform(-half, half), z = uniform(-half, half);
+        return V(x, y, z);
+    }
+};
+
+std::string show(float f) { return rt::test::describe(f); }
+std::string show(const V& v) { return "(" + show(v.x) + ", " + show(v.y) + ", " + show(v.z) + ")"; }
+
+// ---- scenes -------------------------------------------------------------------------------
+
+/// A scene under test: primitives only (one grey material); the camera is never used.
+struct TestScene {
+    std::string name;
+    std::uint32_t seed = 0;
+    rt::Scene scene;
+
+    TestScene(std::string n, std::uint32_t s) : name(std::move(n)), seed(s) {
+        scene.path = "<bvh_test:" + name + ">";
+        scene.camera = rt::CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16};
+        rt::Material m;
+        m.name = "grey";
+        m.kd = {0.5f, 0.5f, 0.5f};
+        scene.materials.push_back(m);
+    }
+    void sphere(const V& c, float r) {
+        rt::Spheres& s = scene.spheres;
+        s.cx.push_back(c.x);
+        s.cy.push_back(c.y);
+        s.cz.push_back(c.z);
+        s.radius.push_back(r);
+        s.material.push_back(0);
+    }
+    /// Appends through the loader's own path (zero-area triangles are skipped, as when loading).
+    bool triangle(const V& a, const V& b, const V& c) {
+        return rt::append_triangle(scene.triangles, rt::Float3{a.x, a.y, a.z}, rt::Float3{b.x, b.y, b.z},
+                                   rt::Float3{c.x, c.y, c.z}, 0) == rt::TriangleShape::ok;
+    }
+    [[nodiscard]] std::size_t spheres() const { return scene.spheres.size(); }
+    [[nodiscard]] std::size_t triangles() const { return scene.triangles.size(); }
+    [[nodiscard]] std::size_t size() const { return spheres() + triangles(); }
+    [[nodiscard]] V tri_vertex(std::size_t j, int k) const {
+        const rt::Triangles& t = scene.triangles;
+        return k == 0 ? V(t.ax[j], t.ay[j], t.az[j]) : k == 1 ? V(t.bx[j], t.by[j], t.bz[j]) : V(t.cx[j], t.cy[j], t.cz[j]);
+    }
+    [[nodiscard]] V center(std::size_t i) const {
+        return V(scene.spheres.cx[i], scene.spheres.cy[i], scene.spheres.cz[i]);
+    }
+};
+
+void random_spheres(TestScene& s, Rng& rng, int n, float half, float r_lo, float r_hi) {
+    for (int i = 0; i < n; ++i) {
+        const V c = rng.in_box(half);
+        s.sphere(c, rng.uniform(r_lo, r_hi));
+    }
+}
+
+/// A triangle soup: ordinary, tiny, huge and axis-aligned triangles, exact duplicates (same
+/// and permuted vertex order) and a block of many coincident copies of one triangle.
+void random_triangles(TestScene& s, Rng& rng, int n, float half) {
+    const std::size_t target = s.triangles() + std::size_t(n);
+    while (s.triangles() < target) {
+        const int kind = rng.integer(0, 19);
+        const V o = rng.in_box(half);
+        if (kind < 10) {  // ordinary
+            const V b = o + rng.in_box(3.f), c = o + rng.in_box(3.f);
+            (void)s.triangle(o, b, c);
+        } else if (kind < 12) {  // tiny
+            const V b = o + rng.in_box(1e-3f), c = o + rng.in_box(1e-3f);
+            (void)s.triangle(o, b, c);
+        } else if (kind == 12) {  // huge: spans the whole scene and more
+            const V a = rng.in_box(4.f * half), b = rng.in_box(4.f * half), c = rng.in_box(4.f * half);
+            (void)s.triangle(a, b, c);
+        } else if (kind < 15) {  // axis-aligned: all three vertices in one coordinate plane
+            const int axis = rng.integer(0, 2);
+            V b = o + rng.in_box(3.f), c = o + rng.in_box(3.f);
+            if (axis == 0) b.x = c.x = o.x;
+            if (axis == 1) b.y = c.y = o.y;
+            if (axis == 2) b.z = c.z = o.z;
+            (void)s.triangle(o, b, c);
+        } else if (kind == 15) {  // right triangle along two axes
+            const float e = rng.uniform(0.1f, 4.f);
+            const int axis = rng.integer(0, 2);
+            const V u = axis == 0 ? V(e, 0, 0) : axis == 1 ? V(0, e, 0) : V(0, 0, e);
+            const V w = axis == 0 ? V(0, e, 0) : axis == 1 ? V(0, 0, e) : V(e, 0, 0);
+            (void)s.triangle(o, o + u, o + w);
+        } else if (kind < 19 && s.triangles() > 0) {  // an exact duplicate of an earlier triangle
+            const std::size_t j = std::size_t(rng.integer(0, int(s.triangles()) - 1));
+            const int rot = rng.integer(0, 3);  // 3: reversed orientation
+            const V a = s.tri_vertex(j, 0), b = s.tri_vertex(j, 1), c = s.tri_vertex(j, 2);
+            if (rot == 0) (void)s.triangle(a, b, c);
+            if (rot == 1) (void)s.triangle(b, c, a);
+            if (rot == 2) (void)s.triangle(c, a, b);
+            if (rot == 3) (void)s.triangle(a, c, b);
+        } else if (s.triangles() > 0) {  // many coincident copies of one triangle
+            const std::size_t j = std::size_t(rng.integer(0, int(s.triangles()) - 1));
+            const V a = s.tri_vertex(j, 0), b = s.tri_vertex(j, 1), c = s.tri_vertex(j, 2);
+            for (int k = 0; k < 40 && s.triangles() < target; ++k) (void)s.triangle(a, b, c);
+        }
+    }
+}
+
+// ---- tree invariants ----------------------------------------------------------------------
+
+struct PrimBox {
+    float lo[3], hi[3];
+};
+
+PrimBox prim_box(const TestScene& s, std::size_t id) {
+    PrimBox b;
+    if (id < s.spheres()) {
+        const float c[3] = {s.scene.spheres.cx[id], s.scene.spheres.cy[id], s.scene.spheres.cz[id]};
+        const float r = s.scene.spheres.radius[id];
+        for (int a = 0; a < 3; ++a) {
+            b.lo[a] = c[a] - r;
+            b.hi[a] = c[a] + r;
+        }
+        return b;
+    }
+    const std::size_t j = id - s.spheres();
+    for (int a = 0; a < 3; ++a) {
+        b.lo[a] = inf;
+        b.hi[a] = -inf;
+    }
+    for (int k = 0; k < 3; ++k) {
+        const V v = s.tri_vertex(j, k);
+        const float p[3] = {v.x, v.y, v.z};
+        for (int a = 0; a < 3; ++a) {
+            b.lo[a] = std::min(b.lo[a], p[a]);
+            b.hi[a] = std::max(b.hi[a], p[a]);
+        }
+    }
+    return b;
+}
+
+bool contains(const rt::BvhNode& n, const float lo[3], const float hi[3]) {
+    for (int a = 0; a < 3; ++a)
+        if (!(n.lo[a] <= lo[a] && hi[a] <= n.hi[a])) return false;
+    return true;
+}
+
+std::string show_box(const float lo[3], const float hi[3]) {
+    std::ostringstream o;
+    o << "[" << show(lo[0]) << ", " << show(lo[1]) << ", " << show(lo[2]) << "] .. [" << show(hi[0]) << ", "
+      << show(hi[1]) << ", " << show(hi[2]) << "]";
+    return o.str();
+}
+
+/// Collects problems, keeping the first few messages for the failure report.
+struct Problems {
+    std::size_t count = 0;
+    std::string first;
+    void add(const std::string& what) {
+        if (count++ < 5) first += what + "\n";
+    }
+};
+
+/// Checks every structural invariant of `bvh` over the primitives of `s`; returns the leaves'
+/// primitive sets (sorted), for comparing trees.
+std::set<std::vector<std::int32_t>> check_tree(const rt::Bvh& bvh, const TestScene& s) {
+    INFO("scene " << s.name << " (seed " << s.seed << "): " << s.spheres() << " spheres, " << s.triangles()
+                  << " triangles, " << bvh.nodes.size() << " nodes");
+    std::set<std::vector<std::int32_t>> leaf_sets;
+    const std::size_t n = s.size();
+    REQUIRE(bvh.prims.size() == n);
+    if (n == 0) {
+        CHECK(bvh.nodes.empty());
+        CHECK(bvh.stats.nodes == 0);
+        CHECK(bvh.stats.leaves == 0);
+        return leaf_sets;
+    }
+    REQUIRE(!bvh.nodes.empty());
+
+    Problems p;
+    // prims is a permutation of 0 .. n-1.
+    std::vector<int> seen(n, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::int32_t id = bvh.prims[i];
+        if (id < 0 || std::size_t(id) >= n) {
+            p.add("prims[" + std::to_string(i) + "] = " + std::to_string(id) + " is out of range");
+        } else if (++seen[std::size_t(id)] == 2) {
+            p.add("primitive " + std::to_string(id) + " appears twice in prims");
+        }
+    }
+    for (std::size_t id = 0; id < n; ++id)
+        if (seen[id] == 0) p.add("primitive " + std::to_string(id) + " is missing from prims");
+
+    // Walk the tree from the root: every node exactly once, leaf ranges partition prims.
+    std::vector<int> visits(bvh.nodes.size(), 0), covered(n, 0);
+    std::size_t leaves = 0, max_leaf = 0, depth = 0;
+    struct Item {
+        std::size_t node, depth;
+    };
+    std::vector<Item> stack{{0, 1}};
+    while (!stack.empty()) {
+        const Item it = stack.back();
+        stack.pop_back();
+        const std::string where = "node " + std::to_string(it.node);
+        if (++visits[it.node] > 1) {
+            p.add(where + " is reached twice");
+            continue;
+        }
+        const rt::BvhNode& node = bvh.nodes[it.node];
+        for (int a = 0; a < 3; ++a)
+            if (!(node.lo[a] <= node.hi[a]) || !std::isfinite(node.lo[a]) || !std::isfinite(node.hi[a]))
+                p.add(where + " has an empty or non-finite box " + show_box(node.lo, node.hi));
+        depth = std::max(depth, it.depth);
+        if (node.count < 0) {
+            p.add(where + " has count " + std::to_string(node.count));
+        } else if (node.count == 0) {
+            if (node.axis < 0 || node.axis > 2) p.add(where + " has axis " + std::to_string(node.axis));
+            const std::size_t c0 = std::size_t(node.first);
+            if (node.first <= 0 || c0 + 1 >= bvh.nodes.size()) {
+                p.add(where + " has children at " + std::to_string(node.first) + " of " +
+                      std::to_string(bvh.nodes.size()));
+                continue;
+            }
+            for (std::size_t c = c0; c <= c0 + 1; ++c) {
+                const rt::BvhNode& child = bvh.nodes[c];
+                if (!contains(node, child.lo, child.hi))
+                    p.add(where + " box " + show_box(node.lo, node.hi) + " does not contain child " + std::to_string(c) +
+                          " box " + show_box(child.lo, child.hi));
+                stack.push_back({c, it.depth + 1});
+            }
+        } else {
+            ++leaves;
+            max_leaf = std::max(max_leaf, std::size_t(node.count));
+            if (node.count > 8) p.add(where + " is a leaf of " + std::to_string(node.count) + " > 8 primitives");
+            if (node.first < 0 || std::size_t(node.first) + std::size_t(node.count) > n) {
+                p.add(where + " has leaf range " + std::to_string(node.first) + " + " + std::to_string(node.count));
+                continue;
+            }
+            std::vector<std::int32_t> set;
+            for (int k = 0; k < node.count; ++k) {
+                const std::size_t slot = std::size_t(node.first) + std::size_t(k);
+                ++covered[slot];
+                const std::int32_t id = bvh.prims[slot];
+                set.push_back(id);
+                if (id < 0 || std::size_t(id) >= n) continue;
+                const PrimBox b = prim_box(s, std::size_t(id));
+                if (!contains(node, b.lo, b.hi))
+                    p.add(where + " leaf box " + show_box(node.lo, node.hi) + " does not contain primitive " +
+                          std::to_string(id) + " bounds " + show_box(b.lo, b.hi));
+            }
+            std::sort(set.begin(), set.end());
+            leaf_sets.insert(set);
+        }
+    }
+    for (std::size_t k = 0; k < bvh.nodes.size(); ++k)
+        if (visits[k] == 0) p.add("node " + std::to_string(k) + " is unreachable from the root");
+    for (std::size_t i = 0; i < n; ++i)
+        if (covered[i] != 1) p.add("prims slot " + std::to_string(i) + " is in " + std::to_string(covered[i]) + " leaves");
+
+    INFO(p.first);
+    CHECK(p.count == 0);
+    CHECK(bvh.nodes.size() == 2 * leaves - 1);  // a full binary tree
+    CHECK(bvh.stats.nodes == bvh.nodes.size());
+    CHECK(bvh.stats.leaves == leaves);
+    CHECK(bvh.stats.depth == depth);
+    CHECK(bvh.stats.max_leaf == max_leaf);
+    CHECK(bvh.stats.mean_leaf == Approx(double(n) / double(leaves)));
+    CHECK(std::isfinite(bvh.stats.sah_cost));
+    CHECK(bvh.stats.sah_cost > 0);
+    CHECK(depth <= max_traversable_depth);
+    return leaf_sets;
+}
+
+// ---- rays ---------------------------------------------------------------------------------
+
+/// Rays in SoA, padded for the widest ISA; the count is not a multiple of 16 on purpose.
+struct Rays {
+    std::vector<V> org, dir;
+    void add(const V& o, const V& d) {
+        org.push_back(o);
+        dir.push_back(d);
+    }
+    /// From `o` through `target`, when that gives a direction.
+    void aim(const V& o, const V& target) {
+        const V d = target - o;
+        if (rt::dot(d, d) > 0.f) add(o, rt::normalize(d));
+    }
+    [[nodiscard]] int size() const { return int(org.size()); }
+    [[nodiscard]] rt::Ray<float> ray(int i) const {
+        rt::Ray<float> r;
+        r.org = org[std::size_t(i)];
+        r.dir = dir[std::size_t(i)];
+        r.t_min = 0.f;
+        return r;
+    }
+};
+
+struct SoA {
+    explicit SoA(const Rays& r)
+        : n(r.size()), ox(std::size_t(n)), oy(std::size_t(n)), oz(std::size_t(n)), dx(std::size_t(n)),
+          dy(std::size_t(n)), dz(std::size_t(n)) {
+        for (std::size_t i = 0; i < std::size_t(n); ++i) {
+            ox[i] = r.org[i].x;
+            oy[i] = r.org[i].y;
+            oz[i] = r.org[i].z;
+            dx[i] = r.dir[i].x;
+            dy[i] = r.dir[i].y;
+            dz[i] = r.dir[i].z;
+        }
+    }
+    [[nodiscard]] rt::ProbeRays probe() const {
+        return {ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), n};
+    }
+    int n;
+    AlignedArray<float> ox, oy, oz, dx, dy, dz;
+};
+
+/// A point on primitive `id`: on a sphere's surface (or just off it, for grazing rays), inside a
+/// triangle, on one of its edges or at a vertex.
+V point_on(const TestScene& s, std::size_t id, Rng& rng, bool grazing) {
+    if (id < s.spheres()) {
+        const float r = s.scene.spheres.radius[id];
+        const float f = grazing ? rng.uniform(0.99f, 1.01f) : rng.uniform(0.f, 1.f);
+        return s.center(id) + rng.unit() * (r * f);
+    }
+    const std::size_t j = id - s.spheres();
+    const V a = s.tri_vertex(j, 0), b = s.tri_vertex(j, 1), c = s.tri_vertex(j, 2);
+    const int kind = rng.integer(0, 5);
+    if (kind == 0) return rng.integer(0, 2) == 0 ? a : rng.chance(0.5) ? b : c;  // a vertex
+    if (kind == 1) {                                                            // on an edge
+        const float t = rng.uniform(0.f, 1.f);
+        const int e = rng.integer(0, 2);
+        return e == 0 ? a + (b - a) * t : e == 1 ? b + (c - b) * t : c + (a - c) * t;
+    }
+    float beta = rng.uniform(0.f, 1.f), gamma = rng.uniform(0.f, 1.f);
+    if (kind == 5) {  // just outside, across an edge
+        beta = rng.uniform(-0.05f, 1.05f);
+        gamma = rng.uniform(-0.05f, 1.05f);
+    } else if (beta + gamma > 1.f) {
+        beta = 1.f - beta;
+        gamma = 1.f - gamma;
+    }
+    return a + (b - a) * beta + (c - a) * gamma;
+}
+
+/// Scene bounds (exact, from the primitives), for ray origins inside and outside it.
+struct Bounds {
+    V lo, hi;
+    [[nodiscard]] V center() const { return (lo + hi) * 0.5f; }
+    [[nodiscard]] float diagonal() const { return rt::length(hi - lo); }
+};
+
+Bounds bounds_of(const TestScene& s) {
+    Bounds b{V(inf, inf, inf), V(-inf, -inf, -inf)};
+    for (std::size_t id = 0; id < s.size(); ++id) {
+        const PrimBox p = prim_box(s, id);
+        b.lo = V(std::min(b.lo.x, p.lo[0]), std::min(b.lo.y, p.lo[1]), std::min(b.lo.z, p.lo[2]));
+        b.hi = V(std::max(b.hi.x, p.hi[0]), std::max(b.hi.y, p.hi[1]), std::max(b.hi.z, p.hi[2]));
+    }
+    if (s.size() == 0) b = Bounds{V(-1, -1, -1), V(1, 1, 1)};
+    return b;
+}
+
+/// An axis-aligned unit direction with the other components +0 or -0.
+V axis_dir(Rng& rng) {
+    const float z0 = rng.chance(0.5) ? 0.f : -0.f, z1 = rng.chance(0.5) ? 0.f : -0.f;
+    const float one = rng.chance(0.5) ? 1.f : -1.f;
+    const int axis = rng.integer(0, 2);
+    return axis == 0 ? V(one, z0, z1) : axis == 1 ? V(z0, one, z1) : V(z0, z1, one);
+}
+
+/// A unit direction with one zero component.
+V planar_dir(Rng& rng) {
+    V d = rng.unit();
+    const int axis = rng.integer(0, 2);
+    const float zero = rng.chance(0.5) ? 0.f : -0.f;
+    if (axis == 0) d.x = zero;
+    if (axis == 1) d.y = zero;
+    if (axis == 2) d.z = zero;
+    if (rt::dot(d, d) < 1e-6f) return axis_dir(rng);
+    return rt::normalize(d);
+}
+
+Rays make_rays(const TestScene& s, Rng& rng, int count) {
+    const Bounds box = bounds_of(s);
+    const float diag = std::max(box.diagonal(), 1e-3f);
+    const auto inside = [&] {
+        const float x = rng.uniform(box.lo.x, box.hi.x), y = rng.uniform(box.lo.y, box.hi.y),
+                    z = rng.uniform(box.lo.z, box.hi.z);
+        return V(x, y, z);
+    };
+    const auto outside = [&] { return box.center() + rng.unit() * (diag * rng.uniform(0.6f, 3.f)); };
+    const auto any_prim = [&] { return std::size_t(rng.integer(0, int(std::max<std::size_t>(s.size(), 1)) - 1)); };
+    const bool has_prims = s.size() > 0;
+    Rays rays;
+    while (rays.size() < count) {
+        const int kind = rng.integer(0, 11);
+        const V o = rng.chance(0.5) ? inside() : outside();
+        switch (kind) {
+            case 0: rays.add(o, rng.unit()); break;                       // random
+            case 1: rays.add(o, axis_dir(rng)); break;                    // axis-aligned
+            case 2: rays.add(o, planar_dir(rng)); break;                  // one zero component
+            case 3:                                                       // aimed at a primitive
+            case 4:
+                if (has_prims) rays.aim(o, point_on(s, any_prim(), rng, false));
+                break;
+            case 5:  // grazing a sphere's silhouette, or across a triangle's edge
+                if (has_prims) rays.aim(o, point_on(s, any_prim(), rng, true));
+                break;
+            case 6:  // starting on a primitive, random direction
+                if (has_prims) rays.add(point_on(s, any_prim(), rng, false), rng.unit());
+                break;
+            case 7:  // starting on a primitive, towards another
+                if (has_prims) rays.aim(point_on(s, any_prim(), rng, false), point_on(s, any_prim(), rng, false));
+                break;
+            case 8: {  // axis-aligned through a point of a primitive
+                if (!has_prims) break;
+                const V d = axis_dir(rng);
+                rays.add(point_on(s, any_prim(), rng, false) - d * (diag * rng.uniform(0.f, 1.f)), d);
+                break;
+            }
+            case 9: {  // starting exactly on a vertex or a sphere's surface point along an axis
+                if (!has_prims) break;
+                rays.add(point_on(s, any_prim(), rng, true), axis_dir(rng));
+                break;
+            }
+            default: rays.add(o, rng.unit()); break;
+        }
+    }
+    return rays;
+}
+
+// ---- brute force in parallel --------------------------------------------------------------
+
+struct Hits {
+    std::vector<float> t;
+    std::vector<std::int32_t> prim;
+};
+
+/// Runs `f(i)` for every ray index on two threads (the brute force reference is the slow part).
+void parallel_for(int n, const std::function<void(int)>& f) {
+    const int half = n / 2;
+    std::thread worker([&] {
+        for (int i = half; i < n; ++i) f(i);
+    });
+    for (int i = 0; i < half; ++i) f(i);
+    worker.join();
+}
+
+Hits brute_force(const rt::SceneData& data, const Rays& rays) {
+    Hits h;
+    h.t.resize(std::size_t(rays.size()));
+    h.prim.resize(std::size_t(rays.size()));
+    parallel_for(rays.size(), [&](int i) {
+        const rt::Hit<float> hit = rt::brute_force_closest<float>(data, rays.ray(i), true);
+        h.t[std::size_t(i)] = hit.t;
+        h.prim[std::size_t(i)] = hit.prim;
+    });
+    return h;
+}
+
+std::vector<Isa> isas_to_check() {
+    std::vector<Isa> isas = {Isa::scalar};
+    for (Isa isa : rt::test::runnable_simd_isas()) isas.push_back(isa);
+    return isas;
+}
+
+/// Compares `got` with the brute-force `want`, bit for bit; reports the first few mismatches.
+void compare_hits(const char* what, const TestScene& s, const Rays& rays, const Hits& want, const Hits& got) {
+    Problems p;
+    for (int i = 0; i < rays.size(); ++i) {
+        const std::size_t k = std::size_t(i);
+        if (want.prim[k] == got.prim[k] && rt::test::bits(want.t[k]) == rt::test::bits(got.t[k])) continue;
+        std::ostringstream o;
+        o << "ray " << i << ": org " << show(rays.org[k]) << " dir " << show(rays.dir[k]) << "\n    brute force prim "
+          << want.prim[k] << " t " << show(want.t[k]) << "; " << what << " prim " << got.prim[k] << " t "
+          << show(got.t[k]);
+        p.add(o.str());
+    }
+    INFO(what << " vs brute force, scene " << s.name << " (seed " << s.seed << "), " << rays.size() << " rays, "
+              << p.count << " differ:\n"
+              << p.first);
+    CHECK(p.count == 0);
+}
+
+/// Closest hits: width 1 through the BVH and every ISA's closest_hits equal scalar brute force.
+/// Any hit: for a t_max per ray, occluded == (the closest hit is nearer than t_max).
+void check_traversal(const TestScene& s, const rt::SceneData& data, int ray_count) {
+    Rng rng(s.seed * 7919u + 17u);
+    const Rays rays = make_rays(s, rng, ray_count);
+    const Hits want = brute_force(data, rays);
+    std::size_t hit_count = 0;
+    for (std::int32_t p : want.prim) hit_count += p != rt::no_hit ? 1 : 0;
+    if (s.size() > 0) {
+        INFO("scene " << s.name << ": " << hit_count << " of " << rays.size() << " rays hit");
+        CHECK(hit_count > std::size_t(rays.size()) / 5);  // the scene is actually hit
+    } else {
+        CHECK(hit_count == 0);
+    }
+
+    Hits bvh;
+    bvh.t.resize(want.t.size());
+    bvh.prim.resize(want.prim.size());
+    for (int i = 0; i < rays.size(); ++i) {
+        const rt::Hit<float> h = rt::intersect_closest<float>(data, rays.ray(i), true);
+        bvh.t[std::size_t(i)] = h.t;
+        bvh.prim[std::size_t(i)] = h.prim;
+    }
+    compare_hits("intersect_closest<float>", s, rays, want, bvh);
+
+    // t_max: exactly the closest hit (open segment: not occluded), one ulp beyond it (occluded),
+    // one ulp short of it, a random fraction or multiple of it, or a random distance.
+    std::vector<float> t_max(std::size_t(rays.size()));
+    for (std::size_t k = 0; k < t_max.size(); ++k) {
+        const float t = want.t[k];
+        const int kind = rng.integer(0, 6);
+        if (want.prim[k] == rt::no_hit || kind == 6) {
+            t_max[k] = kind == 5 ? inf : rng.uniform(0.f, 3.f * bounds_of(s).diagonal() + 1.f);
+        } else if (kind == 0) {
+            t_max[k] = t;
+        } else if (kind == 1) {
+            t_max[k] = std::nextafter(t, inf);
+        } else if (kind == 2) {
+            t_max[k] = std::nextafter(t, 0.f);
+        } else if (kind == 5) {
+            t_max[k] = inf;
+        } else {
+            t_max[k] = t * rng.uniform(0.f, 2.f);
+        }
+    }
+    const auto expected = [&](std::size_t k) { return want.prim[k] != rt::no_hit && want.t[k] < t_max[k]; };
+    {
+        Problems p;
+        for (int i = 0; i < rays.size(); ++i) {
+            const std::size_t k = std::size_t(i);
+            const bool got = rt::occluded<float>(data, rays.ray(i), t_max[k], true);
+            if (got == expected(k)) continue;
+            std::ostringstream o;
+            o << "ray " << i << ": org " << show(rays.org[k]) << " dir " << show(rays.dir[k]) << " t_max "
+              << show(t_max[k]) << ": occluded " << got << ", closest prim " << want.prim[k] << " t " << show(want.t[k]);
+            p.add(o.str());
+        }
+        INFO("occluded<float> vs closest hit, scene " << s.name << " (seed " << s.seed << "), " << p.count
+                                                      << " differ:\n"
+                                                      << p.first);
+        CHECK(p.count == 0);
+    }
+
+    const SoA soa(rays);
+    AlignedArray<float> tm(std::size_t(rays.size()));
+    for (std::size_t k = 0; k < t_max.size(); ++k) tm[k] = t_max[k];
+    AlignedArray<std::int32_t> active(std::size_t(rays.size()));
+    for (int i = 0; i < rays.size(); ++i) active[std::size_t(i)] = 1;
+    for (Isa isa : isas_to_check()) {
+        const rt::Kernels& k = rt::kernels_for(isa);
+        const std::string name = std::string(rt::simd::isa_name(isa)) + " closest_hits";
+        AlignedArray<float> t(std::size_t(rays.size()));
+        AlignedArray<std::int32_t> prim(std::size_t(rays.size()));
+        for (int i = 0; i < rays.size(); ++i) {
+            t[std::size_t(i)] = inf;
+            prim[std::size_t(i)] = rt::no_hit;
+        }
+        k.closest_hits(data, soa.probe(), active.data(), rt::ProbeHits{t.data(), prim.data()});
+        Hits got;
+        got.t.assign(t.data(), t.data() + rays.size());
+        got.prim.assign(prim.data(), prim.data() + rays.size());
+        compare_hits(name.c_str(), s, rays, want, got);
+
+        AlignedArray<std::int32_t> occ(std::size_t(rays.size()));
+        for (int i = 0; i < rays.size(); ++i) occ[std::size_t(i)] = 7;  // neither 0 nor 1
+        k.any_hits(data, soa.probe(), tm.data(), active.data(), occ.data());
+        Problems p;
+        for (int i = 0; i < rays.size(); ++i) {
+            const std::size_t j = std::size_t(i);
+            const std::int32_t want_occ = expected(j) ? 1 : 0;
+            if (occ[j] == want_occ) continue;
+            std::ostringstream o;
+            o << "ray " << i << ": org " << show(rays.org[j]) << " dir " << show(rays.dir[j]) << " t_max "
+              << show(t_max[j]) << ": any_hits " << occ[j] << ", closest prim " << want.prim[j] << " t "
+              << show(want.t[j]);
+            p.add(o.str());
+        }
+        INFO(rt::simd::isa_name(isa) << " any_hits vs closest hit, scene " << s.name << " (seed " << s.seed << "), "
+                                     << p.count << " differ:\n"
+                                     << p.first);
+        CHECK(p.count == 0);
+    }
+}
+
+void check_scene(const TestScene& s, int ray_count) {
+    const rt::SceneData data = rt::make_scene_data(s.scene);
+    (void)check_tree(data.bvh, s);
+    check_traversal(s, data, ray_count);
+}
+
+constexpr int rays_per_scene = 100000;
+
+}  // namespace
+
+TEST_CASE("BVH over random spheres is valid and equals brute force", "[bvh]") {
+    struct Spec {
+        const char* name;
+        int n;
+        float half, r_lo, r_hi;
+    };
+    const Spec specs[] = {
+        {"1 sphere", 1, 5.f, 0.5f, 2.f},
+        {"7 spheres", 7, 5.f, 0.5f, 2.f},
+        {"1000 separate spheres", 1000, 60.f, 0.05f, 1.f},
+        {"1000 overlapping spheres", 1000, 20.f, 1.f, 8.f},
+        {"20000 spheres", 20000, 100.f, 0.1f, 2.f},
+    };
+    std::uint32_t seed = 100;
+    for (const Spec& spec : specs) {
+        TestScene s(spec.name, ++seed);
+        Rng rng(s.seed);
+        random_spheres(s, rng, spec.n, spec.half, spec.r_lo, spec.r_hi);
+        check_scene(s, rays_per_scene);
+    }
+}
+
+TEST_CASE("BVH over random triangle soups is valid and equals brute force", "[bvh]") {
+    std::uint32_t seed = 200;
+    for (int n : {1000, 20000}) {
+        TestScene s(std::to_string(n) + " triangles", ++seed);
+        Rng rng(s.seed);
+        random_triangles(s, rng, n, n > 1000 ? 60.f : 20.f);
+        check_scene(s, rays_per_scene);
+    }
+}
+
+TEST_CASE("BVH over spheres and triangles together is valid and equals brute force", "[bvh]") {
+    TestScene s("mixed 5000 spheres + 5000 triangles", 301);
+    Rng rng(s.seed);
+    random_spheres(s, rng, 5000, 50.f, 0.1f, 3.f);
+    random_triangles(s, rng, 5000, 50.f);
+    // A floor under everything, and a sphere resting exactly on it.
+    (void)s.triangle(V(-200, -60, -200), V(200, -60, -200), V(0, -60, 300));
+    s.sphere(V(0, -59, 0), 1.f);
+    check_scene(s, rays_per_scene);
+}
+
+TEST_CASE("BVH over 1000 coincident spheres: lowest id wins", "[bvh]") {
+    TestScene s("1000 identical spheres", 401);
+    for (int i = 0; i < 1000; ++i) s.sphere(V(1.f, 2.f, 3.f), 1.5f);
+    const rt::SceneData data = rt::make_scene_data(s.scene);
+    (void)check_tree(data.bvh, s);
+    check_traversal(s, data, 20000);
+    Rng rng(s.seed);
+    std::size_t hits = 0, wrong = 0;
+    for (int i = 0; i < 2000; ++i) {
+        rt::Ray<float> r;
+        r.org = V(1.f, 2.f, 3.f) + rng.unit() * 10.f;
+        r.dir = rt::normalize(V(1.f, 2.f, 3.f) + rng.in_box(1.f) - r.org);
+        const rt::Hit<float> h = rt::intersect_closest<float>(data, r, true);
+        hits += h.prim != rt::no_hit ? 1 : 0;
+        wrong += h.prim > 0 ? 1 : 0;
+    }
+    CHECK(hits == 2000);
+    CHECK(wrong == 0);
+}
+
+TEST_CASE("BVH over 1000 coincident triangles and mixed coincident primitives", "[bvh]") {
+    TestScene s("1000 identical triangles + 100 identical spheres", 402);
+    for (int i = 0; i < 100; ++i) s.sphere(V(0, 0, -2), 0.5f);
+    for (int i = 0; i < 1000; ++i) (void)s.triangle(V(-3, -3, 0), V(3, -3, 0), V(0, 3, 0));
+    const rt::SceneData data = rt::make_scene_data(s.scene);
+    (void)check_tree(data.bvh, s);
+    check_traversal(s, data, 20000);
+    // Head-on from +z every ray through the triangle hits triangle id 100 (the lowest of them).
+    Rng rng(s.seed);
+    std::size_t wrong = 0;
+    for (int i = 0; i < 2000; ++i) {
+        rt::Ray<float> r;
+        r.org = V(rng.uniform(-0.5f, 0.5f), rng.uniform(-0.5f, 0.5f), 5.f);
+        r.dir = V(0.f, 0.f, -1.f);
+        const rt::Hit<float> h = rt::intersect_closest<float>(data, r, true);
+        wrong += h.prim != 100 || h.t != 5.f ? 1 : 0;
+    }
+    CHECK(wrong == 0);
+}
+
+TEST_CASE("BVH of an empty scene and of one primitive", "[bvh]") {
+    {
+        TestScene s("empty", 501);
+        const rt::SceneData data = rt::make_scene_data(s.scene);
+        (void)check_tree(data.bvh, s);
+        CHECK(data.bvh.nodes.empty());
+        check_traversal(s, data, 1000);
+        rt::Ray<float> r;
+        r.org = V(0, 0, 0);
+        r.dir = V(0, 0, -1);
+        const rt::Hit<float> h = rt::intersect_closest<float>(data, r, true);
+        CHECK(h.prim == rt::no_hit);
+        CHECK(h.t == inf);
+        CHECK_FALSE(rt::occluded<float>(data, r, inf, true));
+    }
+    {
+        TestScene s("one sphere at the origin", 502);
+        s.sphere(V(0, 0, 0), 1.f);
+        const rt::SceneData data = rt::make_scene_data(s.scene);
+        (void)check_tree(data.bvh, s);
+        CHECK(data.bvh.nodes.size() == 1);
+        check_traversal(s, data, 20000);
+        rt::Ray<float> r;
+        r.org = V(0, 0, 5);
+        r.dir = V(0, 0, -1);
+        const rt::Hit<float> h = rt::intersect_closest<float>(data, r, true);
+        CHECK(h.prim == 0);
+        CHECK(h.t == 4.f);
+        CHECK_FALSE(rt::occluded<float>(data, r, 4.f, true));  // open at t_max
+        CHECK(rt::occluded<float>(data, r, std::nextafter(4.f, inf), true));
+    }
+    {
+        TestScene s("one triangle", 503);
+        (void)s.triangle(V(-1, -1, 0), V(1, -1, 0), V(0, 1, 0));
+        const rt::SceneData data = rt::make_scene_data(s.scene);
+        (void)check_tree(data.bvh, s);
+        CHECK(data.bvh.nodes.size() == 1);
+        check_traversal(s, data, 20000);
+        rt::Ray<float> r;
+        r.org = V(0, 0, 3);
+        r.dir = V(0, 0, -1);
+        const rt::Hit<float> h = rt::intersect_closest<float>(data, r, true);
+        CHECK(h.prim == 0);
+        CHECK(h.t == 3.f);
+        CHECK_FALSE(rt::occluded<float>(data, r, 3.f, true));
+        CHECK(rt::occluded<float>(data, r, std::nextafter(3.f, inf), true));
+    }
+}
+
+TEST_CASE("BVH built on two threads is valid and traces like the one-thread build", "[bvh]") {
+    // The top split runs on two threads above 65536 primitives (bvh/build.cpp).
+    TestScene s("70000 spheres + 30000 triangles", 601);
+    Rng rng(s.seed);
+    random_spheres(s, rng, 70000, 200.f, 0.1f, 2.f);
+    random_triangles(s, rng, 30000, 200.f);
+    const rt::Bvh one = rt::build_bvh(s.scene.spheres, s.scene.triangles, 1);
+    const rt::Bvh two = rt::build_bvh(s.scene.spheres, s.scene.triangles, 2);
+    const auto sets_one = check_tree(one, s);
+    const auto sets_two = check_tree(two, s);
+    // The build is deterministic per subtree, so both trees should have the same leaves (in a
+    // different node order): a stronger property than traversal needs, checked for the report.
+    CHECK(sets_one == sets_two);
+    CHECK(one.stats.leaves == two.stats.leaves);
+    CHECK(one.stats.depth == two.stats.depth);
+
+    const rt::SceneData data = rt::make_scene_data(s.scene, 2);
+    rt::SceneData data_one = rt::make_scene_data(s.scene, 1);
+    (void)check_tree(data.bvh, s);
+    Rng ray_rng(s.seed + 1);
+    const Rays rays = make_rays(s, ray_rng, 50000);
+    Hits h1, h2;
+    for (Hits* h : {&h1, &h2}) {
+        h->t.resize(std::size_t(rays.size()));
+        h->prim.resize(std::size_t(rays.size()));
+    }
+    for (int i = 0; i < rays.size(); ++i) {
+        const rt::Hit<float> a = rt::intersect_closest<float>(data_one, rays.ray(i), true);
+        const rt::Hit<float> b = rt::intersect_closest<float>(data, rays.ray(i), true);
+        h1.t[std::size_t(i)] = a.t;
+        h1.prim[std::size_t(i)] = a.prim;
+        h2.t[std::size_t(i)] = b.t;
+        h2.prim[std::size_t(i)] = b.prim;
+    }
+    compare_hits("two-thread BVH (vs one-thread BVH)", s, rays, h1, h2);
+    // And both against brute force on a sample (100k primitives: brute force is slow).
+    Rays sample;
+    for (int i = 0; i < rays.size(); i += 50) sample.add(rays.org[std::size_t(i)], rays.dir[std::size_t(i)]);
+    const Hits want = brute_force(data, sample);
+    Hits got;
+    for (int i = 0; i < rays.size(); i += 50) {
+        got.t.push_back(h2.t[std::size_t(i)]);
+        got.prim.push_back(h2.prim[std::size_t(i)]);
+    }
+    compare_hits("two-thread BVH", s, sample, want, got);
+}
