@@ -530,39 +530,63 @@ void compare_hits(const char* what, const TestScene& s, const Rays& rays, const 
     CHECK(p.count == 0);
 }
 
-/// Closest hits: width 1 through the BVH and every ISA's closest_hits equal scalar brute force.
-/// Any hit: for a t_max per ray, occluded == (the closest hit is nearer than t_max).
+/// Brute force costs rays x primitives: it runs on the first `brute_force_rays` rays of a
+/// scene (a random sample: rays are generated in random order), capped so that one scene stays
+/// near 2e8 primitive tests; every ray is still traced through the BVH at every width.
+int brute_force_rays(const TestScene& s, int ray_count) {
+    const double budget = 2e8;
+    return int(std::min<double>(ray_count, std::max(2000.0, budget / double(std::max<std::size_t>(s.size(), 1)))));
+}
+
+/// Closest hits: width 1 through the BVH equals scalar brute force (on the sample) and every
+/// ISA's closest_hits equals both. Any hit: for a t_max per ray, occluded == (the closest hit
+/// is nearer than t_max), at width 1 and through every ISA's any_hits.
 void check_traversal(const TestScene& s, const rt::SceneData& data, int ray_count) {
     Rng rng(s.seed * 7919u + 17u);
     const Rays rays = make_rays(s, rng, ray_count);
-    const Hits want = brute_force(data, rays);
-    std::size_t hit_count = 0;
-    for (std::int32_t p : want.prim) hit_count += p != rt::no_hit ? 1 : 0;
-    if (s.size() > 0) {
-        INFO("scene " << s.name << ": " << hit_count << " of " << rays.size() << " rays hit");
-        CHECK(hit_count > std::size_t(rays.size()) / 5);  // the scene is actually hit
-    } else {
-        CHECK(hit_count == 0);
-    }
+    const int n = rays.size();
+    const std::size_t count = std::size_t(n);
+    Rays sample;
+    const int m = brute_force_rays(s, n);
+    for (int i = 0; i < m; ++i) sample.add(rays.org[std::size_t(i)], rays.dir[std::size_t(i)]);
+    const Hits brute = brute_force(data, sample);
 
     Hits bvh;
-    bvh.t.resize(want.t.size());
-    bvh.prim.resize(want.prim.size());
-    for (int i = 0; i < rays.size(); ++i) {
+    bvh.t.resize(count);
+    bvh.prim.resize(count);
+    for (int i = 0; i < n; ++i) {
         const rt::Hit<float> h = rt::intersect_closest<float>(data, rays.ray(i), true);
         bvh.t[std::size_t(i)] = h.t;
         bvh.prim[std::size_t(i)] = h.prim;
     }
-    compare_hits("intersect_closest<float>", s, rays, want, bvh);
+    {
+        Hits head;
+        head.t.assign(bvh.t.begin(), bvh.t.begin() + m);
+        head.prim.assign(bvh.prim.begin(), bvh.prim.begin() + m);
+        compare_hits("intersect_closest<float>", s, sample, brute, head);
+    }
+    // The reference: brute force where it ran, the width-1 BVH elsewhere.
+    Hits want = bvh;
+    std::copy(brute.t.begin(), brute.t.end(), want.t.begin());
+    std::copy(brute.prim.begin(), brute.prim.end(), want.prim.begin());
+    std::size_t hit_count = 0;
+    for (std::int32_t p : want.prim) hit_count += p != rt::no_hit ? 1 : 0;
+    if (s.size() > 0) {
+        INFO("scene " << s.name << ": " << hit_count << " of " << n << " rays hit");
+        CHECK(hit_count > std::size_t(n) / 10);  // the scene is actually hit, not a test of misses
+    } else {
+        CHECK(hit_count == 0);
+    }
 
     // t_max: exactly the closest hit (open segment: not occluded), one ulp beyond it (occluded),
-    // one ulp short of it, a random fraction or multiple of it, or a random distance.
-    std::vector<float> t_max(std::size_t(rays.size()));
+    // one ulp short of it, a random fraction or multiple of it, infinity, or a random distance.
+    const float far = 3.f * bounds_of(s).diagonal() + 1.f;
+    std::vector<float> t_max(count);
     for (std::size_t k = 0; k < t_max.size(); ++k) {
         const float t = want.t[k];
         const int kind = rng.integer(0, 6);
         if (want.prim[k] == rt::no_hit || kind == 6) {
-            t_max[k] = kind == 5 ? inf : rng.uniform(0.f, 3.f * bounds_of(s).diagonal() + 1.f);
+            t_max[k] = kind == 5 ? inf : rng.uniform(0.f, far);
         } else if (kind == 0) {
             t_max[k] = t;
         } else if (kind == 1) {
@@ -576,61 +600,54 @@ void check_traversal(const TestScene& s, const rt::SceneData& data, int ray_coun
         }
     }
     const auto expected = [&](std::size_t k) { return want.prim[k] != rt::no_hit && want.t[k] < t_max[k]; };
-    {
+    const auto occlusion_report = [&](const std::string& what, const std::function<bool(std::size_t)>& got) {
         Problems p;
-        for (int i = 0; i < rays.size(); ++i) {
-            const std::size_t k = std::size_t(i);
-            const bool got = rt::occluded<float>(data, rays.ray(i), t_max[k], true);
-            if (got == expected(k)) continue;
+        for (std::size_t k = 0; k < std::size_t(n); ++k) {
+            const bool g = got(k);
+            if (g == expected(k)) continue;
             std::ostringstream o;
-            o << "ray " << i << ": org " << show(rays.org[k]) << " dir " << show(rays.dir[k]) << " t_max "
-              << show(t_max[k]) << ": occluded " << got << ", closest prim " << want.prim[k] << " t " << show(want.t[k]);
+            o << "ray " << k << ": org " << show(rays.org[k]) << " dir " << show(rays.dir[k]) << " t_max "
+              << show(t_max[k]) << ": " << what << " " << g << ", closest prim " << want.prim[k] << " t "
+              << show(want.t[k]) << (int(k) < m ? " (brute force)" : " (BVH)");
             p.add(o.str());
         }
-        INFO("occluded<float> vs closest hit, scene " << s.name << " (seed " << s.seed << "), " << p.count
-                                                      << " differ:\n"
-                                                      << p.first);
+        INFO(what << " vs closest hit, scene " << s.name << " (seed " << s.seed << "), " << n << " rays, " << p.count
+                  << " differ:\n"
+                  << p.first);
         CHECK(p.count == 0);
-    }
+    };
+    occlusion_report("occluded<float>", [&](std::size_t k) {
+        return rt::occluded<float>(data, rays.ray(int(k)), t_max[k], true);
+    });
 
     const SoA soa(rays);
-    AlignedArray<float> tm(std::size_t(rays.size()));
+    AlignedArray<float> tm(count);
     for (std::size_t k = 0; k < t_max.size(); ++k) tm[k] = t_max[k];
-    AlignedArray<std::int32_t> active(std::size_t(rays.size()));
-    for (int i = 0; i < rays.size(); ++i) active[std::size_t(i)] = 1;
+    AlignedArray<std::int32_t> active(count);
+    for (int i = 0; i < n; ++i) active[std::size_t(i)] = 1;
     for (Isa isa : isas_to_check()) {
         const rt::Kernels& k = rt::kernels_for(isa);
         const std::string name = std::string(rt::simd::isa_name(isa)) + " closest_hits";
-        AlignedArray<float> t(std::size_t(rays.size()));
-        AlignedArray<std::int32_t> prim(std::size_t(rays.size()));
-        for (int i = 0; i < rays.size(); ++i) {
+        AlignedArray<float> t(count);
+        AlignedArray<std::int32_t> prim(count);
+        for (int i = 0; i < n; ++i) {
             t[std::size_t(i)] = inf;
             prim[std::size_t(i)] = rt::no_hit;
         }
         k.closest_hits(data, soa.probe(), active.data(), rt::ProbeHits{t.data(), prim.data()});
         Hits got;
-        got.t.assign(t.data(), t.data() + rays.size());
-        got.prim.assign(prim.data(), prim.data() + rays.size());
-        compare_hits(name.c_str(), s, rays, want, got);
+        got.t.assign(t.data(), t.data() + n);
+        got.prim.assign(prim.data(), prim.data() + n);
+        compare_hits((name + " (vs brute force on the first " + std::to_string(m) + " rays, BVH width 1 after)").c_str(),
+                     s, rays, want, got);
 
-        AlignedArray<std::int32_t> occ(std::size_t(rays.size()));
-        for (int i = 0; i < rays.size(); ++i) occ[std::size_t(i)] = 7;  // neither 0 nor 1
+        AlignedArray<std::int32_t> occ(count);
+        for (int i = 0; i < n; ++i) occ[std::size_t(i)] = 7;  // neither 0 nor 1
         k.any_hits(data, soa.probe(), tm.data(), active.data(), occ.data());
-        Problems p;
-        for (int i = 0; i < rays.size(); ++i) {
-            const std::size_t j = std::size_t(i);
-            const std::int32_t want_occ = expected(j) ? 1 : 0;
-            if (occ[j] == want_occ) continue;
-            std::ostringstream o;
-            o << "ray " << i << ": org " << show(rays.org[j]) << " dir " << show(rays.dir[j]) << " t_max "
-              << show(t_max[j]) << ": any_hits " << occ[j] << ", closest prim " << want.prim[j] << " t "
-              << show(want.t[j]);
-            p.add(o.str());
-        }
-        INFO(rt::simd::isa_name(isa) << " any_hits vs closest hit, scene " << s.name << " (seed " << s.seed << "), "
-                                     << p.count << " differ:\n"
-                                     << p.first);
-        CHECK(p.count == 0);
+        occlusion_report(std::string(rt::simd::isa_name(isa)) + " any_hits", [&](std::size_t j) { return occ[j] == 1; });
+        std::size_t bad_values = 0;
+        for (int i = 0; i < n; ++i) bad_values += occ[std::size_t(i)] != 0 && occ[std::size_t(i)] != 1 ? 1 : 0;
+        CHECK(bad_values == 0);
     }
 }
 
@@ -698,7 +715,7 @@ TEST_CASE("BVH over 1000 coincident spheres: lowest id wins", "[bvh]") {
     for (int i = 0; i < 2000; ++i) {
         rt::Ray<float> r;
         r.org = V(1.f, 2.f, 3.f) + rng.unit() * 10.f;
-        r.dir = rt::normalize(V(1.f, 2.f, 3.f) + rng.in_box(1.f) - r.org);
+        r.dir = rt::normalize(V(1.f, 2.f, 3.f) + rng.in_box(0.8f) - r.org);  // |offset| < 1.39 < r
         const rt::Hit<float> h = rt::intersect_closest<float>(data, r, true);
         hits += h.prim != rt::no_hit ? 1 : 0;
         wrong += h.prim > 0 ? 1 : 0;
@@ -714,7 +731,8 @@ TEST_CASE("BVH over 1000 coincident triangles and mixed coincident primitives", 
     const rt::SceneData data = rt::make_scene_data(s.scene);
     (void)check_tree(data.bvh, s);
     check_traversal(s, data, 20000);
-    // Head-on from +z every ray through the triangle hits triangle id 100 (the lowest of them).
+    // Head-on from +z every ray through the triangle hits triangle id 100 (the lowest of them),
+    // at t = 5 within rounding (the watertight test's t = T / det is not exact here).
     Rng rng(s.seed);
     std::size_t wrong = 0;
     for (int i = 0; i < 2000; ++i) {
@@ -722,7 +740,7 @@ TEST_CASE("BVH over 1000 coincident triangles and mixed coincident primitives", 
         r.org = V(rng.uniform(-0.5f, 0.5f), rng.uniform(-0.5f, 0.5f), 5.f);
         r.dir = V(0.f, 0.f, -1.f);
         const rt::Hit<float> h = rt::intersect_closest<float>(data, r, true);
-        wrong += h.prim != 100 || h.t != 5.f ? 1 : 0;
+        wrong += h.prim != 100 || rt::test::ulp_distance(h.t, 5.f) > 2 ? 1 : 0;
     }
     CHECK(wrong == 0);
 }

@@ -12,21 +12,35 @@ struct SphereData {
     float radius;
 };
 
-/// Nearest hit of each ray with sphere `s` (id `prim`); `ray.dir` must be unit length, so the
-/// quadratic's `a` is 1 and its half-b form is `h = d.(c - e)`.
+/// The ray parameter of the first hit after t_min (the near root, else the far one) and the
+/// lanes where the line meets the sphere. `ray.dir` must be unit length, so the quadratic's
+/// a is 1 and its half-b is h = d.(c - e). The discriminant is computed as r^2 - |oc - h d|^2
+/// (the squared distance from the centre to the line), not h^2 - (|oc|^2 - r^2): the textbook
+/// form cancels catastrophically for far-away spheres and reports grazing hits that miss by
+/// more than the sphere's radius (Haines et al., Ray Tracing Gems ch. 7).
+template <class Float>
+inline simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray, Float& t) {
+    const Vec3<Float> oc = Vec3<Float>(s.center) - ray.org;
+    const Float h = dot(ray.dir, oc);
+    const Vec3<Float> off_axis = oc - ray.dir * h;
+    const Float disc = Float(s.radius * s.radius) - dot(off_axis, off_axis);
+    const simd::Mask<Float> meets = disc >= Float(0.f);
+    if (simd::none(meets)) return meets;  // SIMD: skips sqrt only when every lane missed
+    const Float root = simd::sqrt(simd::max(disc, Float(0.f)));
+    const Float near = h - root;
+    t = simd::select(near > ray.t_min, near, h + root);
+    return meets;
+}
+
+/// Nearest hit of each ray with sphere `s` (id `prim`); `ray.dir` must be unit length.
 /// Lanes in `active` whose hit in (t_min, hit.t) is closer (see `closer`) are updated;
 /// returns those lanes.
 template <class Float>
 [[nodiscard]] inline simd::Mask<Float> intersect(const SphereData& s, std::int32_t prim, const Ray<Float>& ray,
                                                  Hit<Float>& hit, simd::Mask<Float> active) {
-    const Vec3<Float> oc = Vec3<Float>(s.center) - ray.org;
-    const Float h = dot(ray.dir, oc);
-    const Float disc = h * h - (dot(oc, oc) - Float(s.radius * s.radius));
-    active = active && disc >= Float(0.f);
-    if (simd::none(active)) return active;  // SIMD: skips sqrt only when every lane missed
-    const Float root = simd::sqrt(disc);
-    const Float near = h - root;
-    const Float t = simd::select(near > ray.t_min, near, h + root);
+    Float t(0.f);
+    active = active && sphere_t(s, ray, t);
+    if (simd::none(active)) return active;
     active = active && t > ray.t_min && closer(hit, t, prim);
     hit.t = simd::select(active, t, hit.t);
     hit.prim = simd::select(active, simd::Int<Float>(prim), hit.prim);
@@ -37,14 +51,9 @@ template <class Float>
 template <class Float>
 [[nodiscard]] inline simd::Mask<Float> occludes(const SphereData& s, const Ray<Float>& ray, const Float& t_max,
                                                 simd::Mask<Float> active) {
-    const Vec3<Float> oc = Vec3<Float>(s.center) - ray.org;
-    const Float h = dot(ray.dir, oc);
-    const Float disc = h * h - (dot(oc, oc) - Float(s.radius * s.radius));
-    active = active && disc >= Float(0.f);
+    Float t(0.f);
+    active = active && sphere_t(s, ray, t);
     if (simd::none(active)) return active;
-    const Float root = simd::sqrt(disc);
-    const Float near = h - root;
-    const Float t = simd::select(near > ray.t_min, near, h + root);
     return active && t > ray.t_min && t < t_max;
 }
 

@@ -113,8 +113,13 @@ template <class Float>
     const simd::Mask<Float> inside = (u >= zero && v >= zero && w >= zero) || (u <= zero && v <= zero && w <= zero);
     const Float det = u + v + w;
     const Float t_scaled = u * (r.sz * a.z) + v * (r.sz * b.z) + w * (r.sz * c.z);
+    // A triangle seen (nearly) edge-on has a projected area below the rounding error of U, V,
+    // W: their signs are noise and t = T / det is garbage, possibly far from the triangle.
+    // Such grazing hits are misses; a closed mesh still catches the ray on a neighbour that
+    // faces it. The bound is a few ulps of the products that make U, V, W.
+    const Float scale = (simd::abs(ax) + simd::abs(bx) + simd::abs(cx)) * (simd::abs(ay) + simd::abs(by) + simd::abs(cy));
     Watertight<Float> out;
-    out.valid = inside && det != zero;
+    out.valid = inside && simd::abs(det) > scale * Float(5e-7f);
     out.t = t_scaled / det;
     return out;
 }
