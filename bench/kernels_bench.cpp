@@ -1,22 +1,24 @@
 // Kernel throughput per ISA, data in L1, one thread: ray-sphere and ray-triangle tests/s through
-// the probe entry points (Kernels::sphere_hits, Kernels::triangle_hits), and closest-hit tests/s
-// of one ray against every primitive of a scene (Kernels::closest_hits).
+// the probe entry points (Kernels::sphere_hits, Kernels::triangle_hits), and closest-hit rays/s
+// against a whole scene (Kernels::closest_hits).
 //
 // Each sphere/triangle iteration is one call: 1024 rays (SoA, 64-byte aligned, padded to 16)
 // against one primitive. About half the rays hit, in random order, so no packet is all-miss
 // and the kernels' early exit never fires. The probe loop loads the hit record (t, prim) and
 // the active flags of every packet and stores the hit record back: that memory traffic is part
 // of what these numbers measure (see docs/benchmarks.md). The *_sorted variants put the same
-// rays in hit-first order: branches become predictable (the scalar kernel's main cost on mixed
-// rays) and all-miss packets take the kernels' early exit.
+// rays in hit-first order: branches become predictable and all-miss packets take the kernels'
+// early exit (a check that neither is what limits the random order).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/bench_common.h"
@@ -129,27 +131,30 @@ void BM_primitive(benchmark::State& state, Isa isa, bool triangle, bool sorted) 
     set_kernel_counters(state, k, r.hit_share());
 }
 
-/// Closest hit of 1024 camera-like rays against every primitive of scenes/bench/many_spheres.json
-/// (brute force, as the renderer does): items = ray-primitive tests. Here the hit record stays
-/// in registers across all primitives, so this is the kernels' inner-loop rate.
-void BM_closest(benchmark::State& state, Isa isa) {
+/// Closest hit of 1024 coherent camera rays against a whole scene file, through the same query
+/// the renderer uses (Kernels::closest_hits: BVH traversal or brute force, whichever the build
+/// has): items = closest-hit queries (rays), not ray-primitive tests.
+void BM_closest(benchmark::State& state, Isa isa, const char* file) {
     if (!rt::bench::isa_available(state, isa)) return;
-    static const std::string file = "scenes/bench/many_spheres.json";
-    static rt::Scene scene;
-    static std::string error;
-    static bool loaded = false;
-    if (!loaded) {
-        loaded = true;
+    struct Loaded {
+        rt::Scene scene;
+        std::string error;
+    };
+    static std::map<std::string, Loaded> cache;
+    if (cache.find(file) == cache.end()) {
+        Loaded& l = cache[file];
         try {
-            scene = rt::load_scene_file(file);
+            l.scene = rt::load_scene_file(file);
         } catch (const std::exception& e) {
-            error = e.what();
+            l.error = e.what();
         }
     }
-    if (!error.empty()) {
-        state.SkipWithError(("cannot load " + file + ": " + error).c_str());
+    const Loaded& loaded = cache[file];
+    if (!loaded.error.empty()) {
+        state.SkipWithError((std::string("cannot load ") + file + ": " + loaded.error).c_str());
         return;
     }
+    const rt::Scene& scene = loaded.scene;
     const rt::SceneData data = rt::make_scene_data(scene);
     const rt::Kernels& k = rt::kernels_for(isa);
     // Rays from the scene's eye through a 32x32 grid of image points: coherent, like primary rays.
@@ -178,10 +183,14 @@ void BM_closest(benchmark::State& state, Isa isa) {
         benchmark::ClobberMemory();
     }
     const auto prims = std::int64_t(scene.spheres.size() + scene.triangles.size());
-    state.SetItemsProcessed(std::int64_t(state.iterations()) * ray_count * prims);
+    int hit = 0;
+    for (int i = 0; i < ray_count; ++i) hit += r.prim[std::size_t(i)] >= 0;
+    state.SetItemsProcessed(std::int64_t(state.iterations()) * ray_count);
     state.SetLabel(std::string(rt::simd::isa_name(k.isa)) + " x" + std::to_string(k.lanes) + ", " +
-                   std::to_string(prims) + " prims, tests/s");
+                   std::to_string(prims) + " prims, closest-hit rays/s");
     state.counters["lanes"] = k.lanes;
+    state.counters["prims"] = double(prims);
+    state.counters["hit_share"] = double(hit) / ray_count;
 }
 
 void register_kernels() {
@@ -196,9 +205,13 @@ void register_kernels() {
         benchmark::RegisterBenchmark(("BM_triangle_sorted/" + name).c_str(), BM_primitive, isa, true, true);
     }
     // Not "many_spheres" in the name: the CTest smoke filter matches "sphere".
-    for (Isa isa : rt::bench::all_isas)
-        benchmark::RegisterBenchmark(("BM_closest/many_balls/" + std::string(rt::simd::isa_name(isa))).c_str(),
-                                     BM_closest, isa)->Unit(benchmark::kMicrosecond);
+    const std::pair<const char*, const char*> closest_scenes[] = {
+        {"many_balls", "scenes/bench/many_spheres.json"}, {"bunny", "scenes/bench/bunny_mirror.json"}};
+    for (const auto& [name, file] : closest_scenes)
+        for (Isa isa : rt::bench::all_isas)
+            benchmark::RegisterBenchmark(
+                ("BM_closest/" + std::string(name) + "/" + rt::simd::isa_name(isa)).c_str(), BM_closest, isa, file)
+                ->Unit(benchmark::kMicrosecond);
 }
 
 const bool registered = (register_kernels(), true);
