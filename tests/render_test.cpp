@@ -30,11 +30,13 @@ void shrink(rt::Scene& scene, int pixels) {
     if (scene.render.samples > 4) scene.render.samples = 4;
 }
 
-rt::RenderResult render(const rt::Scene& scene, Mode mode, Isa isa, int threads) {
+rt::RenderResult render(const rt::Scene& scene, Mode mode, Isa isa, int threads,
+                        const rt::SceneData* prebuilt = nullptr) {
     rt::RenderOptions o;
     o.mode = mode;
     o.isa = isa;
     o.threads = threads;
+    o.prebuilt = prebuilt;
     return rt::render(scene, o);
 }
 
@@ -60,7 +62,9 @@ TEST_CASE("every scene renders the same bits in every mode, ISA and thread count
     for (const std::string& file : files) {
         rt::Scene scene = rt::load_scene_file(file);
         shrink(scene, 40);
-        const rt::RenderResult reference = render(scene, Mode::scalar, Isa::scalar, 1);
+        // One BVH per scene, shared by all renders (the build itself is tested in bvh_test).
+        const rt::SceneData data = rt::make_scene_data(scene, 2);
+        const rt::RenderResult reference = render(scene, Mode::scalar, Isa::scalar, 1, &data);
         for (Isa isa : rt::simd::built_isas()) {
             if (!rt::simd::cpu_supports(isa)) {
                 WARN("skipping " << rt::simd::isa_name(isa) << ": this CPU lacks it");
@@ -68,7 +72,7 @@ TEST_CASE("every scene renders the same bits in every mode, ISA and thread count
             }
             for (Mode mode : {Mode::packet, Mode::wavefront}) {
                 for (int threads : {1, 2}) {
-                    const rt::RenderResult r = render(scene, mode, isa, threads);
+                    const rt::RenderResult r = render(scene, mode, isa, threads, &data);
                     INFO(file << " mode " << rt::mode_name(mode) << " isa " << rt::simd::isa_name(isa) << " threads "
                               << threads);
                     const long at = first_difference(reference.image, r.image);

@@ -21,7 +21,9 @@ const char* mode_name(Mode mode) {
 }
 
 RenderResult render(const Scene& scene, const RenderOptions& options) {
-    const SceneData data = make_scene_data(scene, std::max(1, options.threads));
+    SceneData built;
+    if (options.prebuilt == nullptr) built = make_scene_data(scene, std::max(1, options.threads));
+    const SceneData& data = options.prebuilt ? *options.prebuilt : built;
     const simd::Isa isa = options.mode == Mode::scalar ? simd::Isa::scalar : options.isa;
     const Kernels& kernels = kernels_for(isa);
 

@@ -5,6 +5,7 @@
 
 #include "image/image.h"
 #include "render/kernels.h"
+#include "render/scene_data.h"
 #include "scene/scene.h"
 
 namespace rt {
@@ -16,6 +17,9 @@ struct RenderOptions {
     int tile_size = 16;
     /// Called now and then from the rendering threads with the share of tiles done (0..1).
     std::function<void(double)> progress;
+    /// When set, used instead of building the kernel view (and BVH) of the scene again; it must
+    /// have been made from the same scene with the same render settings and camera.
+    const SceneData* prebuilt = nullptr;
 };
 
 struct RenderResult {
