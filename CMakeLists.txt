@@ -18,6 +18,7 @@ option(RAYLANES_BENCH "Build the Google Benchmark suite" ${top_level})
 find_package(Threads REQUIRED)
 find_package(xsimd REQUIRED)            # Debian 12: xsimd 8.1, target `xsimd`
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(tinyobjloader REQUIRED)    # Debian 12: libtinyobjloader-dev ships a compiled libtinyobjloader.so (float)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
@@ -68,7 +69,7 @@ add_library(rt_core STATIC ${RT_CORE_SOURCES} ${PROJECT_BINARY_DIR}/generated/de
   $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>)
 target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
 target_link_libraries(rt_core PUBLIC rt_simd rt_fp Threads::Threads
-  PRIVATE rt_warnings nlohmann_json::nlohmann_json PkgConfig::STB)
+  PRIVATE rt_warnings nlohmann_json::nlohmann_json PkgConfig::STB tinyobjloader::tinyobjloader)
 target_compile_definitions(rt_core PUBLIC RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 file(GLOB RT_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
@@ -91,8 +92,17 @@ endif()
 if(RAYLANES_BENCH)
   find_package(benchmark REQUIRED)
   file(GLOB RT_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
+  # The Embree comparison (bench/embree_bench.cpp) is built only when Embree 3 is installed;
+  # raylanes never needs it.
+  list(FILTER RT_BENCH_SOURCES EXCLUDE REGEX "/embree_bench\\.cpp$")
+  find_package(embree 3 QUIET)
   add_executable(raylanes_bench ${RT_BENCH_SOURCES})
   target_link_libraries(raylanes_bench PRIVATE rt_core rt_warnings benchmark::benchmark)
+  if(embree_FOUND)
+    target_sources(raylanes_bench PRIVATE bench/embree_bench.cpp)
+    target_link_libraries(raylanes_bench PRIVATE embree)
+    target_compile_definitions(raylanes_bench PRIVATE RT_HAVE_EMBREE=1)
+  endif()
   if(RAYLANES_TESTS)
     # A short smoke run so the benchmarks cannot rot.
     add_test(NAME bench_smoke COMMAND raylanes_bench --benchmark_min_time=0.01 --benchmark_filter=Smoke|sphere|triangle

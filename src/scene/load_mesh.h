@@ -13,8 +13,8 @@ namespace rt {
 /// with material index `material` to `triangles`, reading its `file` relative to the folder of
 /// reader.file(), each vertex v becoming translate + rotate_y(scale * v) (degrees, about +y).
 /// Degenerate mesh triangles are skipped, not errors; returns how many were skipped.
-/// Throws rt::Error at the offending value for a bad `file`, `scale`, `rotate_y` or `translate`,
-/// and, until meshes arrive with the BVH, at the object itself for any mesh.
+/// Throws rt::Error at the offending value for a bad `file` (unreadable, malformed, no
+/// triangles, indices out of range), `scale`, `rotate_y` or `translate`.
 [[nodiscard]] std::size_t append_mesh(const JsonReader& reader, const JsonNode& mesh, std::uint32_t material,
                                       Triangles& triangles);
 
