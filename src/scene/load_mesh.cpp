@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <new>
 #include <sstream>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -190,6 +191,30 @@ std::string parse_obj(const std::string& text, Obj& obj) {
     return "";
 }
 
+/// A parsed OBJ file and the text it came from.
+struct ParsedObj {
+    std::string text;
+    Obj obj;
+    FaceScan scan;
+    std::string error;  ///< "" when it parsed
+};
+
+/// Parses `text`, or returns the parse of the same text at the same path from a small
+/// per-thread cache: a scene that places one mesh many times (bench/bunny_field_1M) parses it
+/// once. Comparing the whole text keeps the cache exact when a file changes between loads.
+std::shared_ptr<const ParsedObj> parse_cached(const std::string& path, std::string text) {
+    thread_local std::vector<std::pair<std::string, std::shared_ptr<const ParsedObj>>> cache;
+    for (const auto& [p, parsed] : cache)
+        if (p == path && parsed->text == text) return parsed;
+    auto parsed = std::make_shared<ParsedObj>();
+    parsed->text = std::move(text);
+    parsed->error = parse_obj(parsed->text, parsed->obj);
+    if (parsed->error.empty()) parsed->scan = scan_faces(parsed->text);
+    cache.emplace_back(path, parsed);
+    if (cache.size() > 4) cache.erase(cache.begin());
+    return parsed;
+}
+
 }  // namespace
 
 std::size_t append_mesh(const JsonReader& reader, const JsonNode& mesh, std::uint32_t material,
@@ -214,9 +239,10 @@ std::size_t append_mesh(const JsonReader& reader, const JsonNode& mesh, std::uin
     std::string text, read_error;
     if (!read_file(path, text, read_error)) fail("cannot read " + path + ": " + read_error);
 
-    Obj obj;
-    if (const std::string error = parse_obj(text, obj); !error.empty()) fail(error);
-    const FaceScan scan = scan_faces(text);
+    const std::shared_ptr<const ParsedObj> parsed = parse_cached(path, std::move(text));
+    if (!parsed->error.empty()) fail(parsed->error);
+    const Obj& obj = parsed->obj;
+    const FaceScan& scan = parsed->scan;
     const std::size_t vertex_count = obj.attrib.vertices.size() / 3;
     if (scan.bad_line != 0)
         fail("line " + std::to_string(scan.bad_line) + ": face vertex index " + scan.bad_index +
