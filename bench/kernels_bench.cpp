@@ -131,6 +131,38 @@ void BM_primitive(benchmark::State& state, Isa isa, bool triangle, bool sorted) 
     set_kernel_counters(state, k, r.hit_share());
 }
 
+/// 1024 rays against a list of 64 primitives per iteration, the hit record in registers across
+/// the list (Kernels::sphere_list_hits / triangle_list_hits: what a BVH leaf loop runs).
+/// items = ray-primitive tests.
+void BM_primitive_list(benchmark::State& state, Isa isa, bool triangle) {
+    if (!rt::bench::isa_available(state, isa)) return;
+    const rt::Kernels& k = rt::kernels_for(isa);
+    constexpr int count = 64;
+    rt::Spheres spheres;
+    rt::Triangles tris;
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-1.f, 1.f);
+    for (int i = 0; i < count; ++i) {
+        // Small primitives scattered over the target square: each ray hits a few of them.
+        const float x = u(rng) * 1.2f, y = u(rng) * 1.2f, z = -5.f - float(i) * 0.01f;
+        spheres.cx.push_back(x); spheres.cy.push_back(y); spheres.cz.push_back(z);
+        spheres.radius.push_back(0.3f); spheres.material.push_back(0);
+        tris.ax.push_back(x - 0.3f); tris.ay.push_back(y - 0.3f); tris.az.push_back(z);
+        tris.bx.push_back(x + 0.3f); tris.by.push_back(y - 0.3f); tris.bz.push_back(z);
+        tris.cx.push_back(x); tris.cy.push_back(y + 0.3f); tris.cz.push_back(z);
+        tris.nx.push_back(0); tris.ny.push_back(0); tris.nz.push_back(1); tris.material.push_back(0);
+    }
+    RaySet r = make_rays(1.2f, 3);
+    for (auto _ : state) {
+        r.reset_hits();
+        if (triangle) k.triangle_list_hits(tris, r.rays(), r.active.data(), r.hits());
+        else k.sphere_list_hits(spheres, r.rays(), r.active.data(), r.hits());
+        benchmark::ClobberMemory();
+    }
+    state.SetItemsProcessed(std::int64_t(state.iterations()) * ray_count * count);
+    state.SetLabel(std::string(rt::simd::isa_name(k.isa)) + " x" + std::to_string(k.lanes) + ", tests/s");
+}
+
 /// Closest hit of 1024 coherent camera rays against a whole scene file, through the same query
 /// the renderer uses (Kernels::closest_hits: BVH traversal or brute force, whichever the build
 /// has): items = closest-hit queries (rays), not ray-primitive tests.
@@ -197,6 +229,8 @@ void register_kernels() {
     for (Isa isa : rt::bench::all_isas) {
         const std::string name = rt::simd::isa_name(isa);
         benchmark::RegisterBenchmark(("BM_sphere/" + name).c_str(), BM_primitive, isa, false, false);
+        benchmark::RegisterBenchmark(("BM_sphere_list64/" + name).c_str(), BM_primitive_list, isa, false);
+        benchmark::RegisterBenchmark(("BM_triangle_list64/" + name).c_str(), BM_primitive_list, isa, true);
         benchmark::RegisterBenchmark(("BM_triangle/" + name).c_str(), BM_primitive, isa, true, false);
     }
     for (Isa isa : rt::bench::all_isas) {

@@ -63,6 +63,11 @@ struct Kernels {
     /// Ray-triangle test of each ray against one triangle (id 0), updating `hits` where closer.
     void (*triangle_hits)(const Float3& a, const Float3& b, const Float3& c, const ProbeRays& rays,
                           const std::int32_t* active, ProbeHits hits);
+    /// Each ray against every sphere / triangle of a list (ids = list index), the hit record kept
+    /// in registers across the list as in a BVH leaf: the kernels' own throughput.
+    void (*sphere_list_hits)(const Spheres& spheres, const ProbeRays& rays, const std::int32_t* active, ProbeHits hits);
+    void (*triangle_list_hits)(const Triangles& triangles, const ProbeRays& rays, const std::int32_t* active,
+                               ProbeHits hits);
     /// Runs one lane kernel element-wise over SoA columns (see Probe for each layout), in
     /// packets with the last one partial; outputs of lanes where active[i] == 0 are not written.
     void (*probe)(Probe kernel, const float* const* in, float* const* out, const std::int32_t* active, int count);

@@ -87,6 +87,25 @@ void triangle_hits(const Float3& a, const Float3& b, const Float3& c, const Prob
 }
 
 template <class Float>
+void sphere_list_hits(const Spheres& spheres, const ProbeRays& rays, const std::int32_t* active, ProbeHits hits) {
+    const std::size_t n = spheres.size();
+    probe_hits<Float>(rays, active, hits, [&](const Ray<Float>& ray, Hit<Float>& hit, simd::Mask<Float> m) {
+        for (std::size_t i = 0; i < n; ++i) (void)intersect(sphere_at(spheres, i), std::int32_t(i), ray, hit, m);
+    });
+}
+
+template <class Float>
+void triangle_list_hits(const Triangles& triangles, const ProbeRays& rays, const std::int32_t* active,
+                        ProbeHits hits) {
+    const std::size_t n = triangles.size();
+    probe_hits<Float>(rays, active, hits, [&](const Ray<Float>& ray, Hit<Float>& hit, simd::Mask<Float> m) {
+        const TriangleRay<Float> prepared = prepare_triangle_ray(ray);  // once per packet, as in traversal
+        for (std::size_t i = 0; i < n; ++i)
+            (void)intersect(triangle_at(triangles, i), std::int32_t(i), prepared, hit, m);
+    });
+}
+
+template <class Float>
 void probe(Probe kernel, const float* const* in, float* const* out, const std::int32_t* active_in, int count) {
     using V = Vec3<Float>;
     using Int = simd::Int<Float>;
@@ -172,7 +191,8 @@ int compact(const float* in, std::uint32_t keep_bits, float* out) {
 template <class Float>
 [[nodiscard]] inline Kernels make_kernels(simd::Isa isa) {
     return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &closest_hits<Float>, &any_hits<Float>,
-                   &sphere_hits<Float>, &triangle_hits<Float>, &probe<Float>, &compact<Float>};
+                   &sphere_hits<Float>, &triangle_hits<Float>, &sphere_list_hits<Float>,
+                   &triangle_list_hits<Float>, &probe<Float>, &compact<Float>};
 }
 
 RT_ISA_END
