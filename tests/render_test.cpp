@@ -179,3 +179,38 @@ TEST_CASE("queues never overflow when every ray hits glass at every depth", "[re
         CHECK(double(r.counters.bounces[5].lanes_live) / double(r.counters.bounces[5].lanes_issued) > 0.9);
     }
 }
+
+#include "render/queue.h"
+
+TEST_CASE("push compacts kept rays into a queue with every field intact", "[render][wavefront]") {
+    rt::RayQueue q;
+    q.reserve(64);
+    // Width 1: push each ray under its own keep flag; the SIMD widths use the same push over
+    // simd::compress_store, whose every mask pattern is tested in simd_test.
+    int kept = 0;
+    for (int i = 0; i < 40; ++i) {
+        rt::PathRay<float> r;
+        const float f = float(i);
+        r.ray.org = {f, f + 0.25f, f + 0.5f};
+        r.ray.dir = {-f, 2 * f, 0.125f * f};
+        r.weight = {f / 64, f / 32, f / 16};
+        r.medium = {f * 3, f * 5, f * 7};
+        r.pixel = 1000 + i;
+        const bool keep = i % 3 != 1;
+        CHECK(rt::push(q, r, keep) == (keep ? 1 : 0));
+        kept += keep;
+    }
+    REQUIRE(q.size == kept);
+    int slot = 0;
+    for (int i = 0; i < 40; ++i) {
+        if (i % 3 == 1) continue;
+        const rt::PathRay<float> r = rt::load_ray<float>(q, slot++);
+        const float f = float(i);
+        CHECK(r.ray.org.x == f);
+        CHECK(r.ray.org.z == f + 0.5f);
+        CHECK(r.ray.dir.y == 2 * f);
+        CHECK(r.weight.z == f / 16);
+        CHECK(r.medium.y == f * 5);
+        CHECK(r.pixel == 1000 + i);
+    }
+}
