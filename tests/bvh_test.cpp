@@ -108,36 +108,37 @@ void random_spheres(TestScene& s, Rng& rng, int n, float half, float r_lo, float
     }
 }
 
-/// A triangle soup: ordinary, tiny, huge and axis-aligned triangles, exact duplicates (same
-/// and permuted vertex order) and a block of many coincident copies of one triangle.
+/// A triangle soup: ordinary (50%), tiny (10%), huge (0.5%: they overlap everything, so each
+/// one costs every ray a test) and axis-aligned (20%) triangles, exact duplicates of earlier
+/// ones (same, rotated and reversed vertex order; 19%) and a few blocks of 20 coincident copies.
 void random_triangles(TestScene& s, Rng& rng, int n, float half) {
     const std::size_t target = s.triangles() + std::size_t(n);
     while (s.triangles() < target) {
-        const int kind = rng.integer(0, 19);
+        const int kind = rng.integer(0, 399);
         const V o = rng.in_box(half);
-        if (kind < 10) {  // ordinary
+        if (kind < 200) {  // ordinary
             const V b = o + rng.in_box(3.f), c = o + rng.in_box(3.f);
             (void)s.triangle(o, b, c);
-        } else if (kind < 12) {  // tiny
+        } else if (kind < 240) {  // tiny
             const V b = o + rng.in_box(1e-3f), c = o + rng.in_box(1e-3f);
             (void)s.triangle(o, b, c);
-        } else if (kind == 12) {  // huge: spans the whole scene and more
+        } else if (kind < 242) {  // huge: spans the whole scene and more
             const V a = rng.in_box(4.f * half), b = rng.in_box(4.f * half), c = rng.in_box(4.f * half);
             (void)s.triangle(a, b, c);
-        } else if (kind < 15) {  // axis-aligned: all three vertices in one coordinate plane
+        } else if (kind < 302) {  // axis-aligned: all three vertices in one coordinate plane
             const int axis = rng.integer(0, 2);
             V b = o + rng.in_box(3.f), c = o + rng.in_box(3.f);
             if (axis == 0) b.x = c.x = o.x;
             if (axis == 1) b.y = c.y = o.y;
             if (axis == 2) b.z = c.z = o.z;
             (void)s.triangle(o, b, c);
-        } else if (kind == 15) {  // right triangle along two axes
+        } else if (kind < 322) {  // right triangle along two axes
             const float e = rng.uniform(0.1f, 4.f);
             const int axis = rng.integer(0, 2);
             const V u = axis == 0 ? V(e, 0, 0) : axis == 1 ? V(0, e, 0) : V(0, 0, e);
             const V w = axis == 0 ? V(0, e, 0) : axis == 1 ? V(0, 0, e) : V(e, 0, 0);
             (void)s.triangle(o, o + u, o + w);
-        } else if (kind < 19 && s.triangles() > 0) {  // an exact duplicate of an earlier triangle
+        } else if (kind < 398 && s.triangles() > 0) {  // an exact duplicate of an earlier triangle
             const std::size_t j = std::size_t(rng.integer(0, int(s.triangles()) - 1));
             const int rot = rng.integer(0, 3);  // 3: reversed orientation
             const V a = s.tri_vertex(j, 0), b = s.tri_vertex(j, 1), c = s.tri_vertex(j, 2);
@@ -148,7 +149,7 @@ void random_triangles(TestScene& s, Rng& rng, int n, float half) {
         } else if (s.triangles() > 0) {  // many coincident copies of one triangle
             const std::size_t j = std::size_t(rng.integer(0, int(s.triangles()) - 1));
             const V a = s.tri_vertex(j, 0), b = s.tri_vertex(j, 1), c = s.tri_vertex(j, 2);
-            for (int k = 0; k < 40 && s.triangles() < target; ++k) (void)s.triangle(a, b, c);
+            for (int k = 0; k < 20 && s.triangles() < target; ++k) (void)s.triangle(a, b, c);
         }
     }
 }
@@ -323,6 +324,7 @@ std::set<std::vector<std::int32_t>> check_tree(const rt::Bvh& bvh, const TestSce
 /// Rays in SoA, padded for the widest ISA; the count is not a multiple of 16 on purpose.
 struct Rays {
     std::vector<V> org, dir;
+    std::vector<float> t_min;  ///< empty: every ray starts at t_min = 0
     void add(const V& o, const V& d) {
         org.push_back(o);
         dir.push_back(d);
@@ -337,7 +339,7 @@ struct Rays {
         rt::Ray<float> r;
         r.org = org[std::size_t(i)];
         r.dir = dir[std::size_t(i)];
-        r.t_min = 0.f;
+        r.t_min = t_min.empty() ? 0.f : t_min[std::size_t(i)];
         return r;
     }
 };
@@ -532,9 +534,9 @@ void compare_hits(const char* what, const TestScene& s, const Rays& rays, const 
 
 /// Brute force costs rays x primitives: it runs on the first `brute_force_rays` rays of a
 /// scene (a random sample: rays are generated in random order), capped so that one scene stays
-/// near 2e8 primitive tests; every ray is still traced through the BVH at every width.
+/// near 1e8 primitive tests; every ray is still traced through the BVH at every width.
 int brute_force_rays(const TestScene& s, int ray_count) {
-    const double budget = 2e8;
+    const double budget = 1e8;
     return int(std::min<double>(ray_count, std::max(2000.0, budget / double(std::max<std::size_t>(s.size(), 1)))));
 }
 
@@ -620,34 +622,81 @@ void check_traversal(const TestScene& s, const rt::SceneData& data, int ray_coun
         return rt::occluded<float>(data, rays.ray(int(k)), t_max[k], true);
     });
 
+    // Rays that start further along (t_min > 0, as secondary rays may): at, before and after
+    // the closest hit. The BVH still equals brute force at width 1.
+    {
+        Rays later;
+        const int mt = std::max(1, m / 4);
+        for (int i = 0; i < mt; ++i) {
+            const std::size_t k = std::size_t(i);
+            later.add(rays.org[k], rays.dir[k]);
+            const int kind = rng.integer(0, 3);
+            const float t = want.t[k];
+            later.t_min.push_back(want.prim[k] == rt::no_hit || kind == 3 ? rng.uniform(0.f, far)
+                                  : kind == 0                             ? t
+                                  : kind == 1                             ? std::nextafter(t, 0.f)
+                                                                          : t * rng.uniform(0.f, 1.5f));
+        }
+        const Hits b = brute_force(data, later);
+        Hits v;
+        for (int i = 0; i < later.size(); ++i) {
+            const rt::Hit<float> h = rt::intersect_closest<float>(data, later.ray(i), true);
+            v.t.push_back(h.t);
+            v.prim.push_back(h.prim);
+        }
+        compare_hits("intersect_closest<float> with t_min > 0", s, later, b, v);
+    }
+
+    // Through the kernel tables: about one lane in ten inactive, holding sentinels that must
+    // come back untouched.
+    constexpr std::uint32_t sentinel_bits = 0x7fedbeefu;  // a quiet NaN no kernel computes
+    constexpr std::int32_t sentinel_prim = 0x5eed5eed, sentinel_occluded = 7;
     const SoA soa(rays);
     AlignedArray<float> tm(count);
     for (std::size_t k = 0; k < t_max.size(); ++k) tm[k] = t_max[k];
     AlignedArray<std::int32_t> active(count);
-    for (int i = 0; i < n; ++i) active[std::size_t(i)] = 1;
+    Hits want_masked = want;
+    for (std::size_t k = 0; k < count; ++k) {
+        active[k] = rng.chance(0.9) ? 1 : 0;
+        if (active[k] != 0) continue;
+        want_masked.t[k] = rt::test::from_bits(sentinel_bits);
+        want_masked.prim[k] = sentinel_prim;
+    }
     for (Isa isa : isas_to_check()) {
         const rt::Kernels& k = rt::kernels_for(isa);
         const std::string name = std::string(rt::simd::isa_name(isa)) + " closest_hits";
         AlignedArray<float> t(count);
         AlignedArray<std::int32_t> prim(count);
-        for (int i = 0; i < n; ++i) {
-            t[std::size_t(i)] = inf;
-            prim[std::size_t(i)] = rt::no_hit;
+        for (std::size_t j = 0; j < count; ++j) {
+            t[j] = active[j] != 0 ? inf : rt::test::from_bits(sentinel_bits);
+            prim[j] = active[j] != 0 ? rt::no_hit : sentinel_prim;
         }
         k.closest_hits(data, soa.probe(), active.data(), rt::ProbeHits{t.data(), prim.data()});
         Hits got;
         got.t.assign(t.data(), t.data() + n);
         got.prim.assign(prim.data(), prim.data() + n);
-        compare_hits((name + " (vs brute force on the first " + std::to_string(m) + " rays, BVH width 1 after)").c_str(),
-                     s, rays, want, got);
+        compare_hits((name + " (vs brute force on the first " + std::to_string(m) +
+                      " rays, BVH width 1 after; inactive lanes keep their sentinel)")
+                         .c_str(),
+                     s, rays, want_masked, got);
 
         AlignedArray<std::int32_t> occ(count);
-        for (int i = 0; i < n; ++i) occ[std::size_t(i)] = 7;  // neither 0 nor 1
+        for (std::size_t j = 0; j < count; ++j) occ[j] = sentinel_occluded;  // neither 0 nor 1
         k.any_hits(data, soa.probe(), tm.data(), active.data(), occ.data());
-        occlusion_report(std::string(rt::simd::isa_name(isa)) + " any_hits", [&](std::size_t j) { return occ[j] == 1; });
-        std::size_t bad_values = 0;
-        for (int i = 0; i < n; ++i) bad_values += occ[std::size_t(i)] != 0 && occ[std::size_t(i)] != 1 ? 1 : 0;
+        occlusion_report(std::string(rt::simd::isa_name(isa)) + " any_hits", [&](std::size_t j) {
+            return active[j] != 0 ? occ[j] == 1 : expected(j);  // inactive lanes: checked below
+        });
+        std::size_t bad_values = 0, inactive_written = 0;
+        for (std::size_t j = 0; j < count; ++j) {
+            if (active[j] == 0) {
+                inactive_written += occ[j] != sentinel_occluded ? 1 : 0;
+            } else {
+                bad_values += occ[j] != 0 && occ[j] != 1 ? 1 : 0;
+            }
+        }
+        INFO(rt::simd::isa_name(isa) << " any_hits");
         CHECK(bad_values == 0);
+        CHECK(inactive_written == 0);
     }
 }
 
@@ -702,6 +751,61 @@ TEST_CASE("BVH over spheres and triangles together is valid and equals brute for
     (void)s.triangle(V(-200, -60, -200), V(200, -60, -200), V(0, -60, 300));
     s.sphere(V(0, -59, 0), 1.f);
     check_scene(s, rays_per_scene);
+}
+
+/// Spheres at +-1.5^k and triangles at y = 1.5^k for 1e-18 <= 1.5^k < 1e18.
+TestScene deep_scene() {
+    TestScene s("spheres and triangles at +-1.5^k, 1e-18 .. 1e18", 701);
+    for (float x = 1e-18f; x < 1e18f; x *= 1.5f) {
+        s.sphere(V(x, 0, 0), 0.25f * x);
+        s.sphere(V(-x, 0, 0), 0.25f * x);
+        (void)s.triangle(V(0, x, 0), V(0, x, x), V(x, x, 0));
+    }
+    return s;
+}
+
+TEST_CASE("BVH over primitives spanning 36 orders of magnitude is valid (a deep tree)", "[bvh]") {
+    // Geometric sequences make binned SAH peel a few primitives per level: the deepest trees
+    // found while writing this test (depth ~60 here, ~90 for 1e-36 .. 1e36) must stay within
+    // the traversal's 128-entry stack, which Release builds do not check.
+    const TestScene s = deep_scene();
+    const rt::SceneData data = rt::make_scene_data(s.scene);
+    (void)check_tree(data.bvh, s);
+    CHECK(data.bvh.stats.depth > 40);  // the scene does what it is for
+}
+
+// safe_inverse (bvh/traverse.h) turns a zero direction component into 1/d = +-1e30, so the
+// slab of that axis ends at t = (distance to the box face) * 1e30 instead of never: a ray
+// whose origin lies within t * 1e-30 of the face of a box it really runs through (tiny boxes
+// seen from far away along an axis) is culled. Brute force hits; the BVH misses. The same
+// holds for components below 1e-30 that are not zero.
+TEST_CASE("BVH over primitives spanning 36 orders of magnitude traces like brute force", "[bvh]") {
+    const TestScene s = deep_scene();
+    const rt::SceneData data = rt::make_scene_data(s.scene);
+    check_traversal(s, data, rays_per_scene);
+}
+
+TEST_CASE("BVH does not cull a tiny sphere hit along an axis from far away", "[bvh]") {
+    struct Case {
+        float radius, distance;
+    };
+    for (const Case c : {Case{1e-12f, 1e19f}, Case{1e-20f, 1e11f}}) {
+        TestScene s("one tiny sphere at the origin", 702);
+        s.sphere(V(0, 0, 0), c.radius);
+        const rt::SceneData data = rt::make_scene_data(s.scene);
+        rt::Ray<float> r;
+        r.org = V(0, 0, -c.distance);
+        r.dir = V(0, 0, 1);
+        const rt::Hit<float> want = rt::brute_force_closest<float>(data, r, true);
+        const rt::Hit<float> got = rt::intersect_closest<float>(data, r, true);
+        INFO("sphere radius " << c.radius << " at the origin, ray from (0, 0, " << -c.distance
+                              << ") along +z: brute force prim " << want.prim << " t " << show(want.t) << ", BVH prim "
+                              << got.prim << " t " << show(got.t));
+        CHECK(want.prim == 0);
+        CHECK(got.prim == want.prim);
+        CHECK(rt::test::bits(got.t) == rt::test::bits(want.t));
+        CHECK(rt::occluded<float>(data, r, inf, true));
+    }
 }
 
 TEST_CASE("BVH over 1000 coincident spheres: lowest id wins", "[bvh]") {

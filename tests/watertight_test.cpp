@@ -111,13 +111,15 @@ rt::Scene scene_of(const Mesh& mesh) {
     m.name = "grey";
     m.kd = {0.5f, 0.5f, 0.5f};
     scene.materials.push_back(m);
+    int rejected = 0;
     for (const auto& f : mesh.faces) {
         const V a = mesh.vertices[std::size_t(f[0])], b = mesh.vertices[std::size_t(f[1])],
                 c = mesh.vertices[std::size_t(f[2])];
         const rt::TriangleShape shape = rt::append_triangle(scene.triangles, rt::Float3{a.x, a.y, a.z},
                                                             rt::Float3{b.x, b.y, b.z}, rt::Float3{c.x, c.y, c.z}, 0);
-        REQUIRE(shape == rt::TriangleShape::ok);
+        rejected += shape == rt::TriangleShape::ok ? 0 : 1;
     }
+    REQUIRE(rejected == 0);  // a skipped face would open the mesh
     return scene;
 }
 
@@ -133,12 +135,13 @@ void require_closed(const Mesh& mesh) {
 }
 
 /// Rays from one origin, each labelled with what it aims at.
-enum class Aim { vertex, edge_midpoint, edge_point, random };
+enum class Aim { vertex, edge_midpoint, edge_point, face_point, random };
 const char* aim_name(Aim a) {
     switch (a) {
         case Aim::vertex: return "through a vertex";
         case Aim::edge_midpoint: return "through an edge midpoint";
         case Aim::edge_point: return "through a random point on an edge";
+        case Aim::face_point: return "through a point inside a face";
         case Aim::random: return "random direction";
     }
     return "?";
@@ -214,7 +217,7 @@ struct Escapes {
     }
     [[nodiscard]] std::string summary() const {
         std::ostringstream o;
-        for (Aim a : {Aim::vertex, Aim::edge_midpoint, Aim::edge_point, Aim::random}) {
+        for (Aim a : {Aim::vertex, Aim::edge_midpoint, Aim::edge_point, Aim::face_point, Aim::random}) {
             const auto c = count.find(a);
             const auto t = total.find(a);
             o << "  " << aim_name(a) << ": " << (c == count.end() ? 0 : c->second) << " of "
@@ -341,14 +344,62 @@ TEST_CASE("Rays from inside a closed cube never escape through its edges and cor
     }
 }
 
+// A closed mesh may hold slivers: long, thin triangles that face the ray squarely (CAD output,
+// T-junction repair). A test that drops hits whose det is small relative to the size of the
+// sheared vertices (meant for triangles seen edge-on) also drops these, and the ray leaks
+// through the sliver: no neighbour covers it. Here one face of a cube is split by a vertex M
+// just off its diagonal, making the sliver (v0, v3, M) of width `width` and length 2 sqrt 2.
+// Woop et al.'s test without such a guard (as at 7b30f71) lets none of these rays escape.
+TEST_CASE("Rays into a sliver of a closed cube never escape", "[watertight]") {
+    std::uint32_t seed = 300;
+    for (const float width : {1e-3f, 1e-5f, 2e-6f, 5e-7f}) {
+        Mesh mesh = cube(V(0, 0, 0), 1.f);
+        // Face z = -1 is (0, 2, 3) + (0, 3, 1); (0, 3, 1) becomes (0, 3, M) + (M, 3, 1) + (0, M, 1).
+        mesh.faces.erase(mesh.faces.begin() + 1);
+        const float off = width / std::sqrt(2.f);
+        mesh.vertices.push_back(V(0.2f + off, 0.2f - off, -1.f));  // the diagonal is x = y
+        mesh.faces.push_back({0, 3, 8});
+        mesh.faces.push_back({8, 3, 1});
+        mesh.faces.push_back({0, 8, 1});
+        require_closed(mesh);
+        std::mt19937 gen(++seed);
+        std::uniform_real_distribution<float> s01(0.f, 1.f);
+        const V a = mesh.vertices[0], b = mesh.vertices[3], m = mesh.vertices[8];
+        Rays rays;
+        for (const V& o : {V(0.1f, 0.2f, 0.3f), V(-0.5f, 0.7f, 0.f), V(0.f, 0.f, 0.f)}) {
+            for (int k = 0; k < 3000; ++k) {  // points inside the sliver
+                float beta = s01(gen), gamma = s01(gen);
+                if (beta + gamma > 1.f) {
+                    beta = 1.f - beta;
+                    gamma = 1.f - gamma;
+                }
+                rays.add(o, a + (b - a) * beta + (m - a) * gamma, Aim::face_point);
+            }
+            rays.add(o, m, Aim::vertex);
+            for (int k = 0; k < 200; ++k) {
+                const float s = s01(gen);
+                rays.add(o, a + (m - a) * s, Aim::edge_point);
+                rays.add(o, m + (b - m) * s, Aim::edge_point);
+                rays.add(o, a + (b - a) * s, Aim::edge_point);
+            }
+        }
+        std::ostringstream name;
+        name << "cube with a sliver of width " << width << " (aspect " << width / (2.f * std::sqrt(2.f))
+             << ")";
+        check_no_escapes(name.str(), mesh, rays);
+    }
+}
+
 // Woop et al. 2013 recompute U, V and W in double precision when any of them is 0 in float
-// (their Fig. 6, "fallback to test against edges using double precision"); without that
-// fallback, a small triangle far from the ray's origin can have its sheared vertices round to
-// collinear with the ray, two edge functions come out exactly 0, and the inclusive sign test
+// (the paper's fallback to double-precision edge tests). Without it (and without any other
+// guard) a small triangle far from the ray's origin can have its sheared vertices round to
+// collinear with the ray: two edge functions come out exactly 0, and the inclusive sign test
 // accepts a point the ray passes hundreds of units away from. Both cases below come from the
-// [bvh] soups (brute force reported them; the BVH, whose boxes the rays miss, did not).
+// [bvh] soups, where brute force reported them and the BVH (whose boxes the rays miss) did not.
+// The |det| > 5e-7 * scale guard rejects them; the double fallback would too, without the
+// sliver leak above.
 TEST_CASE("The watertight test rejects a tiny far-off triangle whose edge functions round to zero",
-          "[watertight][!mayfail]") {
+          "[watertight]") {
     struct Case {
         V a, b, c, org, dir;
         const char* what;

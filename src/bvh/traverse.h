@@ -25,12 +25,14 @@ template <class Float>
     return active && near <= far * Float(1.00000036f);
 }
 
-/// 1 / d per component; a zero component becomes +-1e30 so that 0 * inv never makes a NaN.
+/// 1 / d per component; a (near) zero component becomes +-1e38, so that 0 * inv is 0, not NaN,
+/// and any slab the origin is not inside ends beyond the float range of distances that matter
+/// (|lo - o| * 1e38 overflows to inf above 3.4; below, it still exceeds 1e38 * |lo - o|).
 template <class Float>
 [[nodiscard]] inline Vec3<Float> safe_inverse(const Vec3<Float>& d) {
     const auto inv = [](const Float& c) {
-        const Float big = simd::select(c < Float(0.f), Float(-1e30f), Float(1e30f));
-        return simd::select(simd::abs(c) < Float(1e-30f), big, Float(1.f) / c);
+        const Float big = simd::select(c < Float(0.f), Float(-1e38f), Float(1e38f));
+        return simd::select(simd::abs(c) < Float(1e-38f), big, Float(1.f) / c);
     };
     return {inv(d.x), inv(d.y), inv(d.z)};
 }

@@ -98,6 +98,28 @@ struct Watertight {
     simd::Mask<Float> valid;
 };
 
+/// U, V, W of the lanes in `lanes` recomputed from the sheared vertices in double precision
+/// (products of floats are exact in double, so the sign is right), then rounded back to float.
+template <class Float>
+inline void recompute_edges_in_double(const simd::Mask<Float>& lanes, const Float& ax, const Float& ay,
+                                      const Float& bx, const Float& by, const Float& cx, const Float& cy, Float& u,
+                                      Float& v, Float& w) {
+    constexpr int n = simd::lanes<Float>;
+    alignas(64) float s[6][n], out[3][n];
+    simd::store<Float>(s[0], ax); simd::store<Float>(s[1], ay); simd::store<Float>(s[2], bx);
+    simd::store<Float>(s[3], by); simd::store<Float>(s[4], cx); simd::store<Float>(s[5], cy);
+    simd::store<Float>(out[0], u); simd::store<Float>(out[1], v); simd::store<Float>(out[2], w);
+    simd::for_each_lane(lanes, [&](int k) {
+        const double dax = s[0][k], day = s[1][k], dbx = s[2][k], dby = s[3][k], dcx = s[4][k], dcy = s[5][k];
+        out[0][k] = float(dcx * dby - dcy * dbx);
+        out[1][k] = float(dax * dcy - day * dcx);
+        out[2][k] = float(dbx * day - dby * dax);
+    });
+    u = simd::load<Float>(out[0]);
+    v = simd::load<Float>(out[1]);
+    w = simd::load<Float>(out[2]);
+}
+
 template <class Float>
 [[nodiscard]] inline Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r) {
     const Vec3<Float> a = permute(r, Vec3<Float>(tri.a) - r.org);
@@ -106,20 +128,19 @@ template <class Float>
     const Float ax = a.x - r.sx * a.z, ay = a.y - r.sy * a.z;
     const Float bx = b.x - r.sx * b.z, by = b.y - r.sy * b.z;
     const Float cx = c.x - r.sx * c.z, cy = c.y - r.sy * c.z;
-    const Float u = cx * by - cy * bx;
-    const Float v = ax * cy - ay * cx;
-    const Float w = bx * ay - by * ax;
+    Float u = cx * by - cy * bx;
+    Float v = ax * cy - ay * cx;
+    Float w = bx * ay - by * ax;
     const Float zero(0.f);
+    // An edge function that rounds to exactly 0 may have the wrong sign: recompute those lanes
+    // in double, as the paper does (rare: rays through edges and vertices, or edge-on slivers).
+    const simd::Mask<Float> exact_zero = u == zero || v == zero || w == zero;
+    if (simd::any(exact_zero)) recompute_edges_in_double(exact_zero, ax, ay, bx, by, cx, cy, u, v, w);
     const simd::Mask<Float> inside = (u >= zero && v >= zero && w >= zero) || (u <= zero && v <= zero && w <= zero);
     const Float det = u + v + w;
     const Float t_scaled = u * (r.sz * a.z) + v * (r.sz * b.z) + w * (r.sz * c.z);
-    // A triangle seen (nearly) edge-on has a projected area below the rounding error of U, V,
-    // W: their signs are noise and t = T / det is garbage, possibly far from the triangle.
-    // Such grazing hits are misses; a closed mesh still catches the ray on a neighbour that
-    // faces it. The bound is a few ulps of the products that make U, V, W.
-    const Float scale = (simd::abs(ax) + simd::abs(bx) + simd::abs(cx)) * (simd::abs(ay) + simd::abs(by) + simd::abs(cy));
     Watertight<Float> out;
-    out.valid = inside && simd::abs(det) > scale * Float(5e-7f);
+    out.valid = inside && det != zero;
     out.t = t_scaled / det;
     return out;
 }

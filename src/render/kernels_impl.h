@@ -50,7 +50,7 @@ void closest_hits(const SceneData& scene, const ProbeRays& rays, const std::int3
         // Nearer, or as near with a lower id (the tie rule of `closer`, with lane ids).
         const simd::Mask<Float> better =
             m && simd::float_mask<Float>(h.prim != simd::Int<Float>(no_hit)) &&
-            (h.t < hit.t || (h.t == hit.t && simd::float_mask<Float>(h.prim < hit.prim || hit.prim == simd::Int<Float>(no_hit))));
+            (h.t < hit.t || (h.t == hit.t && simd::float_mask<Float>(h.prim < hit.prim)));
         hit.t = simd::select(better, h.t, hit.t);
         hit.prim = simd::select(better, h.prim, hit.prim);
     });

@@ -58,6 +58,16 @@ template <class Float>
     return r;
 }
 
+/// Copies ray `from` of `src` to slot `to` of `dst` (one ray, every field: binning moves rays).
+inline void copy_ray(const RayQueue& src, int from, RayQueue& dst, int to) {
+    const auto f = std::size_t(from), t = std::size_t(to);
+    dst.ox[t] = src.ox[f]; dst.oy[t] = src.oy[f]; dst.oz[t] = src.oz[f];
+    dst.dx[t] = src.dx[f]; dst.dy[t] = src.dy[f]; dst.dz[t] = src.dz[f];
+    dst.wr[t] = src.wr[f]; dst.wg[t] = src.wg[f]; dst.wb[t] = src.wb[f];
+    dst.mr[t] = src.mr[f]; dst.mg[t] = src.mg[f]; dst.mb[t] = src.mb[f];
+    dst.pixel[t] = src.pixel[f];
+}
+
 /// Appends the lanes of `r` in `keep` to `q`, in lane order (compaction). Returns how many.
 template <class Float>
 inline int push(RayQueue& q, const PathRay<Float>& r, const simd::Mask<Float>& keep) {

@@ -1,5 +1,5 @@
 // The wavefront renderer: per tile, one SoA ray queue per bounce; each bounce intersects whole
-// queues in full packets, bins hits by material, traces a shadow queue, and compacts the surviving
+// queues in full packets, sorts hits by material, traces a shadow queue, and compacts the surviving
 // reflect/refract rays into the next queue, so lanes stay full (Laine, Karras, Aila 2013; pbrt-v4).
 #pragma once
 
@@ -20,9 +20,11 @@ inline constexpr int wavefront_chunk = 512;
 /// Queues of one thread, reused from tile to tile (sized to stay in L2).
 struct WavefrontQueues {
     std::vector<std::unique_ptr<RayQueue>> depth;  ///< ray queue per bounce, made on first use
-    RayQueue bin[4];                               ///< escaped, phong, mirror, dielectric
-    HitQueue bin_hits[4];
     HitQueue hits;
+    RayQueue sorted;                               ///< the chunk binned by material
+    HitQueue sorted_hits;
+    simd::AlignedArray<std::int32_t> key;          ///< material + 1 per ray (0: escaped)
+    std::vector<int> offsets;
     ShadowQueue shadow;
     RayQueue staged;                          ///< spawned rays of a chunk before compaction
     simd::AlignedArray<std::int32_t> staged_keep;
@@ -37,8 +39,10 @@ struct WavefrontQueues {
     }
     void prepare(int light_count) {
         if (lights == light_count) return;
-        for (int b = 0; b < 4; ++b) { bin[b].reserve(wavefront_chunk); bin_hits[b].reserve(wavefront_chunk); }
         hits.reserve(wavefront_chunk);
+        sorted.reserve(wavefront_chunk);
+        sorted_hits.reserve(wavefront_chunk);
+        key.reset(wavefront_chunk);
         // Each of the (at most chunk / lanes + 4) packets of the bins stages two packets.
         staged.reserve(2 * (wavefront_chunk + 4 * simd::max_lanes));
         staged_keep.reset(std::size_t(2 * (wavefront_chunk + 4 * simd::max_lanes)));
@@ -109,49 +113,47 @@ private:
         }
         stats.seconds_intersect += since(t0);
 
-        // Bin by what was hit, compacting rays and hits into one queue per material kind.
+        // Bin by material: a counting sort of the chunk by key = material + 1 (0 = escaped), so
+        // each material's rays are contiguous. Most packets then shade one material (fields
+        // broadcast, not gathered); a packet straddling two materials is shaded under both masks.
         t0 = Clock::now();
-        for (int b = 0; b < 4; ++b) q_.bin[b].size = 0;
-        for (int i = 0; i < count; i += w) {
-            const simd::Mask<Float> live = simd::first_lanes<Float>(count - i);
-            const PathRay<Float> r = load_ray<Float>(q, start + i);
-            const Float t = simd::load<Float>(q_.hits.t.data() + i);
-            const simd::Int<Float> prim = simd::load<Float>(q_.hits.prim.data() + i);
-            const simd::Int<Float> kind = material_kind(prim);
-            for (int b = 0; b < 4; ++b) {
-                const simd::Mask<Float> keep = live && simd::float_mask<Float>(kind == simd::Int<Float>(b));
-                const int at = q_.bin[b].size;
-                simd::compress_store<Float>(q_.bin_hits[b].t.data() + at, t, keep);
-                simd::compress_store<Float>(q_.bin_hits[b].prim.data() + at, prim, keep);
-                push(q_.bin[b], r, keep);
-            }
+        for (int i = 0; i < count; i += w)
+            simd::store<Float>(q_.key.data() + i, material_key(simd::load<Float>(q_.hits.prim.data() + i)));
+        const std::size_t keys = scene_.materials.type.size() + 1;
+        q_.offsets.assign(keys + 1, 0);
+        for (int i = 0; i < count; ++i) ++q_.offsets[std::size_t(q_.key[std::size_t(i)]) + 1];
+        for (std::size_t k = 0; k < keys; ++k) q_.offsets[k + 1] += q_.offsets[k];
+        RayQueue& sorted = q_.sorted;
+        for (int i = 0; i < count; ++i) {
+            const int to = q_.offsets[std::size_t(q_.key[std::size_t(i)])]++;
+            copy_ray(q, start + i, sorted, to);
+            q_.sorted_hits.t[std::size_t(to)] = q_.hits.t[std::size_t(i)];
+            q_.sorted_hits.prim[std::size_t(to)] = q_.hits.prim[std::size_t(i)];
         }
+        sorted.size = count;
         stats.seconds_compact += since(t0);
 
-        // Shade each bin: shadow rays go to the shadow queue; reflect/refract rays are staged
-        // as they come out of the packets, with their masks (what packet mode would trace).
+        // Shade: shadow rays go to the shadow queue; reflect/refract rays are staged as they come
+        // out of the packets, with their masks (what packet mode would trace).
         // SIMD: no calls (timers included) inside the packet loops: every call spills the
         // vector registers, as the ABI makes them caller-saved.
         t0 = Clock::now();
         int staged = 0;
-        for (int b = 0; b < 4; ++b) {
-            const RayQueue& bin = q_.bin[b];
-            for (int i = 0; i < bin.size; i += w) {
-                const simd::Mask<Float> live = simd::first_lanes<Float>(bin.size - i);
-                const PathRay<Float> r = load_ray<Float>(bin, i);
-                Hit<Float> h;
-                h.t = simd::load<Float>(q_.bin_hits[b].t.data() + i);
-                h.prim = simd::load<Float>(q_.bin_hits[b].prim.data() + i);
-                const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
-                    stats.shadow_rays += std::uint64_t(simd::popcount(lit));
-                    push(q_.shadow, s, lit);
-                    if (q_.shadow.size + w > q_.shadow.capacity) trace_shadows(stats);
-                };
-                const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
-                stage(staged, spawned.reflect, spawned.reflect_active);
-                stage(staged + w, spawned.refract, spawned.refract_active);
-                staged += 2 * w;
-            }
+        for (int i = 0; i < sorted.size; i += w) {
+            const simd::Mask<Float> live = simd::first_lanes<Float>(sorted.size - i);
+            const PathRay<Float> r = load_ray<Float>(sorted, i);
+            Hit<Float> h;
+            h.t = simd::load<Float>(q_.sorted_hits.t.data() + i);
+            h.prim = simd::load<Float>(q_.sorted_hits.prim.data() + i);
+            const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
+                stats.shadow_rays += std::uint64_t(simd::popcount(lit));
+                push(q_.shadow, s, lit);
+                if (q_.shadow.size + w > q_.shadow.capacity) trace_shadows(stats);
+            };
+            const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
+            stage(staged, spawned.reflect, spawned.reflect_active);
+            stage(staged + w, spawned.refract, spawned.refract_active);
+            staged += 2 * w;
         }
         stats.seconds_shade += since(t0);
 
@@ -181,8 +183,8 @@ private:
         simd::store<Float>(q_.staged_keep.data() + at, simd::select(keep, simd::Int<Float>(1), simd::Int<Float>(0)));
     }
 
-    /// Kind of material hit (0 escaped, 1 phong, 2 mirror, 3 dielectric) per lane.
-    [[nodiscard]] simd::Int<Float> material_kind(const simd::Int<Float>& prim) const {
+    /// Material hit plus one per lane; 0 for rays that escaped.
+    [[nodiscard]] simd::Int<Float> material_key(const simd::Int<Float>& prim) const {
         using Int = simd::Int<Float>;
         const Int n_spheres(std::int32_t(scene_.spheres->size()));
         const Int none(no_hit);
@@ -198,8 +200,7 @@ private:
             material = simd::select(simd::float_mask<Float>(on_sphere), material,
                                     simd::gather<Float>(scene_.triangle_material.data(),
                                                         simd::max(simd::min(prim - n_spheres, max_tri), Int(0))));
-        const Int type = simd::gather<Float>(scene_.materials.type.data(), material);
-        return simd::select(simd::float_mask<Float>(prim == none), Int(0), type + Int(1));
+        return simd::select(simd::float_mask<Float>(prim == none), Int(0), material + Int(1));
     }
 
     /// Any-hit tests for every queued shadow ray; unblocked ones add their contribution.
