@@ -82,7 +82,7 @@ TEST_CASE("render writes PNG, PPM and HDR, chosen by extension", "[cli]") {
     CHECK(d.out.find("differing pixels: 0 of 384") != std::string::npos);
 }
 
-TEST_CASE("--stats parses and adds up, in every mode", "[cli]") {
+TEST_CASE("stats JSON parses and adds up, in every mode", "[cli]") {
     const fs::path dir = scratch("stats");
     write(dir / "tiny.json", tiny_scene);
     for (const char* mode : {"scalar", "packet", "wavefront"}) {
