@@ -446,8 +446,8 @@ struct RaySet {
 
 /// Gives the incoming hits of `set` their variety: most lanes start with no hit (t = inf), some
 /// with an earlier finite hit, some with a hit at exactly the distance the kernel will find
-/// (`exact_t`, from the width-1 body) held by ids 0..2, so the lower-id tie rule decides;
-/// inactive lanes hold the sentinels.
+/// (`exact_t`, from the width-1 body) held by ids -1..2, so the lower-id tie rule decides (and
+/// with -1, no_hit, the open interval (t_min, t_max) rejects it); inactive lanes hold the sentinels.
 void vary_hits(Rng& rng, RaySet& set, const std::function<float(int)>& exact_t, float scale,
                const AlignedArray<std::int32_t>& active) {
     for (int i = 0; i < set.size(); ++i) {
@@ -465,7 +465,7 @@ void vary_hits(Rng& rng, RaySet& set, const std::function<float(int)>& exact_t, 
             const float t = exact_t(i);
             if (std::isfinite(t)) {
                 set.t[j] = t;
-                set.prim[j] = rng.integer(0, 2);
+                set.prim[j] = rng.integer(-1, 2);
             }
         }
     }
@@ -525,6 +525,78 @@ void check_hits(const char* kernel, std::uint32_t seed, const RaySet& set, const
 /// Pads `set` with random rays from `more` until its size is 11 mod 16 (a partial last packet).
 void pad_partial(RaySet& set, const std::function<void()>& more) {
     while (set.size() % 16 != 11) more();
+}
+
+using HitsKernel = std::function<void(const rt::Kernels&, const rt::ProbeRays&, const std::int32_t*, rt::ProbeHits)>;
+
+/// At every width, width 1 included: `whole_scene` (closest_hits through the BVH of a
+/// one-primitive scene) must return exactly what `one_primitive` (sphere_hits or triangle_hits)
+/// returns for the same rays and incoming hits. The BVH may cull, never change an answer.
+void check_same_answers(const char* what, std::uint32_t seed, const RaySet& set,
+                        const AlignedArray<std::int32_t>& active, const std::vector<Isa>& isas,
+                        const HitsKernel& one_primitive, const HitsKernel& whole_scene) {
+    const AlignedColumns cols(set.rays);
+    const int count = set.size();
+    const std::size_t total = rt::simd::padded(std::size_t(count));
+    const rt::ProbeRays rays{cols.ptrs[0], cols.ptrs[1], cols.ptrs[2], cols.ptrs[3], cols.ptrs[4], cols.ptrs[5], count};
+    const auto run = [&](Isa isa, const HitsKernel& kernel, AlignedArray<float>& t, AlignedArray<std::int32_t>& prim) {
+        t.reset(std::size_t(count));
+        prim.reset(std::size_t(count));
+        for (std::size_t j = 0; j < t.capacity(); ++j) {
+            t[j] = j < set.t.size() ? set.t[j] : rt::test::from_bits(sentinel_bits);
+            prim[j] = j < set.prim.size() ? set.prim[j] : sentinel_prim;
+        }
+        kernel(rt::kernels_for(isa), rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+    };
+    const auto inputs = [&](int i) {
+        if (i >= count) return std::string("(padding)");
+        return set.rays.describe_row(i) + " hit in: t " + show(set.t[std::size_t(i)]) + " prim " +
+               show(set.prim[std::size_t(i)]);
+    };
+    std::vector<Isa> all = {Isa::scalar};
+    all.insert(all.end(), isas.begin(), isas.end());
+    for (Isa isa : all) {
+        AlignedArray<float> t1, t2;
+        AlignedArray<std::int32_t> p1, p2;
+        run(isa, one_primitive, t1, p1);
+        run(isa, whole_scene, t2, p2);
+        Mismatches bad;
+        // "scalar" in the messages below is the one-primitive kernel, the other value closest_hits.
+        compare_column(what, isa, seed, "t", t1.data(), t2.data(), rt::test::from_bits(sentinel_bits), active.data(),
+                       count, total, inputs, bad);
+        compare_column(what, isa, seed, "prim", p1.data(), p2.data(), sentinel_prim, active.data(), count, total, inputs,
+                       bad);
+        INFO(what << " at " << rt::simd::isa_name(isa) << ", seed " << seed << ", " << count << " rays: " << bad.count
+                  << " answers differ (first value: one-primitive kernel, second: closest_hits)\n"
+                  << bad.text);
+        CHECK(bad.count == 0);
+    }
+}
+
+/// A scene holding exactly the given primitives, one grey material, a camera (unused).
+rt::Scene scene_of(const std::vector<rt::SphereData>& spheres, const std::vector<rt::TriangleData>& triangles) {
+    rt::Scene scene;
+    scene.path = "<lanes_test>";
+    scene.camera = rt::CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16};
+    scene.materials.push_back(rt::Material{});
+    for (const rt::SphereData& sp : spheres) {
+        scene.spheres.cx.push_back(sp.center.x);
+        scene.spheres.cy.push_back(sp.center.y);
+        scene.spheres.cz.push_back(sp.center.z);
+        scene.spheres.radius.push_back(sp.radius);
+        scene.spheres.material.push_back(0);
+    }
+    rt::Triangles& tr = scene.triangles;
+    for (const rt::TriangleData& t : triangles) {
+        tr.ax.push_back(t.a.x); tr.ay.push_back(t.a.y); tr.az.push_back(t.a.z);
+        tr.bx.push_back(t.b.x); tr.by.push_back(t.b.y); tr.bz.push_back(t.b.z);
+        tr.cx.push_back(t.c.x); tr.cy.push_back(t.c.y); tr.cz.push_back(t.c.z);
+        const V n = rt::cross(V(t.b) - V(t.a), V(t.c) - V(t.a));
+        const V u = rt::dot(n, n) > 0.f ? rt::normalize(n) : V(0, 0, 1);
+        tr.nx.push_back(u.x); tr.ny.push_back(u.y); tr.nz.push_back(u.z);
+        tr.material.push_back(0);
+    }
+    return scene;
 }
 
 }  // namespace
@@ -594,10 +666,14 @@ TEST_CASE("sphere_hits is bit-equal at every width", "[lanes]") {
                   },
                   r, active);
         total_rays += set.size();
-        check_hits("sphere_hits", seed, set, active, isas,
-                   [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act, rt::ProbeHits hits) {
-                       k.sphere_hits(s.center, s.radius, rays, act, hits);
-                   });
+        const HitsKernel one = [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
+                                   rt::ProbeHits hits) { k.sphere_hits(s.center, s.radius, rays, act, hits); };
+        check_hits("sphere_hits", seed, set, active, isas, one);
+        const rt::Scene scene = scene_of({s}, {});
+        const rt::SceneData data = rt::make_scene_data(scene);
+        check_same_answers("closest_hits vs sphere_hits", seed, set, active, isas, one,
+                           [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
+                               rt::ProbeHits hits) { k.closest_hits(data, rays, act, hits); });
     }
     CHECK(total_rays >= 10000);
 }
@@ -672,10 +748,14 @@ TEST_CASE("triangle_hits is bit-equal at every width", "[lanes]") {
                   },
                   size, active);
         total_rays += set.size();
-        check_hits("triangle_hits", seed, set, active, isas,
-                   [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act, rt::ProbeHits hits) {
-                       k.triangle_hits(tri.a, tri.b, tri.c, rays, act, hits);
-                   });
+        const HitsKernel one = [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
+                                   rt::ProbeHits hits) { k.triangle_hits(tri.a, tri.b, tri.c, rays, act, hits); };
+        check_hits("triangle_hits", seed, set, active, isas, one);
+        const rt::Scene scene = scene_of({}, {tri});
+        const rt::SceneData data = rt::make_scene_data(scene);
+        check_same_answers("closest_hits vs triangle_hits", seed, set, active, isas, one,
+                           [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
+                               rt::ProbeHits hits) { k.closest_hits(data, rays, act, hits); });
     }
     CHECK(total_rays >= 10000);
 }
@@ -788,11 +868,10 @@ TEST_CASE("closest_hits on a small random scene is bit-equal at every width", "[
     CHECK(hits_found > set.size() / 4);  // the scene is actually hit, not a test of misses
 }
 
-// closest_hits takes incoming hits (ProbeHits is in/out) but compares the scene's nearest hit
-// with them through closer(hit, h.t, 0), i.e. as if it were primitive 0, not h.prim. With an
-// incoming hit at the same distance held by a lower id (0 < P < Q) the tie goes to the higher
-// id Q: below, sphere 5 is hit at t = 4 and an incoming (t = 4, prim 2) is replaced by 5.
-// Regression test: the probe now applies the tie rule with the lanes' own ids.
+// Regression tests of closest_hits against incoming hits (ProbeHits is in/out). It once compared
+// the scene's nearest hit through closer(hit, h.t, 0), as if it were primitive 0: an incoming
+// (t = 4, prim 2) lost to sphere 5 at t = 4. The first fix then let any hit at exactly an
+// incoming t with prim = no_hit through, although that t is t_max of the open (t_min, t_max).
 TEST_CASE("closest_hits keeps the lower-id tie rule against an incoming hit", "[lanes]") {
     rt::Scene scene;
     scene.camera = rt::CameraSpec{{0, 0, 0}, {0, 0, -1}, {0, 1, 0}, 45.f, 16, 16};
@@ -826,6 +905,13 @@ TEST_CASE("closest_hits keeps the lower-id tie rule against an incoming hit", "[
         prim[0] = 7;
         rt::kernels_for(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
         CHECK(prim[0] == 5);
+        // Incoming t = 4 held by no primitive: that is t_max = 4, and (t_min, t_max) is open, so
+        // the sphere exactly at t = 4 is not a hit (as `closer` and sphere_hits decide).
+        t[0] = 4.f;
+        prim[0] = rt::no_hit;
+        rt::kernels_for(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+        CHECK(t[0] == 4.f);
+        CHECK(prim[0] == rt::no_hit);
         // No incoming hit: sphere 5 at t = 4.
         t[0] = inf;
         prim[0] = rt::no_hit;

@@ -50,25 +50,33 @@ inline void block_lanes(const FilmTile& film, int bx, int by, simd::Int<Float>& 
     inside = simd::load<Float>(in) > Float(0.f);
 }
 
-/// The packet renderer (and, at width 1, the scalar reference) over one tile: every sample of
-/// every pixel block, each traced as a whole Whitted tree.
-template <class Float>
-void render_tile_whitted(const SceneData& scene, FilmTile& film, RenderCounters& counters) {
+/// Calls emit(rays, inside) for the primary rays of every sample of every pixel block of the
+/// tile (`inside`: the lanes within the tile), sample by sample.
+template <class Float, class Emit>
+inline void for_each_primary_packet(const SceneData& scene, const FilmTile& film, Emit&& emit) {
     using Int = simd::Int<Float>;
-    counters.at(scene.render.max_depth + 1);  // sized once: references into it stay valid
     for (int s = 0; s < scene.render.samples; ++s) {
         for (int by = 0; by < film.height; by += block_height<Float>) {
             for (int bx = 0; bx < film.width; bx += block_width<Float>) {
                 Int x, y;
                 simd::Mask<Float> inside;
                 block_lanes<Float>(film, bx, by, x, y, inside);
-                const PathRay<Float> rays = primary_rays<Float>(
-                    scene, x + Int(film.x0), y + Int(film.y0), y * Int(film.width) + x,
-                    simd::UInt<Float>(std::uint32_t(s)));
-                trace_whitted(scene, rays, 0, film, counters, inside);
+                emit(primary_rays<Float>(scene, x + Int(film.x0), y + Int(film.y0), y * Int(film.width) + x,
+                                         simd::UInt<Float>(std::uint32_t(s))),
+                     inside);
             }
         }
     }
+}
+
+/// The packet renderer (and, at width 1, the scalar reference) over one tile: every sample of
+/// every pixel block, each traced as a whole Whitted tree.
+template <class Float>
+void render_tile_whitted(const SceneData& scene, FilmTile& film, RenderCounters& counters) {
+    counters.at(scene.render.max_depth + 1);  // sized once: references into it stay valid
+    for_each_primary_packet<Float>(scene, film, [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) {
+        trace_whitted(scene, rays, 0, film, counters, inside);
+    });
 }
 
 RT_ISA_END

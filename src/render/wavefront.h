@@ -59,23 +59,12 @@ public:
 
     /// Camera rays for every sample of every pixel of the tile, queued a chunk at a time.
     void render_tile() {
-        using Int = simd::Int<Float>;
         RayQueue& primary = q_.at(0);
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
-        for (int s = 0; s < scene_.render.samples; ++s) {
-            for (int by = 0; by < film_.height; by += block_height<Float>) {
-                for (int bx = 0; bx < film_.width; bx += block_width<Float>) {
-                    Int x, y;
-                    simd::Mask<Float> inside;
-                    block_lanes<Float>(film_, bx, by, x, y, inside);
-                    const PathRay<Float> rays = primary_rays<Float>(
-                        scene_, x + Int(film_.x0), y + Int(film_.y0), y * Int(film_.width) + x,
-                        simd::UInt<Float>(std::uint32_t(s)));
-                    push(primary, rays, inside);
-                    if (primary.size >= wavefront_chunk) flush(0);
-                }
-            }
-        }
+        for_each_primary_packet<Float>(scene_, film_, [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) {
+            push(primary, rays, inside);
+            if (primary.size >= wavefront_chunk) flush(0);
+        });
         flush(0);
     }
 
