@@ -86,6 +86,7 @@ if(RAYLANES_TESTS)
   target_compile_definitions(raylanes_tests PRIVATE
     RT_RAYLANES_EXE="$<TARGET_FILE:raylanes>" RT_TEST_TMP="${PROJECT_BINARY_DIR}/test-tmp")
   add_dependencies(raylanes_tests raylanes)
+  # Test names become CMake list items: no ";" in a name, and none may start with "-".
   catch_discover_tests(raylanes_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
 

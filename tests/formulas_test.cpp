@@ -642,7 +642,7 @@ TEST_CASE("jittered sampling stays in its stratum when the random offset is 1 - 
     }
 }
 
-TEST_CASE("center sampling gives (0.5, 0.5); random sampling is in [0,1)", "[formula]") {
+TEST_CASE("center sampling gives (0.5, 0.5) and random sampling stays in the unit square", "[formula]") {
     float u = -1, v = -1;
     rt::sample_offset<float>(rt::SamplerSpec{0, 1, 123u}, 42u, 3u, u, v);
     CHECK(u == 0.5f);

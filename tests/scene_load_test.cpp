@@ -463,7 +463,7 @@ TEST_CASE("enumerated strings must be one of their values, with a suggestion", "
           "t.json:12:16: render.sampler must be one of \"center\", \"jittered\", \"random\", got 3");
 }
 
-TEST_CASE("reflectance is required exactly when fresnel is constant, and lies in [0, 1]", "[scene]") {
+TEST_CASE("reflectance is required exactly when fresnel is constant, and lies between 0 and 1", "[scene]") {
     CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "constant"})")) ==
           "t.json:20:14: materials.glass.reflectance: missing required key (fresnel is \"constant\")");
     CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "schlick", "reflectance": 0.5})")) ==
