@@ -88,6 +88,12 @@ if(RAYLANES_TESTS)
   add_dependencies(raylanes_tests raylanes)
   # Test names become CMake list items: no ";" in a name, and none may start with "-".
   catch_discover_tests(raylanes_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  # One binary for every x86-64 CPU: no per-ISA start-up code; runs where AVX-512 is missing.
+  add_test(NAME portability_without_avx512
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/portability.sh $<TARGET_FILE:raylanes>
+                   $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(portability_without_avx512 PROPERTIES COMMAND_EXPAND_LISTS TRUE)
 endif()
 
 if(RAYLANES_BENCH)

@@ -3,7 +3,8 @@
 // Embree (RT_HAVE_EMBREE); results and method in docs/embree-comparison.md.
 //
 // BM_Agree/<scene>/<rays>         once: hit counts of raylanes (best ISA) and Embree, rays where they
-//                                 disagree, mean |t difference|; fails if > 0.01% of rays disagree
+//                                 disagree (and who is right, by a double-precision referee), mean
+//                                 |t difference|; fails if > 0.01% of rays disagree
 // BM_Trace/<scene>/<rays>/<who>   rays/s; raylanes_<isa> is Kernels::closest_hits / any_hits,
 //                                 embree_rtcIntersect1 / rtcOccluded1 one ray per call,
 //                                 embree_rtcIntersect16 / rtcOccluded16 packets of 16 (4x4 pixels)
@@ -13,7 +14,7 @@
 //
 // Scenes: terrain1M (708^2 x 2 triangles), terrain64k (180^2 x 2), balls4k, balls256k. Ray sets:
 // primary (1024^2 camera rays in 4x4 tiles), incoherent (1024^2 random rays in the scene box),
-// shadow (one per primary hit, to the point light). Names avoid "sphere" and "triangle": the
+// shadow (one per primary hit facing the point light, to it). Names avoid "sphere" and "triangle": the
 // CTest smoke filter (Smoke|sphere|triangle) must not run these (seconds each).
 //
 // Embree: one device, "threads=1" (so a build is one core; tracing never uses device threads),

@@ -3,5 +3,5 @@
 #include "render/kernels_impl.h"
 
 namespace rt {
-extern const Kernels kernels_avx2 = make_kernels<simd::Batch<xsimd::fma3<xsimd::avx2>>>(simd::Isa::avx2);
+extern constinit const Kernels kernels_avx2 = make_kernels<simd::Batch<xsimd::fma3<xsimd::avx2>>>(simd::Isa::avx2);
 }

@@ -4,5 +4,5 @@
 #include "render/kernels_impl.h"
 
 namespace rt {
-extern const Kernels kernels_avx512 = make_kernels<simd::Batch<xsimd::avx512dq>>(simd::Isa::avx512);
+extern constinit const Kernels kernels_avx512 = make_kernels<simd::Batch<xsimd::avx512dq>>(simd::Isa::avx512);
 }

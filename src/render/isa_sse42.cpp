@@ -2,5 +2,5 @@
 #include "render/kernels_impl.h"
 
 namespace rt {
-extern const Kernels kernels_sse42 = make_kernels<simd::Batch<xsimd::sse4_2>>(simd::Isa::sse42);
+extern constinit const Kernels kernels_sse42 = make_kernels<simd::Batch<xsimd::sse4_2>>(simd::Isa::sse42);
 }

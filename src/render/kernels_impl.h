@@ -187,9 +187,11 @@ int compact(const float* in, std::uint32_t keep_bits, float* out) {
     return n;
 }
 
-/// The table for lane type `Float`.
+/// The table for lane type `Float`. constexpr, and the tables `constinit`: a table built at
+/// start-up would run code compiled for its ISA before main, and an AVX-512 table initialiser
+/// is SIGILL on a CPU without AVX-512.
 template <class Float>
-[[nodiscard]] inline Kernels make_kernels(simd::Isa isa) {
+[[nodiscard]] constexpr Kernels make_kernels(simd::Isa isa) {
     return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &closest_hits<Float>, &any_hits<Float>,
                    &sphere_hits<Float>, &triangle_hits<Float>, &sphere_list_hits<Float>,
                    &triangle_list_hits<Float>, &probe<Float>, &compact<Float>};

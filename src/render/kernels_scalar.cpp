@@ -21,7 +21,7 @@ CameraFrame probe_camera() {
 }
 
 const Kernels& kernels_for(simd::Isa isa) {
-    static const Kernels scalar = make_kernels<float>(simd::Isa::scalar);
+    static constinit const Kernels scalar = make_kernels<float>(simd::Isa::scalar);
     switch (isa) {
         case simd::Isa::sse42: return kernels_sse42;
         case simd::Isa::avx2: return kernels_avx2;
