@@ -35,27 +35,7 @@ constexpr float inf = std::numeric_limits<float>::infinity();
 /// would overflow it in Release (the RT_ASSERT is debug-only).
 constexpr std::size_t max_traversable_depth = 127;
 
-/// Random numbers from a fixed-seed std::mt19937: runs are repeatable, the seed is printed.
-struct Rng {
-    explicit Rng(std::uint32_t seed) : gen(seed) {}
-    std::mt19937 gen;
-    float uniform(float lo, float hi) { return std::uniform_real_distribution<float>(lo, hi)(gen); }
-    int integer(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(gen); }
-    bool chance(double p) { return std::bernoulli_distribution(p)(gen); }
-    /// A unit vector, uniform on the sphere (normalized in float, as the renderer does).
-    V unit() {
-        std::normal_distribution<float> g(0.f, 1.f);
-        for (;;) {
-            const float x = g(gen), y = g(gen), z = g(gen);
-            const V v(x, y, z);
-            if (rt::dot(v, v) > 1e-6f) return rt::normalize(v);
-        }
-    }
-    V in_box(float half) {
-        const float x = uniform(-half, half), y = uniform(-half, half), z = uniform(-half, half);
-        return V(x, y, z);
-    }
-};
+using rt::test::Rng;
 
 std::string show(float f) { return rt::test::describe(f); }
 std::string show(const V& v) { return "(" + show(v.x) + ", " + show(v.y) + ", " + show(v.z) + ")"; }

@@ -9,9 +9,35 @@
 #include <string>
 #include <vector>
 
+#include <random>
+
+#include "core/vec3.h"
 #include "simd/isa.h"
 
 namespace rt::test {
+
+/// Random numbers from a fixed-seed std::mt19937: runs are repeatable, the seed is printed.
+struct Rng {
+    explicit Rng(std::uint32_t seed) : gen(seed) {}
+    std::mt19937 gen;
+    float uniform(float lo, float hi) { return std::uniform_real_distribution<float>(lo, hi)(gen); }
+    int integer(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(gen); }
+    bool chance(double p) { return std::bernoulli_distribution(p)(gen); }
+    /// A unit vector, uniform on the sphere (normalized in float, as the renderer does).
+    rt::Vec3<float> unit() {
+        std::normal_distribution<float> g(0.f, 1.f);
+        for (;;) {
+            const float x = g(gen), y = g(gen), z = g(gen);  // sequenced: the same on every compiler
+            const rt::Vec3<float> v(x, y, z);
+            if (rt::dot(v, v) > 1e-6f) return rt::normalize(v);
+        }
+    }
+    rt::Vec3<float> in_box(float half) {
+        const float x = uniform(-half, half), y = uniform(-half, half), z = uniform(-half, half);
+        return rt::Vec3<float>(x, y, z);
+    }
+};
+
 
 /// The 32 bits of a float (bit equality, not ==: tells -0 from +0 and NaN payloads apart).
 [[nodiscard]] inline std::uint32_t bits(float f) {
