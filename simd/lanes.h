@@ -224,6 +224,44 @@ inline void store(std::int32_t* p, const Int<Float>& x, const Mask<Float>& activ
     store<Float>(p, simd::select(active, x, load<Float>(p)));
 }
 
+/// Loads min(lanes, 8) floats from `p` (aligned to 16 bytes times that count); an AVX-512
+/// register gets zeros in lanes 8..15. For the 8-wide rows of BVH nodes and leaf groups.
+template <class Float>
+[[nodiscard]] inline Float load_row(const float* p) {
+    if constexpr (is_scalar<Float>) {
+        return *p;
+    } else if constexpr (lanes<Float> == 16) {
+        return Float(_mm512_maskz_loadu_ps(__mmask16(0xFF), p));
+    } else {
+        return Float::load_aligned(p);
+    }
+}
+
+/// min/max as the native instructions (minps/maxps: either operand if one is NaN). Only where
+/// widths need not agree bit for bit on NaN, such as the conservative box test.
+template <class Float>
+[[nodiscard]] inline Float fast_min(const Float& a, const Float& b) {
+    if constexpr (is_scalar<Float>) return a < b ? a : b; else return xsimd::min(a, b);
+}
+template <class Float>
+[[nodiscard]] inline Float fast_max(const Float& a, const Float& b) {
+    if constexpr (is_scalar<Float>) return a > b ? a : b; else return xsimd::max(a, b);
+}
+
+/// The mask whose lane i is bit i of `bits` (the inverse of `bitmask`).
+template <class Float>
+[[nodiscard]] inline Mask<Float> from_bitmask(std::uint32_t bits) {
+    if constexpr (is_scalar<Float>) {
+        return (bits & 1u) != 0;
+    } else if constexpr (lanes<Float> == 16) {
+        return Mask<Float>(__mmask16(bits));
+    } else {
+        alignas(64) std::int32_t bit[lanes<Float>];
+        for (int i = 0; i < lanes<Float>; ++i) bit[i] = 1 << i;
+        return float_mask<Float>((Int<Float>(std::int32_t(bits)) & Int<Float>::load_aligned(bit)) != Int<Float>(0));
+    }
+}
+
 /// Number of set lanes.
 template <class M>
 [[nodiscard]] inline int popcount(const M& m) { return __builtin_popcount(bitmask(m)); }

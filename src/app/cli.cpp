@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "image/image.h"
 #include "render/renderer.h"
+#include "render/scene_data.h"
 #include "scene/default_scene.h"
 #include "scene/describe.h"
 #include "scene/load.h"
@@ -285,9 +286,8 @@ int cmd_info(Args& args) {
     if (!args.done()) throw Error("info: unexpected argument '" + args.next() + "'");
     const Scene scene = load_scene_file(path);
     describe_scene(scene, std::cout);
-    std::cout << describe_bvh(build_bvh(scene.spheres, scene.triangles,
-                                        int(std::max(1u, std::thread::hardware_concurrency())))
-                                  .stats);
+    const SceneData data = make_scene_data(scene, int(std::max(1u, std::thread::hardware_concurrency())));
+    std::cout << describe_bvh(data.bvh.stats) << describe_wide(data.wide.stats);
     std::cout << "isa: " << simd::isa_report() << "\n";
     return 0;
 }

@@ -1,9 +1,20 @@
-// BVH traversal for one ray per lane: at width 1 a single-ray traversal, at width W a packet
-// traversal that skips every subtree no live lane can hit (Wald, Slusallek, Benthin 2001; slab test
-// made conservative as in Ize 2013, "Robust BVH ray traversal").
+// Traversal of the 8-wide BVH (bvh/wide.h), closest hit and any hit.
+//
+// One ray: the 8 child boxes of a node are tested together, one child per lane (one SIMD slab
+// test), the children hit are visited nearest first, and a leaf's triangles or spheres are
+// tested together, one primitive per lane (Wald, Benthin, Boulos 2008; Embree's BVH8).
+// A packet (W rays, one per lane) whose directions share an octant: each child box is tested
+// against all W rays and a subtree no live lane reaches is skipped (Wald, Slusallek, Benthin
+// 2001); a packet whose directions differ in sign is traced one ray at a time, as measured
+// faster than any packet/single hybrid we tried (docs/benchmarks.md).
+// Slab tests are made conservative as in Ize 2013, "Robust BVH ray traversal"; with boxes padded
+// by the build, any primitive hit is reached, so every traversal order finds the same hit.
 #pragma once
 
-#include "bvh/bvh.h"
+#include <algorithm>
+#include <vector>
+
+#include "bvh/wide.h"
 #include "core/assert.h"
 #include "geometry/sphere.h"
 #include "geometry/triangle.h"
@@ -11,19 +22,9 @@
 namespace rt {
 RT_ISA_BEGIN
 
-/// Lanes in `active` whose segment (t_min, t_far] may meet the box of `node`. Never rejects a
-/// lane that meets the box: the far distance is widened by 1 + 2 gamma(3) (Ize 2013).
-template <class Float>
-[[nodiscard]] inline simd::Mask<Float> hit_box(const BvhNode& node, const Ray<Float>& ray, const Vec3<Float>& inv,
-                                               const Float& t_far, simd::Mask<Float> active) {
-    const Float x0 = (Float(node.lo[0]) - ray.org.x) * inv.x, x1 = (Float(node.hi[0]) - ray.org.x) * inv.x;
-    const Float y0 = (Float(node.lo[1]) - ray.org.y) * inv.y, y1 = (Float(node.hi[1]) - ray.org.y) * inv.y;
-    const Float z0 = (Float(node.lo[2]) - ray.org.z) * inv.z, z1 = (Float(node.hi[2]) - ray.org.z) * inv.z;
-    const Float near = simd::max(simd::max(simd::min(x0, x1), simd::min(y0, y1)),
-                                 simd::max(simd::min(z0, z1), ray.t_min));
-    const Float far = simd::min(simd::min(simd::max(x0, x1), simd::max(y0, y1)), simd::min(simd::max(z0, z1), t_far));
-    return active && near <= far * Float(1.00000036f);
-}
+/// Far distances are widened by 1 + 2 gamma(3) so that the slab test never rejects a ray that
+/// meets the box (Ize 2013).
+inline constexpr float slab_widening = 1.00000036f;
 
 /// 1 / d per component; a (near) zero component becomes +-1e38, so that 0 * inv is 0, not NaN,
 /// and any slab the origin is not inside ends beyond the float range of distances that matter
@@ -39,7 +40,7 @@ template <class Float>
 
 /// The primitives of a scene as the traversal sees them.
 struct BvhScene {
-    const Bvh* bvh;
+    const WideBvh* bvh;
     const Spheres* spheres;
     const Triangles* triangles;
 };
@@ -51,79 +52,413 @@ struct BvhScene {
     return {Float3{t.ax[i], t.ay[i], t.az[i]}, Float3{t.bx[i], t.by[i], t.bz[i]}, Float3{t.cx[i], t.cy[i], t.cz[i]}};
 }
 
-/// Visits, nearer child first (by the first live lane's direction), every leaf whose box some
-/// lane of `live()` can reach with its current far distance `far()`, calling leaf(first, count).
-template <class Float, class Live, class Far, class Leaf>
-inline void traverse(const Bvh& bvh, const Ray<Float>& ray, Live&& live, Far&& far, Leaf&& leaf) {
-    if (bvh.nodes.empty()) return;
-    const Vec3<Float> inv = safe_inverse(ray.dir);
-    std::int32_t stack[128];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-        const BvhNode& node = bvh.nodes[std::size_t(stack[--top])];
-        const simd::Mask<Float> active = live();
-        if (simd::none(active)) return;
-        const simd::Mask<Float> reach = hit_box(node, ray, inv, far(), active);
-        if (simd::none(reach)) continue;  // SIMD: no live lane can hit anything below
-        if (node.count > 0) {
-            leaf(node.first, int(node.count), reach);
-            continue;
+// ---- one ray, children and primitives in lanes ---------------------------------------------
+
+/// A ray prepared once for a whole traversal: reciprocal direction, the offset of each axis's
+/// near plane row in a node (0: lo, 8: hi), and the watertight test's permutation and shear.
+struct SingleRay {
+    float org[3], dir[3], inv[3], t_min;
+    int near_row[3];
+    int kx, ky, kz;
+    float sx, sy, sz;
+};
+
+[[nodiscard]] inline SingleRay prepare_single_ray(const Ray<float>& ray) {
+    SingleRay r;
+    const float o[3] = {ray.org.x, ray.org.y, ray.org.z}, d[3] = {ray.dir.x, ray.dir.y, ray.dir.z};
+    const Vec3<float> inv = safe_inverse(ray.dir);
+    const float iv[3] = {inv.x, inv.y, inv.z};
+    for (int a = 0; a < 3; ++a) {
+        r.org[a] = o[a];
+        r.dir[a] = d[a];
+        r.inv[a] = iv[a];
+        r.near_row[a] = iv[a] < 0.f ? wide_arity : 0;
+    }
+    r.t_min = ray.t_min;
+    // The same permutation and shear as prepare_triangle_ray at width 1, as indices.
+    const TriangleRay<float> t = prepare_triangle_ray(ray);
+    r.kz = t.kz_is_x ? 0 : t.kz_is_y ? 1 : 2;
+    r.kx = (r.kz + 1) % 3;
+    r.ky = (r.kx + 1) % 3;
+    if (t.swap) std::swap(r.kx, r.ky);
+    r.sx = t.sx;
+    r.sy = t.sy;
+    r.sz = t.sz;
+    return r;
+}
+
+/// Children per SIMD chunk of a node or leaf group: 8, or 4 on SSE, or 1 at width 1.
+template <class Float>
+inline constexpr int row_lanes = simd::lanes<Float> < wide_arity ? simd::lanes<Float> : wide_arity;
+
+/// Bit k set for each child k of `node` that ray `r` may reach before `t_far`; near[k] is its
+/// entry distance. An AVX-512 register tests the 8 children in its low half.
+template <class Float>
+[[nodiscard]] inline std::uint32_t hit_children(const WideNode& node, const SingleRay& r, float t_far,
+                                                float* near /* 16, aligned 64 */) {
+    constexpr int step = row_lanes<Float>;
+    const float* rows[3] = {node.x, node.y, node.z};
+    std::uint32_t hits = 0;
+    for (int c = 0; c < wide_arity; c += step) {
+        Float lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+            const Float o(r.org[a]), inv(r.inv[a]);
+            lo[a] = (simd::load_row<Float>(rows[a] + r.near_row[a] + c) - o) * inv;
+            hi[a] = (simd::load_row<Float>(rows[a] + (wide_arity - r.near_row[a]) + c) - o) * inv;
         }
-        const int lead = __builtin_ctz(simd::bitmask(reach));
-        const float d = node.axis == 0 ? simd::lane(ray.dir.x, lead)
-                      : node.axis == 1 ? simd::lane(ray.dir.y, lead) : simd::lane(ray.dir.z, lead);
-        RT_ASSERT(top + 2 <= 128);
-        // Push the far child first so the near one is visited first.
-        stack[top++] = d < 0.f ? node.first : node.first + 1;
-        stack[top++] = d < 0.f ? node.first + 1 : node.first;
+        using simd::fast_max, simd::fast_min;
+        const Float t_near = fast_max(fast_max(lo[0], lo[1]), fast_max(lo[2], Float(r.t_min)));
+        const Float t_exit = fast_min(fast_min(hi[0], hi[1]), fast_min(hi[2], Float(t_far)));
+        simd::store<Float>(near + c, t_near);
+        hits |= simd::bitmask(t_near <= t_exit * Float(slab_widening)) << c;
+    }
+    return hits & ((1u << wide_arity) - 1);
+}
+
+struct StackEntry {
+    std::int32_t ref, spheres;
+    float near;
+};
+
+/// A traversal stack: on the call stack up to 256 entries, else (very deep trees) on the heap.
+template <class Entry>
+class TraversalStack {
+public:
+    explicit TraversalStack(int size) {
+        if (size > local_size) {
+            heap_.resize(std::size_t(size));
+            data_ = heap_.data();
+        }
+    }
+    Entry* data() { return data_; }
+
+private:
+    static constexpr int local_size = 256;
+    Entry local_[local_size];
+    std::vector<Entry> heap_;
+    Entry* data_ = local_;
+};
+
+/// Visits, nearest first, the leaves below `start` that `r` may reach before far(); calls
+/// leaf(triangle group, sphere group), which returns true to stop (any hit found).
+template <class Float, class Far, class Leaf>
+inline void traverse_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, Far&& far, Leaf&& leaf) {
+    TraversalStack<StackEntry> storage(bvh.stack_size);
+    StackEntry* stack = storage.data();
+    int top = 0;
+    stack[top++] = start;
+    alignas(64) float near[2 * wide_arity];
+    while (top > 0) {
+        StackEntry e = stack[--top];
+        if (!(e.near <= far() * slab_widening)) continue;  // a nearer hit was found since the push
+        while (e.ref >= 0) {
+            const WideNode& node = bvh.nodes[std::size_t(e.ref)];
+            std::uint32_t hits = hit_children<Float>(node, r, far(), near);
+            if (hits == 0) goto next;
+            int k = __builtin_ctz(hits);
+            hits &= hits - 1;
+            if (hits == 0) {  // one child: no sort, no push (the common case near the leaves)
+                e = {node.child[k], node.spheres[k], near[k]};
+                continue;
+            }
+            // Two or more: push them sorted far to near, continue with the nearest.
+            const int base = top;
+            stack[top++] = {node.child[k], node.spheres[k], near[k]};
+            for (; hits != 0; hits &= hits - 1) {
+                k = __builtin_ctz(hits);
+                const StackEntry n{node.child[k], node.spheres[k], near[k]};
+                int i = top++;
+                for (; i > base && stack[i - 1].near < n.near; --i) stack[i] = stack[i - 1];
+                stack[i] = n;
+            }
+            RT_ASSERT(top <= bvh.stack_size);
+            e = stack[--top];
+        }
+        if (leaf(~e.ref, e.spheres)) return;
+    next:;
     }
 }
+
+/// Per-lane (t, id) of a leaf group's candidates merged into (best_t, best_id) by the rule
+/// of `closer`: nearer, or as near with a lower id.
+template <class Float>
+inline void merge_closest(const simd::Mask<Float>& candidates, const Float& t, const std::int32_t* ids,
+                          float& best_t, std::int32_t& best_id) {
+    if (simd::none(candidates)) return;
+    alignas(64) float ts[simd::lanes<Float>];
+    simd::store<Float>(ts, t);
+    simd::for_each_lane(candidates, [&](int k) {
+        if (ts[k] < best_t || (ts[k] == best_t && ids[k] < best_id)) {
+            best_t = ts[k];
+            best_id = ids[k];
+        }
+    });
+}
+
+/// The watertight test of one ray against a chunk of a triangle group (triangles in lanes).
+template <class Float>
+[[nodiscard]] inline Watertight<Float> group_watertight(const TriangleGroup& g, int c, const SingleRay& r,
+                                                        const simd::Mask<Float>& live) {
+    const auto vertex = [&](int v) {
+        return Vec3<Float>{simd::load_row<Float>(g.v[3 * v + r.kx] + c) - Float(r.org[r.kx]),
+                           simd::load_row<Float>(g.v[3 * v + r.ky] + c) - Float(r.org[r.ky]),
+                           simd::load_row<Float>(g.v[3 * v + r.kz] + c) - Float(r.org[r.kz])};
+    };
+    return watertight_sheared(vertex(0), vertex(1), vertex(2), Float(r.sx), Float(r.sy), Float(r.sz), live);
+}
+
+/// Hit distance of one ray against a chunk of a sphere group (spheres in lanes).
+template <class Float>
+[[nodiscard]] inline simd::Mask<Float> group_sphere_t(const SphereGroup& g, int c, const SingleRay& r, Float& t) {
+    const Vec3<Float> center{simd::load_row<Float>(g.v[0] + c), simd::load_row<Float>(g.v[1] + c),
+                             simd::load_row<Float>(g.v[2] + c)};
+    const Float radius = simd::load_row<Float>(g.v[3] + c);
+    const Vec3<Float> org{Float(r.org[0]), Float(r.org[1]), Float(r.org[2])};
+    const Vec3<Float> dir{Float(r.dir[0]), Float(r.dir[1]), Float(r.dir[2])};
+    return sphere_t(center, radius * radius, org, dir, Float(r.t_min), t);
+}
+
+/// Lanes of a chunk that hold a primitive (an AVX-512 register holds 8 in 16 lanes).
+template <class Float>
+[[nodiscard]] inline simd::Mask<Float> row_mask() {
+    if constexpr (simd::lanes<Float> > wide_arity) return simd::first_lanes<Float>(wide_arity);
+    else return simd::Mask<Float>(true);
+}
+
+/// Closest hit of one ray: (t, id) updated in place; `t` starts at the segment's far end.
+template <class Float>
+inline void closest_single(const BvhScene& s, const SingleRay& r, StackEntry start, float& t, std::int32_t& id) {
+    const WideBvh& bvh = *s.bvh;
+    constexpr int step = row_lanes<Float>;
+    const simd::Mask<Float> live = row_mask<Float>();
+    traverse_single<Float>(bvh, r, start, [&] { return t; }, [&](std::int32_t tg, std::int32_t sg) {
+        if (tg != 0) {
+            const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
+            for (int c = 0; c < g.count; c += step) {
+                const Watertight<Float> w = group_watertight<Float>(g, c, r, live);
+                merge_closest<Float>(live && w.valid && w.t > Float(r.t_min) && w.t <= Float(t), w.t, g.id + c, t, id);
+            }
+        }
+        if (sg != 0) {
+            const SphereGroup& g = bvh.spheres[std::size_t(sg)];
+            for (int c = 0; c < g.count; c += step) {
+                Float ts(0.f);
+                const simd::Mask<Float> meets = live && group_sphere_t<Float>(g, c, r, ts);
+                merge_closest<Float>(meets && ts > Float(r.t_min) && ts <= Float(t), ts, g.id + c, t, id);
+            }
+        }
+        return false;
+    });
+}
+
+/// True if something blocks (t_min, t_max) of one ray.
+template <class Float>
+[[nodiscard]] inline bool occluded_single(const BvhScene& s, const SingleRay& r, StackEntry start, float t_max) {
+    const WideBvh& bvh = *s.bvh;
+    constexpr int step = row_lanes<Float>;
+    const simd::Mask<Float> live = row_mask<Float>();
+    bool blocked = false;
+    traverse_single<Float>(bvh, r, start, [&] { return t_max; }, [&](std::int32_t tg, std::int32_t sg) {
+        if (tg != 0) {
+            const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
+            for (int c = 0; c < g.count && !blocked; c += step) {
+                const Watertight<Float> w = group_watertight<Float>(g, c, r, live);
+                blocked = simd::any(live && w.valid && w.t > Float(r.t_min) && w.t < Float(t_max));
+            }
+        }
+        if (sg != 0 && !blocked) {
+            const SphereGroup& g = bvh.spheres[std::size_t(sg)];
+            for (int c = 0; c < g.count && !blocked; c += step) {
+                Float ts(0.f);
+                const simd::Mask<Float> meets = live && group_sphere_t<Float>(g, c, r, ts);
+                blocked = simd::any(meets && ts > Float(r.t_min) && ts < Float(t_max));
+            }
+        }
+        return blocked;
+    });
+    return blocked;
+}
+
+// ---- packets: one ray per lane ---------------------------------------------------------------
+
+template <class Float>
+struct PacketEntry {
+    Float near;  ///< per lane; +inf for lanes that do not reach the subtree
+    std::int32_t ref, spheres;
+};
+
+/// Lane k of a packet ray as a single ray.
+template <class Float>
+struct PacketLanes {
+    alignas(64) float ox[simd::lanes<Float>], oy[simd::lanes<Float>], oz[simd::lanes<Float>];
+    alignas(64) float dx[simd::lanes<Float>], dy[simd::lanes<Float>], dz[simd::lanes<Float>];
+    alignas(64) float t_min[simd::lanes<Float>];
+
+    explicit PacketLanes(const Ray<Float>& ray) {
+        simd::store<Float>(ox, ray.org.x), simd::store<Float>(oy, ray.org.y), simd::store<Float>(oz, ray.org.z);
+        simd::store<Float>(dx, ray.dir.x), simd::store<Float>(dy, ray.dir.y), simd::store<Float>(dz, ray.dir.z);
+        simd::store<Float>(t_min, ray.t_min);
+    }
+    [[nodiscard]] SingleRay lane(int k) const {
+        Ray<float> r;
+        r.org = {ox[k], oy[k], oz[k]};
+        r.dir = {dx[k], dy[k], dz[k]};
+        r.t_min = t_min[k];
+        return prepare_single_ray(r);
+    }
+};
+
+/// Visits the subtrees some lane of live() reaches before far(), calling leaf(tg, sg, reach) for
+/// leaves. Every lane's direction must have the same sign on each axis (`near_row` holds the
+/// offsets of the near plane rows), so each slab's entry and exit planes are the same for all
+/// lanes and the test needs no min/max per axis.
+template <class Float, class Live, class Far, class Leaf>
+inline void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const Vec3<Float>& inv, const int near_row[3],
+                            Live&& live, Far&& far, Leaf&& leaf) {
+    TraversalStack<PacketEntry<Float>> storage(bvh.stack_size);
+    PacketEntry<Float>* stack = storage.data();
+    int top = 0;
+    stack[top++] = {ray.t_min, 0, 0};
+    const Float inf(std::numeric_limits<float>::infinity());
+    const int nx = near_row[0], ny = near_row[1], nz = near_row[2];
+    const int fx = wide_arity - nx, fy = wide_arity - ny, fz = wide_arity - nz;
+    while (top > 0) {
+        const PacketEntry<Float> e = stack[--top];
+        const simd::Mask<Float> reach = live() && e.near <= far() * Float(slab_widening);
+        if (simd::none(reach)) continue;
+        if (e.ref < 0) {
+            leaf(~e.ref, e.spheres, reach);
+            continue;
+        }
+        const WideNode& node = bvh.nodes[std::size_t(e.ref)];
+        const Float t_far = far() * Float(slab_widening);
+        const int lead = __builtin_ctz(simd::bitmask(reach));
+        const int base = top;
+        float keys[wide_arity];
+        for (int k = 0; k < wide_arity && node.child[k] != wide_empty; ++k) {
+            using simd::fast_max, simd::fast_min;
+            const Float near = fast_max(fast_max((Float(node.x[nx + k]) - ray.org.x) * inv.x,
+                                                 (Float(node.y[ny + k]) - ray.org.y) * inv.y),
+                                        fast_max((Float(node.z[nz + k]) - ray.org.z) * inv.z, ray.t_min));
+            const Float exit = fast_min(fast_min((Float(node.x[fx + k]) - ray.org.x) * inv.x,
+                                                 (Float(node.y[fy + k]) - ray.org.y) * inv.y),
+                                        (Float(node.z[fz + k]) - ray.org.z) * inv.z);
+            const simd::Mask<Float> m = reach && near <= fast_min(exit * Float(slab_widening), t_far);
+            if (simd::none(m)) continue;
+            // Sorted far to near by the lead lane's entry distance (the nearest is popped first).
+            const PacketEntry<Float> n{simd::select(m, near, inf), node.child[k], node.spheres[k]};
+            const float key = simd::lane(near, lead);
+            int i = top++;
+            for (; i > base && keys[i - 1 - base] < key; --i) {
+                stack[i] = stack[i - 1];
+                keys[i - base] = keys[i - 1 - base];
+            }
+            stack[i] = n;
+            keys[i - base] = key;
+        }
+        RT_ASSERT(top <= bvh.stack_size);
+    }
+}
+
+/// The near plane row offsets shared by every lane of `active`, if their directions agree in
+/// sign on every axis (a coherent packet); false otherwise.
+template <class Float>
+[[nodiscard]] inline bool common_octant(const Vec3<Float>& inv, const simd::Mask<Float>& active, int near_row[3]) {
+    const std::uint32_t live = simd::bitmask(active);
+    const std::uint32_t neg[3] = {simd::bitmask(inv.x < Float(0.f)) & live, simd::bitmask(inv.y < Float(0.f)) & live,
+                                  simd::bitmask(inv.z < Float(0.f)) & live};
+    for (int a = 0; a < 3; ++a) {
+        if (neg[a] != 0 && neg[a] != live) return false;
+        near_row[a] = neg[a] != 0 ? wide_arity : 0;
+    }
+    return true;
+}
+
+// ---- the queries -----------------------------------------------------------------------------
 
 /// Closest hit through the BVH; the same hit (primitive and t bits) as testing every primitive.
 template <class Float>
 [[nodiscard]] inline Hit<Float> bvh_closest(const BvhScene& s, const Ray<Float>& ray, simd::Mask<Float> active) {
     Hit<Float> hit;
-    const auto n_spheres = std::int32_t(s.spheres->size());
-    const std::int32_t* prims = s.bvh->prims.data();
-    const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);  // once per ray, not per triangle
-    traverse<Float>(
-        *s.bvh, ray, [&] { return active; }, [&] { return hit.t; },
-        [&](std::int32_t first, int count, const simd::Mask<Float>& reach) {
-            for (int k = 0; k < count; ++k) {
-                const std::int32_t id = prims[first + k];
-                if (id < n_spheres) {
-                    (void)intersect(sphere_at(*s.spheres, std::size_t(id)), id, ray, hit, reach);
-                } else {
-                    (void)intersect(triangle_at(*s.triangles, std::size_t(id - n_spheres)), id, tri_ray, hit, reach);
+    if (s.bvh->nodes.empty() || simd::none(active)) return hit;
+    if constexpr (simd::is_scalar<Float>) {
+        closest_single<float>(s, prepare_single_ray(ray), {0, 0, ray.t_min}, hit.t, hit.prim);
+        return hit;
+    } else {
+        constexpr int w = simd::lanes<Float>;
+        const Vec3<Float> inv = safe_inverse(ray.dir);
+        int near_row[3];
+        if (!common_octant(inv, active, near_row)) {
+            // Incoherent: one ray at a time, each testing 8 children or primitives per step.
+            const PacketLanes<Float> lanes(ray);
+            alignas(64) float t[w];
+            alignas(64) std::int32_t id[w];
+            simd::store<Float>(t, hit.t);
+            simd::store<Float>(id, hit.prim);
+            simd::for_each_lane(active, [&](int k) {
+                closest_single<Float>(s, lanes.lane(k), {0, 0, lanes.t_min[k]}, t[k], id[k]);
+            });
+            hit.t = simd::load<Float>(t);
+            hit.prim = simd::load<Float>(id);
+            return hit;
+        }
+        const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);  // once per packet, not per triangle
+        traverse_packet<Float>(
+            *s.bvh, ray, inv, near_row, [&] { return active; }, [&] { return hit.t; },
+            [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) {
+                const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
+                for (int k = 0; k < g.count; ++k) {
+                    const TriangleData tri{{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]},
+                                           {g.v[6][k], g.v[7][k], g.v[8][k]}};
+                    (void)intersect(tri, g.id[k], tri_ray, hit, reach);
                 }
-            }
-        });
-    return hit;
+                const SphereGroup& b = s.bvh->spheres[std::size_t(sg)];
+                for (int k = 0; k < b.count; ++k)
+                    (void)intersect(SphereData{{b.v[0][k], b.v[1][k], b.v[2][k]}, b.v[3][k]}, b.id[k], ray, hit, reach);
+            });
+        return hit;
+    }
 }
 
 /// Lanes of `active` whose segment (t_min, t_max) is blocked by some primitive.
 template <class Float>
 [[nodiscard]] inline simd::Mask<Float> bvh_occluded(const BvhScene& s, const Ray<Float>& ray, const Float& t_max,
                                                     simd::Mask<Float> active) {
-    simd::Mask<Float> blocked(false);
-    const auto n_spheres = std::int32_t(s.spheres->size());
-    const std::int32_t* prims = s.bvh->prims.data();
-    const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);
-    traverse<Float>(
-        *s.bvh, ray, [&] { return active && !blocked; }, [&] { return t_max; },
-        [&](std::int32_t first, int count, const simd::Mask<Float>& reach) {
-            for (int k = 0; k < count; ++k) {
-                const std::int32_t id = prims[first + k];
-                const simd::Mask<Float> open = reach && !blocked;
-                if (id < n_spheres) {
-                    blocked = blocked || occludes(sphere_at(*s.spheres, std::size_t(id)), ray, t_max, open);
-                } else {
-                    blocked = blocked || occludes(triangle_at(*s.triangles, std::size_t(id - n_spheres)), tri_ray, t_max, open);
+    if (s.bvh->nodes.empty() || simd::none(active)) return simd::Mask<Float>(false);
+    if constexpr (simd::is_scalar<Float>) {
+        return occluded_single<float>(s, prepare_single_ray(ray), {0, 0, ray.t_min}, t_max);
+    } else {
+        constexpr int w = simd::lanes<Float>;
+        const Vec3<Float> inv = safe_inverse(ray.dir);
+        int near_row[3];
+        if (!common_octant(inv, active, near_row)) {
+            const PacketLanes<Float> lanes(ray);
+            alignas(64) float t_max_lane[w];
+            simd::store<Float>(t_max_lane, t_max);
+            std::uint32_t found = 0;
+            simd::for_each_lane(active, [&](int k) {
+                if (occluded_single<Float>(s, lanes.lane(k), {0, 0, lanes.t_min[k]}, t_max_lane[k])) found |= 1u << k;
+            });
+            return simd::from_bitmask<Float>(found);
+        }
+        simd::Mask<Float> blocked(false);
+        const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);
+        traverse_packet<Float>(
+            *s.bvh, ray, inv, near_row, [&] { return active && !blocked; }, [&] { return t_max; },
+            [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) {
+                const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
+                for (int k = 0; k < g.count; ++k) {
+                    const TriangleData tri{{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]},
+                                           {g.v[6][k], g.v[7][k], g.v[8][k]}};
+                    blocked = blocked || occludes(tri, tri_ray, t_max, reach && !blocked);
                 }
-            }
-        });
-    return blocked;
+                const SphereGroup& b = s.bvh->spheres[std::size_t(sg)];
+                for (int k = 0; k < b.count; ++k)
+                    blocked = blocked || occludes(SphereData{{b.v[0][k], b.v[1][k], b.v[2][k]}, b.v[3][k]}, ray,
+                                                  t_max, reach && !blocked);
+            });
+        return blocked;
+    }
 }
 
 RT_ISA_END

@@ -19,17 +19,26 @@ struct SphereData {
 /// form cancels catastrophically for far-away spheres and reports grazing hits that miss by
 /// more than the sphere's radius (Haines et al., Ray Tracing Gems ch. 7).
 template <class Float>
-inline simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray, Float& t) {
-    const Vec3<Float> oc = Vec3<Float>(s.center) - ray.org;
-    const Float h = dot(ray.dir, oc);
-    const Vec3<Float> off_axis = oc - ray.dir * h;
-    const Float disc = Float(s.radius * s.radius) - dot(off_axis, off_axis);
+inline simd::Mask<Float> sphere_t(const Vec3<Float>& center, const Float& radius2, const Vec3<Float>& org,
+                                  const Vec3<Float>& dir, const Float& t_min, Float& t) {
+    const Vec3<Float> oc = center - org;
+    const Float h = dot(dir, oc);
+    const Vec3<Float> off_axis = oc - dir * h;
+    const Float disc = radius2 - dot(off_axis, off_axis);
     const simd::Mask<Float> meets = disc >= Float(0.f);
     if (simd::none(meets)) return meets;  // SIMD: skips sqrt only when every lane missed
     const Float root = simd::sqrt(simd::max(disc, Float(0.f)));
     const Float near = h - root;
-    t = simd::select(near > ray.t_min, near, h + root);
+    t = simd::select(near > t_min, near, h + root);
     return meets;
+}
+
+/// The same with one sphere broadcast to every lane (rays in lanes). The BVH's leaf groups
+/// call the form above with spheres in lanes and the ray broadcast: the same operations on
+/// the same values, so both give the same bits.
+template <class Float>
+inline simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray, Float& t) {
+    return sphere_t(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir, ray.t_min, t);
 }
 
 /// Nearest hit of each ray with sphere `s` (id `prim`); `ray.dir` must be unit length.

@@ -120,29 +120,41 @@ inline void recompute_edges_in_double(const simd::Mask<Float>& lanes, const Floa
     w = simd::load<Float>(out[2]);
 }
 
+/// The test proper, on vertices already relative to the origin and permuted to (kx, ky, kz),
+/// with the shear (sx, sy, sz). Lanes outside `live` are never recomputed in double. Rays in
+/// lanes (solve_watertight below) and triangles in lanes (the BVH's leaf groups) both call
+/// this, so a ray and a triangle give the same bits whichever is in the lanes.
 template <class Float>
-[[nodiscard]] inline Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r) {
-    const Vec3<Float> a = permute(r, Vec3<Float>(tri.a) - r.org);
-    const Vec3<Float> b = permute(r, Vec3<Float>(tri.b) - r.org);
-    const Vec3<Float> c = permute(r, Vec3<Float>(tri.c) - r.org);
-    const Float ax = a.x - r.sx * a.z, ay = a.y - r.sy * a.z;
-    const Float bx = b.x - r.sx * b.z, by = b.y - r.sy * b.z;
-    const Float cx = c.x - r.sx * c.z, cy = c.y - r.sy * c.z;
+[[nodiscard]] inline Watertight<Float> watertight_sheared(const Vec3<Float>& a, const Vec3<Float>& b,
+                                                          const Vec3<Float>& c, const Float& sx, const Float& sy,
+                                                          const Float& sz, const simd::Mask<Float>& live) {
+    const Float ax = a.x - sx * a.z, ay = a.y - sy * a.z;
+    const Float bx = b.x - sx * b.z, by = b.y - sy * b.z;
+    const Float cx = c.x - sx * c.z, cy = c.y - sy * c.z;
     Float u = cx * by - cy * bx;
     Float v = ax * cy - ay * cx;
     Float w = bx * ay - by * ax;
     const Float zero(0.f);
     // An edge function that rounds to exactly 0 may have the wrong sign: recompute those lanes
     // in double, as the paper does (rare: rays through edges and vertices, or edge-on slivers).
-    const simd::Mask<Float> exact_zero = u == zero || v == zero || w == zero;
+    const simd::Mask<Float> exact_zero = live && (u == zero || v == zero || w == zero);
     if (simd::any(exact_zero)) recompute_edges_in_double(exact_zero, ax, ay, bx, by, cx, cy, u, v, w);
     const simd::Mask<Float> inside = (u >= zero && v >= zero && w >= zero) || (u <= zero && v <= zero && w <= zero);
     const Float det = u + v + w;
-    const Float t_scaled = u * (r.sz * a.z) + v * (r.sz * b.z) + w * (r.sz * c.z);
+    const Float t_scaled = u * (sz * a.z) + v * (sz * b.z) + w * (sz * c.z);
     Watertight<Float> out;
     out.valid = inside && det != zero;
     out.t = t_scaled / det;
     return out;
+}
+
+template <class Float>
+[[nodiscard]] inline Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r,
+                                                        const simd::Mask<Float>& live = simd::Mask<Float>(true)) {
+    const Vec3<Float> a = permute(r, Vec3<Float>(tri.a) - r.org);
+    const Vec3<Float> b = permute(r, Vec3<Float>(tri.b) - r.org);
+    const Vec3<Float> c = permute(r, Vec3<Float>(tri.c) - r.org);
+    return watertight_sheared(a, b, c, r.sx, r.sy, r.sz, live);
 }
 
 /// Nearest hit with triangle `tri` (id `prim`) by the watertight test; updates lanes in
@@ -151,7 +163,7 @@ template <class Float>
 [[nodiscard]] inline simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim,
                                                  const TriangleRay<Float>& ray, Hit<Float>& hit,
                                                  simd::Mask<Float> active) {
-    const Watertight<Float> s = solve_watertight(tri, ray);
+    const Watertight<Float> s = solve_watertight(tri, ray, active);
     active = active && s.valid && s.t > ray.t_min && closer(hit, s.t, prim);
     hit.t = simd::select(active, s.t, hit.t);
     hit.prim = simd::select(active, simd::Int<Float>(prim), hit.prim);
@@ -168,7 +180,7 @@ template <class Float>
 template <class Float>
 [[nodiscard]] inline simd::Mask<Float> occludes(const TriangleData& tri, const TriangleRay<Float>& ray,
                                                 const Float& t_max, simd::Mask<Float> active) {
-    const Watertight<Float> s = solve_watertight(tri, ray);
+    const Watertight<Float> s = solve_watertight(tri, ray, active);
     return active && s.valid && s.t > ray.t_min && s.t < t_max;
 }
 

@@ -1,6 +1,7 @@
 // SceneData construction: flattening a validated Scene for the kernels.
 #include "render/scene_data.h"
 
+#include <chrono>
 #include <cmath>
 
 namespace rt {
@@ -50,6 +51,9 @@ SceneData make_scene_data(const Scene& scene, int threads) {
     f.height = c.height;
 
     data.bvh = build_bvh(scene.spheres, scene.triangles, threads);
+    const auto t0 = std::chrono::steady_clock::now();
+    data.wide = collapse_bvh(data.bvh, scene.spheres, scene.triangles);
+    data.bvh.stats.build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     data.render = scene.render;
     data.sampler.kind = int(scene.render.sampler);
     data.sampler.seed = scene.render.seed;

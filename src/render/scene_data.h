@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "bvh/bvh.h"
+#include "bvh/wide.h"
 #include "core/camera.h"
 #include "scene/scene.h"
 
@@ -28,7 +29,8 @@ struct SceneData {
     CameraFrame camera;
     RenderSettings render;
     SamplerSpec sampler;
-    Bvh bvh;  ///< over spheres and triangles together
+    Bvh bvh;       ///< over spheres and triangles together (binary, as built)
+    WideBvh wide;  ///< the same tree collapsed to 8-wide nodes: what the kernels traverse
 };
 
 /// Builds the kernel view of `scene`, its BVH included (with `threads` threads); `scene` must
