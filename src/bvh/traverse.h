@@ -309,12 +309,12 @@ struct PacketLanes {
 };
 
 /// Visits the subtrees some lane of live() reaches before far(), calling leaf(tg, sg, reach) for
-/// leaves. Every lane's direction must have the same sign on each axis (`near_row` holds the
-/// offsets of the near plane rows), so each slab's entry and exit planes are the same for all
-/// lanes and the test needs no min/max per axis.
+/// leaves. If `ordered`, every lane's direction has the same sign on each axis (`near_row` holds
+/// the offsets of the near plane rows), so each slab's entry and exit planes are the same for
+/// all lanes and the test needs no min/max per axis.
 template <class Float, class Live, class Far, class Leaf>
-inline void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const Vec3<Float>& inv, const int near_row[3],
-                            Live&& live, Far&& far, Leaf&& leaf) {
+inline void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const Vec3<Float>& inv, bool ordered,
+                            const int near_row[3], Live&& live, Far&& far, Leaf&& leaf) {
     TraversalStack<PacketEntry<Float>> storage(bvh.stack_size);
     PacketEntry<Float>* stack = storage.data();
     int top = 0;
@@ -337,12 +337,21 @@ inline void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const Vec
         float keys[wide_arity];
         for (int k = 0; k < wide_arity && node.child[k] != wide_empty; ++k) {
             using simd::fast_max, simd::fast_min;
-            const Float near = fast_max(fast_max((Float(node.x[nx + k]) - ray.org.x) * inv.x,
-                                                 (Float(node.y[ny + k]) - ray.org.y) * inv.y),
-                                        fast_max((Float(node.z[nz + k]) - ray.org.z) * inv.z, ray.t_min));
-            const Float exit = fast_min(fast_min((Float(node.x[fx + k]) - ray.org.x) * inv.x,
-                                                 (Float(node.y[fy + k]) - ray.org.y) * inv.y),
-                                        (Float(node.z[fz + k]) - ray.org.z) * inv.z);
+            Float near, exit;
+            if (ordered) {
+                near = fast_max(fast_max((Float(node.x[nx + k]) - ray.org.x) * inv.x,
+                                         (Float(node.y[ny + k]) - ray.org.y) * inv.y),
+                                fast_max((Float(node.z[nz + k]) - ray.org.z) * inv.z, ray.t_min));
+                exit = fast_min(fast_min((Float(node.x[fx + k]) - ray.org.x) * inv.x,
+                                         (Float(node.y[fy + k]) - ray.org.y) * inv.y),
+                                (Float(node.z[fz + k]) - ray.org.z) * inv.z);
+            } else {  // lanes differ in sign: each lane's near plane is the nearer of the two
+                const Float x0 = (Float(node.x[k]) - ray.org.x) * inv.x, x1 = (Float(node.x[k + 8]) - ray.org.x) * inv.x;
+                const Float y0 = (Float(node.y[k]) - ray.org.y) * inv.y, y1 = (Float(node.y[k + 8]) - ray.org.y) * inv.y;
+                const Float z0 = (Float(node.z[k]) - ray.org.z) * inv.z, z1 = (Float(node.z[k + 8]) - ray.org.z) * inv.z;
+                near = fast_max(fast_max(fast_min(x0, x1), fast_min(y0, y1)), fast_max(fast_min(z0, z1), ray.t_min));
+                exit = fast_min(fast_min(fast_max(x0, x1), fast_max(y0, y1)), fast_max(z0, z1));
+            }
             const simd::Mask<Float> m = reach && near <= fast_min(exit * Float(slab_widening), t_far);
             if (simd::none(m)) continue;
             // Sorted far to near by the lead lane's entry distance (the nearest is popped first).
@@ -360,18 +369,46 @@ inline void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const Vec
     }
 }
 
-/// The near plane row offsets shared by every lane of `active`, if their directions agree in
-/// sign on every axis (a coherent packet); false otherwise.
+/// How a packet is traversed: together with each slab's planes shared by all lanes (every lane's
+/// direction has the same signs), together with per-lane planes (signs differ, but the rays are
+/// near each other: reflections of neighbouring pixels), or one ray at a time (incoherent: both
+/// directions and origins spread across the scene, where packet traversal measured 2.3x slower
+/// than single rays, while for the renderer's divergent packets it is faster).
+enum class PacketPlan { ordered, mixed, single };
+
+/// Incoherent: direction components spanning more than this (summed over the axes), and
+/// origins spanning more than this fraction of the scene box (summed over the axes).
+inline constexpr float incoherent_direction_spread = 1.0f;
+inline constexpr float incoherent_origin_spread = 0.25f;
+
+/// max - min of `x` over the lanes of `active`.
 template <class Float>
-[[nodiscard]] inline bool common_octant(const Vec3<Float>& inv, const simd::Mask<Float>& active, int near_row[3]) {
+[[nodiscard]] inline float lane_spread(const Float& x, const simd::Mask<Float>& active) {
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    alignas(64) float lo[simd::lanes<Float>], hi[simd::lanes<Float>];
+    simd::store<Float>(lo, simd::select(active, x, Float(inf)));
+    simd::store<Float>(hi, simd::select(active, x, Float(-inf)));
+    float min = inf, max = -inf;
+    for (int k = 0; k < simd::lanes<Float>; ++k) min = std::min(min, lo[k]), max = std::max(max, hi[k]);
+    return max - min;
+}
+
+template <class Float>
+[[nodiscard]] inline PacketPlan plan_packet(const WideBvh& bvh, const Ray<Float>& ray, const Vec3<Float>& inv,
+                                            const simd::Mask<Float>& active, int near_row[3]) {
     const std::uint32_t live = simd::bitmask(active);
     const std::uint32_t neg[3] = {simd::bitmask(inv.x < Float(0.f)) & live, simd::bitmask(inv.y < Float(0.f)) & live,
                                   simd::bitmask(inv.z < Float(0.f)) & live};
+    bool common = true;
     for (int a = 0; a < 3; ++a) {
-        if (neg[a] != 0 && neg[a] != live) return false;
+        common = common && (neg[a] == 0 || neg[a] == live);
         near_row[a] = neg[a] != 0 ? wide_arity : 0;
     }
-    return true;
+    if (common) return PacketPlan::ordered;
+    const float dirs = lane_spread(ray.dir.x, active) + lane_spread(ray.dir.y, active) + lane_spread(ray.dir.z, active);
+    if (!(dirs > incoherent_direction_spread)) return PacketPlan::mixed;
+    const float orgs = lane_spread(ray.org.x, active) + lane_spread(ray.org.y, active) + lane_spread(ray.org.z, active);
+    return orgs > incoherent_origin_spread * bvh.extent ? PacketPlan::single : PacketPlan::mixed;
 }
 
 // ---- the queries -----------------------------------------------------------------------------
@@ -387,8 +424,10 @@ template <class Float>
     } else {
         constexpr int w = simd::lanes<Float>;
         const Vec3<Float> inv = safe_inverse(ray.dir);
-        int near_row[3];
-        if (!common_octant(inv, active, near_row)) {
+        int near_row[3] = {0, 0, 0};
+        const PacketPlan plan = plan_packet(*s.bvh, ray, inv, active, near_row);
+        const bool ordered = plan == PacketPlan::ordered;
+        if (plan == PacketPlan::single) {
             // Incoherent: one ray at a time, each testing 8 children or primitives per step.
             const PacketLanes<Float> lanes(ray);
             alignas(64) float t[w];
@@ -404,7 +443,7 @@ template <class Float>
         }
         const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);  // once per packet, not per triangle
         traverse_packet<Float>(
-            *s.bvh, ray, inv, near_row, [&] { return active; }, [&] { return hit.t; },
+            *s.bvh, ray, inv, ordered, near_row, [&] { return active; }, [&] { return hit.t; },
             [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) {
                 const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
                 for (int k = 0; k < g.count; ++k) {
@@ -430,8 +469,10 @@ template <class Float>
     } else {
         constexpr int w = simd::lanes<Float>;
         const Vec3<Float> inv = safe_inverse(ray.dir);
-        int near_row[3];
-        if (!common_octant(inv, active, near_row)) {
+        int near_row[3] = {0, 0, 0};
+        const PacketPlan plan = plan_packet(*s.bvh, ray, inv, active, near_row);
+        const bool ordered = plan == PacketPlan::ordered;
+        if (plan == PacketPlan::single) {
             const PacketLanes<Float> lanes(ray);
             alignas(64) float t_max_lane[w];
             simd::store<Float>(t_max_lane, t_max);
@@ -444,7 +485,7 @@ template <class Float>
         simd::Mask<Float> blocked(false);
         const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);
         traverse_packet<Float>(
-            *s.bvh, ray, inv, near_row, [&] { return active && !blocked; }, [&] { return t_max; },
+            *s.bvh, ray, inv, ordered, near_row, [&] { return active && !blocked; }, [&] { return t_max; },
             [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) {
                 const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
                 for (int k = 0; k < g.count; ++k) {

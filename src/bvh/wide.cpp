@@ -175,6 +175,8 @@ WideBvh collapse_bvh(const Bvh& bvh, const Spheres& spheres, const Triangles& tr
     c.count_below(0);
     (void)c.node(0, 1);
     out.stack_size = int(7 * out.stats.depth + 1);
+    const BvhNode& root = bvh.nodes[0];
+    out.extent = (root.hi[0] - root.lo[0]) + (root.hi[1] - root.lo[1]) + (root.hi[2] - root.lo[2]);
     out.stats.nodes = out.nodes.size();
     out.stats.mean_children = double(c.children) / double(out.nodes.size());
     const auto lanes = [](std::size_t used, std::size_t groups) {

@@ -55,6 +55,7 @@ struct WideBvh {
     std::vector<TriangleGroup> triangles;
     std::vector<SphereGroup> spheres;
     int stack_size = 1;  ///< entries a traversal stack needs (7 per level + 1)
+    float extent = 0;    ///< the root box's width + height + depth
     WideStats stats;
 };
 

@@ -2,6 +2,8 @@
 // assignment derives it (FoCG 4.4.2), and the watertight test the renderer uses (Woop et al. 2013).
 #pragma once
 
+#include <utility>
+
 #include "core/ray.h"
 
 namespace rt {
@@ -58,6 +60,11 @@ struct TriangleRay {
     Float t_min;
     simd::Mask<Float> kz_is_x, kz_is_y, swap;  ///< kz == x / y (else z); swap kx, ky (d[kz] < 0)
     Float sx, sy, sz;
+    /// Every lane has the same permutation (kx, ky, kz), the common case for coherent packets:
+    /// then vertices are permuted by index, not per lane by selects; `org_k` is org permuted.
+    bool uniform = false;
+    int kx = 0, ky = 1, kz = 2;
+    Vec3<Float> org_k;
 };
 
 /// (v[kx], v[ky], v[kz]) per lane.
@@ -85,6 +92,18 @@ template <class Float>
     r.sx = d.x / d.z;
     r.sy = d.y / d.z;
     r.sz = Float(1.f) / d.z;
+    const auto same = [](const simd::Mask<Float>& m) {
+        const std::uint32_t bits = simd::bitmask(m);
+        return bits == 0 || bits == simd::bitmask(simd::Mask<Float>(true));
+    };
+    r.uniform = same(r.kz_is_x) && same(r.kz_is_y) && same(r.swap);
+    if (r.uniform) {
+        r.kz = simd::any(r.kz_is_x) ? 0 : simd::any(r.kz_is_y) ? 1 : 2;
+        r.kx = (r.kz + 1) % 3;
+        r.ky = (r.kx + 1) % 3;
+        if (simd::any(r.swap)) std::swap(r.kx, r.ky);
+        r.org_k = permute(r, r.org);
+    }
     return r;
 }
 
@@ -151,6 +170,14 @@ template <class Float>
 template <class Float>
 [[nodiscard]] inline Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r,
                                                         const simd::Mask<Float>& live = simd::Mask<Float>(true)) {
+    if (r.uniform) {  // the same values as the selects below give, chosen by index
+        const float va[3] = {tri.a.x, tri.a.y, tri.a.z}, vb[3] = {tri.b.x, tri.b.y, tri.b.z},
+                    vc[3] = {tri.c.x, tri.c.y, tri.c.z};
+        const auto rel = [&](const float* v) {
+            return Vec3<Float>{Float(v[r.kx]) - r.org_k.x, Float(v[r.ky]) - r.org_k.y, Float(v[r.kz]) - r.org_k.z};
+        };
+        return watertight_sheared(rel(va), rel(vb), rel(vc), r.sx, r.sy, r.sz, live);
+    }
     const Vec3<Float> a = permute(r, Vec3<Float>(tri.a) - r.org);
     const Vec3<Float> b = permute(r, Vec3<Float>(tri.b) - r.org);
     const Vec3<Float> c = permute(r, Vec3<Float>(tri.c) - r.org);
