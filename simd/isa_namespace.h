@@ -11,3 +11,7 @@
 
 #define RT_ISA_BEGIN inline namespace RT_ISA_NAME {
 #define RT_ISA_END }
+
+/// Forces inlining of a kernel called from a SIMD loop: a call spills every vector register the
+/// caller holds (GCC declines to inline large bodies with several call sites on its own).
+#define RT_INLINE [[gnu::always_inline]] inline

@@ -120,7 +120,7 @@ struct Watertight {
 /// U, V, W of the lanes in `lanes` recomputed from the sheared vertices in double precision
 /// (products of floats are exact in double, so the sign is right), then rounded back to float.
 template <class Float>
-inline void recompute_edges_in_double(const simd::Mask<Float>& lanes, const Float& ax, const Float& ay,
+[[gnu::noinline]] void recompute_edges_in_double(const simd::Mask<Float>& lanes, const Float& ax, const Float& ay,
                                       const Float& bx, const Float& by, const Float& cx, const Float& cy, Float& u,
                                       Float& v, Float& w) {
     constexpr int n = simd::lanes<Float>;
@@ -144,7 +144,7 @@ inline void recompute_edges_in_double(const simd::Mask<Float>& lanes, const Floa
 /// lanes (solve_watertight below) and triangles in lanes (the BVH's leaf groups) both call
 /// this, so a ray and a triangle give the same bits whichever is in the lanes.
 template <class Float>
-[[nodiscard]] inline Watertight<Float> watertight_sheared(const Vec3<Float>& a, const Vec3<Float>& b,
+[[nodiscard]] RT_INLINE Watertight<Float> watertight_sheared(const Vec3<Float>& a, const Vec3<Float>& b,
                                                           const Vec3<Float>& c, const Float& sx, const Float& sy,
                                                           const Float& sz, const simd::Mask<Float>& live) {
     const Float ax = a.x - sx * a.z, ay = a.y - sy * a.z;
