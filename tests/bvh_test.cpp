@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "bvh/bvh.h"
+#include "bvh/wide.h"
 #include "core/vec3.h"
 #include "render/intersect.h"
 #include "render/kernels.h"
@@ -31,8 +32,8 @@ using rt::simd::Isa;
 using V = rt::Vec3<float>;
 
 constexpr float inf = std::numeric_limits<float>::infinity();
-/// The traversal's fixed stack (bvh/traverse.h) holds 128 entries: a tree deeper than this
-/// would overflow it in Release (the RT_ASSERT is debug-only).
+/// A sanity bound on the binary tree's depth (the wide traversal sizes its stack from the wide
+/// tree's depth, on the heap past 256 entries, so no depth overflows it).
 constexpr std::size_t max_traversable_depth = 127;
 
 using rt::test::Rng;
@@ -523,6 +524,8 @@ int brute_force_rays(const TestScene& s, int ray_count) {
 /// Closest hits: width 1 through the BVH equals scalar brute force (on the sample) and every
 /// ISA's closest_hits equals both. Any hit: for a t_max per ray, occluded == (the closest hit
 /// is nearer than t_max), at width 1 and through every ISA's any_hits.
+void check_packet_plans(const TestScene& s, const rt::SceneData& data, const Rays& rays, Rng& rng);
+
 void check_traversal(const TestScene& s, const rt::SceneData& data, int ray_count) {
     Rng rng(s.seed * 7919u + 17u);
     const Rays rays = make_rays(s, rng, ray_count);
@@ -678,11 +681,207 @@ void check_traversal(const TestScene& s, const rt::SceneData& data, int ray_coun
         CHECK(bad_values == 0);
         CHECK(inactive_written == 0);
     }
+    check_packet_plans(s, data, rays, rng);
+}
+
+bool box_contains(const float lo[3], const float hi[3], const float in_lo[3], const float in_hi[3]) {
+    for (int a = 0; a < 3; ++a)
+        if (!(lo[a] <= in_lo[a] && in_hi[a] <= hi[a])) return false;
+    return true;
+}
+
+/// The 8-wide tree: children packed first, empty slots inverted and marked, every child box
+/// contains its node's or leaf's contents, every primitive in exactly one leaf lane holding its
+/// exact data, padding lanes repeating the last primitive, and a stack bound of 7 per level.
+void check_wide(const rt::WideBvh& w, const TestScene& s) {
+    INFO("wide tree of scene " << s.name << ": " << w.nodes.size() << " nodes");
+    const std::size_t n = s.size();
+    REQUIRE(w.triangles.size() >= 1);
+    REQUIRE(w.spheres.size() >= 1);
+    CHECK(w.triangles[0].count == 0);
+    CHECK(w.spheres[0].count == 0);
+    if (n == 0) {
+        CHECK(w.nodes.empty());
+        return;
+    }
+    REQUIRE(!w.nodes.empty());
+    std::vector<int> seen(n, 0);
+    Problems p;
+    std::size_t depth = 0;
+    struct Item {
+        std::size_t node, depth;
+    };
+    std::vector<Item> todo{{0, 1}};
+    std::vector<int> node_visits(w.nodes.size(), 0);
+    while (!todo.empty()) {
+        const Item it = todo.back();
+        todo.pop_back();
+        depth = std::max(depth, it.depth);
+        if (node_visits[it.node]++ > 0) p.add("node " + std::to_string(it.node) + " reached twice");
+        const rt::WideNode& node = w.nodes[it.node];
+        bool ended = false;
+        for (int k = 0; k < rt::wide_arity; ++k) {
+            const float lo[3] = {node.x[k], node.y[k], node.z[k]};
+            const float hi[3] = {node.x[k + 8], node.y[k + 8], node.z[k + 8]};
+            if (node.child[k] == rt::wide_empty) {
+                ended = true;
+                if (!(lo[0] > hi[0] && lo[1] > hi[1] && lo[2] > hi[2])) p.add("empty slot with a real box");
+                continue;
+            }
+            if (ended) p.add("child after an empty slot in node " + std::to_string(it.node));
+            if (node.child[k] >= 0) {
+                const auto c = std::size_t(node.child[k]);
+                if (c <= it.node || c >= w.nodes.size()) {
+                    p.add("bad child index " + std::to_string(c));
+                    continue;
+                }
+                const rt::WideNode& child = w.nodes[c];
+                for (int j = 0; j < rt::wide_arity && child.child[j] != rt::wide_empty; ++j) {
+                    const float clo[3] = {child.x[j], child.y[j], child.z[j]};
+                    const float chi[3] = {child.x[j + 8], child.y[j + 8], child.z[j + 8]};
+                    if (!box_contains(lo, hi, clo, chi))
+                        p.add("node " + std::to_string(c) + " child " + std::to_string(j) + " box " + show_box(clo, chi) +
+                              " outside its parent's slot " + show_box(lo, hi));
+                }
+                todo.push_back({c, it.depth + 1});
+                continue;
+            }
+            const auto check_lanes = [&](const std::int32_t* ids, int count, const char* kind) {
+                if (count < 0 || count > rt::wide_arity) p.add(std::string(kind) + " group count out of range");
+                for (int l = 0; l < count; ++l) {
+                    const std::int32_t id = ids[l];
+                    if (id < 0 || std::size_t(id) >= n) {
+                        p.add(std::string(kind) + " id out of range: " + std::to_string(id));
+                        continue;
+                    }
+                    ++seen[std::size_t(id)];
+                    const PrimBox b = prim_box(s, std::size_t(id));
+                    if (!box_contains(lo, hi, b.lo, b.hi))
+                        p.add("primitive " + std::to_string(id) + " box " + show_box(b.lo, b.hi) + " outside leaf box " +
+                              show_box(lo, hi));
+                }
+                for (int l = count; count > 0 && l < rt::wide_arity; ++l)
+                    if (ids[l] != ids[count - 1]) p.add(std::string(kind) + " padding lane is not the last primitive");
+            };
+            const auto tg = std::size_t(~node.child[k]), sg = std::size_t(node.spheres[k]);
+            if (tg >= w.triangles.size() || sg >= w.spheres.size()) {
+                p.add("leaf group index out of range");
+                continue;
+            }
+            const rt::TriangleGroup& t = w.triangles[tg];
+            const rt::SphereGroup& b = w.spheres[sg];
+            if (t.count + b.count == 0) p.add("empty leaf");
+            check_lanes(t.id, t.count, "triangle");
+            check_lanes(b.id, b.count, "sphere");
+            for (int l = 0; l < t.count; ++l) {
+                const std::size_t j = std::size_t(t.id[l]) - s.spheres();
+                if (std::size_t(t.id[l]) < s.spheres() || j >= s.triangles()) {
+                    p.add("triangle group holds a non-triangle id");
+                    continue;
+                }
+                for (int v = 0; v < 3; ++v) {
+                    const V want = s.tri_vertex(j, v);
+                    if (t.v[3 * v][l] != want.x || t.v[3 * v + 1][l] != want.y || t.v[3 * v + 2][l] != want.z)
+                        p.add("triangle " + std::to_string(t.id[l]) + " vertex data differs");
+                }
+            }
+            for (int l = 0; l < b.count; ++l) {
+                const auto i = std::size_t(b.id[l]);
+                if (i >= s.spheres()) {
+                    p.add("sphere group holds a non-sphere id");
+                    continue;
+                }
+                if (b.v[0][l] != s.scene.spheres.cx[i] || b.v[1][l] != s.scene.spheres.cy[i] ||
+                    b.v[2][l] != s.scene.spheres.cz[i] || b.v[3][l] != s.scene.spheres.radius[i])
+                    p.add("sphere " + std::to_string(i) + " data differs");
+            }
+        }
+    }
+    for (std::size_t id = 0; id < n; ++id)
+        if (seen[id] != 1) p.add("primitive " + std::to_string(id) + " is in " + std::to_string(seen[id]) + " leaves");
+    for (std::size_t k = 0; k < w.nodes.size(); ++k)
+        if (node_visits[k] != 1) p.add("node " + std::to_string(k) + " is unreachable or shared");
+    INFO(p.count << " problems:\n" << p.first);
+    CHECK(p.count == 0);
+    CHECK(w.stats.depth == depth);
+    CHECK(w.stack_size >= int(7 * depth + 1));
+    CHECK(w.stats.nodes == w.nodes.size());
+}
+
+/// Packets take one of three paths through the wide BVH (bvh/traverse.h: plan_packet): shared
+/// slab planes when every lane's direction has the same signs, per-lane planes when signs differ
+/// but the rays are close, one ray at a time when they spread over the scene. Random rays mostly
+/// take the last; these sets force the other two, and every path must give the width-1 answer.
+void check_packet_plans(const TestScene& s, const rt::SceneData& data, const Rays& rays, Rng& rng) {
+    if (s.size() == 0) return;
+    // Same octant in every packet: the rays sorted by the signs of their direction.
+    Rays ordered;
+    const auto octant = [&](std::size_t k) {
+        const V& d = rays.dir[k];
+        return (std::signbit(d.x) ? 1 : 0) | (std::signbit(d.y) ? 2 : 0) | (std::signbit(d.z) ? 4 : 0);
+    };
+    std::vector<std::size_t> order(rays.org.size());
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return octant(a) < octant(b); });
+    for (std::size_t k : order) ordered.add(rays.org[k], rays.dir[k]);
+    // Close rays whose signs differ: 16 rays from one origin around a direction with one
+    // component near zero, each nudged by up to 0.01 per component.
+    Rays mixed;
+    const std::size_t packets = std::min<std::size_t>(rays.org.size() / 16, 2000);
+    for (std::size_t p = 0; p < packets; ++p) {
+        const V o = rays.org[p];
+        V d = rays.dir[p];
+        const int axis = rng.integer(0, 2);
+        (axis == 0 ? d.x : axis == 1 ? d.y : d.z) = 0.f;
+        if (rt::dot(d, d) < 1e-6f) d = V(0.f, 0.f, 1.f);
+        for (int k = 0; k < 16; ++k) {
+            const V n = rt::normalize(d) + V(rng.uniform(-0.01f, 0.01f), rng.uniform(-0.01f, 0.01f), rng.uniform(-0.01f, 0.01f));
+            mixed.add(o, rt::normalize(n));
+        }
+    }
+    for (const auto& [label, set] : {std::pair<const char*, const Rays*>{"octant-sorted", &ordered},
+                                     std::pair<const char*, const Rays*>{"close, mixed signs", &mixed}}) {
+        const std::size_t count = std::size_t(set->size());
+        Hits want;
+        std::vector<std::int32_t> want_occluded(count);
+        AlignedArray<float> t_max(count);
+        for (int i = 0; i < set->size(); ++i) {
+            const rt::Hit<float> h = rt::intersect_closest<float>(data, set->ray(i), true);
+            want.t.push_back(h.t);
+            want.prim.push_back(h.prim);
+            // Half the shadow segments end just past the hit (occluded), half just before it.
+            const float tm = h.prim == rt::no_hit ? inf : rng.chance(0.5) ? std::nextafter(h.t, inf) : h.t;
+            t_max[std::size_t(i)] = tm;
+            want_occluded[std::size_t(i)] = rt::occluded<float>(data, set->ray(i), tm, true) ? 1 : 0;
+        }
+        const SoA soa(*set);
+        AlignedArray<std::int32_t> active(count);
+        for (std::size_t k = 0; k < count; ++k) active[k] = 1;
+        for (Isa isa : isas_to_check()) {
+            const rt::Kernels& k = rt::kernels_for(isa);
+            AlignedArray<float> t(count);
+            AlignedArray<std::int32_t> prim(count), occ(count);
+            for (std::size_t j = 0; j < count; ++j) t[j] = inf, prim[j] = rt::no_hit;
+            k.closest_hits(data, soa.probe(), active.data(), rt::ProbeHits{t.data(), prim.data()});
+            Hits got;
+            got.t.assign(t.data(), t.data() + count);
+            got.prim.assign(prim.data(), prim.data() + count);
+            const std::string name = std::string(rt::simd::isa_name(isa)) + " closest_hits, " + label + " packets";
+            compare_hits(name.c_str(), s, *set, want, got);
+            k.any_hits(data, soa.probe(), t_max.data(), active.data(), occ.data());
+            std::size_t differ = 0;
+            for (std::size_t j = 0; j < count; ++j) differ += occ[j] != want_occluded[j] ? 1 : 0;
+            INFO(rt::simd::isa_name(isa) << " any_hits, " << label << " packets, scene " << s.name << ": " << differ
+                                         << " of " << count << " differ from width 1");
+            CHECK(differ == 0);
+        }
+    }
 }
 
 void check_scene(const TestScene& s, int ray_count) {
     const rt::SceneData data = rt::make_scene_data(s.scene);
     (void)check_tree(data.bvh, s);
+    check_wide(data.wide, s);
     check_traversal(s, data, ray_count);
 }
 
@@ -745,12 +944,12 @@ TestScene deep_scene() {
 }
 
 TEST_CASE("BVH over primitives spanning 36 orders of magnitude is valid (a deep tree)", "[bvh]") {
-    // Geometric sequences make binned SAH peel a few primitives per level: the deepest trees
-    // found while writing this test (depth ~60 here, ~90 for 1e-36 .. 1e36) must stay within
-    // the traversal's 128-entry stack, which Release builds do not check.
+    // Geometric sequences make binned SAH peel a few primitives per level (depth ~60 here,
+    // ~90 for 1e-36 .. 1e36); the wide tree's stack bound must cover what it collapses to.
     const TestScene s = deep_scene();
     const rt::SceneData data = rt::make_scene_data(s.scene);
     (void)check_tree(data.bvh, s);
+    check_wide(data.wide, s);
     CHECK(data.bvh.stats.depth > 40);  // the scene does what it is for
 }
 
@@ -793,6 +992,7 @@ TEST_CASE("BVH over 1000 coincident spheres: lowest id wins", "[bvh]") {
     for (int i = 0; i < 1000; ++i) s.sphere(V(1.f, 2.f, 3.f), 1.5f);
     const rt::SceneData data = rt::make_scene_data(s.scene);
     (void)check_tree(data.bvh, s);
+    check_wide(data.wide, s);
     check_traversal(s, data, 20000);
     Rng rng(s.seed);
     std::size_t hits = 0, wrong = 0;
@@ -814,6 +1014,7 @@ TEST_CASE("BVH over 1000 coincident triangles and mixed coincident primitives", 
     for (int i = 0; i < 1000; ++i) (void)s.triangle(V(-3, -3, 0), V(3, -3, 0), V(0, 3, 0));
     const rt::SceneData data = rt::make_scene_data(s.scene);
     (void)check_tree(data.bvh, s);
+    check_wide(data.wide, s);
     check_traversal(s, data, 20000);
     // Head-on from +z every ray through the triangle hits triangle id 100 (the lowest of them),
     // at t = 5 within rounding (the watertight test's t = T / det is not exact here).
@@ -834,6 +1035,7 @@ TEST_CASE("BVH of an empty scene and of one primitive", "[bvh]") {
         TestScene s("empty", 501);
         const rt::SceneData data = rt::make_scene_data(s.scene);
         (void)check_tree(data.bvh, s);
+        check_wide(data.wide, s);
         CHECK(data.bvh.nodes.empty());
         check_traversal(s, data, 1000);
         rt::Ray<float> r;
@@ -849,6 +1051,7 @@ TEST_CASE("BVH of an empty scene and of one primitive", "[bvh]") {
         s.sphere(V(0, 0, 0), 1.f);
         const rt::SceneData data = rt::make_scene_data(s.scene);
         (void)check_tree(data.bvh, s);
+        check_wide(data.wide, s);
         CHECK(data.bvh.nodes.size() == 1);
         check_traversal(s, data, 20000);
         rt::Ray<float> r;
@@ -865,6 +1068,7 @@ TEST_CASE("BVH of an empty scene and of one primitive", "[bvh]") {
         (void)s.triangle(V(-1, -1, 0), V(1, -1, 0), V(0, 1, 0));
         const rt::SceneData data = rt::make_scene_data(s.scene);
         (void)check_tree(data.bvh, s);
+        check_wide(data.wide, s);
         CHECK(data.bvh.nodes.size() == 1);
         check_traversal(s, data, 20000);
         rt::Ray<float> r;
@@ -897,6 +1101,7 @@ TEST_CASE("BVH built on two threads is valid and traces like the one-thread buil
     const rt::SceneData data = rt::make_scene_data(s.scene, 2);
     rt::SceneData data_one = rt::make_scene_data(s.scene, 1);
     (void)check_tree(data.bvh, s);
+    check_wide(data.wide, s);
     Rng ray_rng(s.seed + 1);
     const Rays rays = make_rays(s, ray_rng, 50000);
     Hits h1, h2;
