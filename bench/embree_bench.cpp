@@ -561,9 +561,12 @@ void BM_Build(benchmark::State& state, const SceneSpec& spec, bool embree, int t
             RTCScene scene = embree_scene(dev, w.bench, w.embree_in);
             rtcReleaseScene(scene);
         } else {
+            // The binary SAH build and its collapse into the 8-wide tree the kernels traverse
+            // (Embree's commit also builds its BVH8 from scratch).
             const rt::Bvh bvh = rt::build_bvh(s.spheres, s.triangles, threads);
+            const rt::WideBvh wide = rt::collapse_bvh(bvh, s.spheres, s.triangles);
             stats = bvh.stats;
-            benchmark::DoNotOptimize(bvh.nodes.data());
+            benchmark::DoNotOptimize(wide.nodes.data());
         }
     }
     if (dev != nullptr && threads != 1) rtcReleaseDevice(dev);
@@ -576,7 +579,7 @@ void BM_Build(benchmark::State& state, const SceneSpec& spec, bool embree, int t
         state.counters["depth"] = double(stats.depth);
         state.counters["sah_cost"] = stats.sah_cost;
     }
-    state.SetLabel(std::string(embree ? "rtcCommitScene" : "rt::build_bvh") + ", " + std::to_string(threads) +
+    state.SetLabel(std::string(embree ? "rtcCommitScene" : "rt::build_bvh + collapse_bvh") + ", " + std::to_string(threads) +
                    " thread(s), prims/s");
 }
 
