@@ -1,21 +1,30 @@
-// Binned SAH build of the scene BVH (Wald 2007), top split in parallel.
+// Binned SAH build of the scene BVH (Wald 2007), in place over packed primitive boxes; an exact
+// sweep at small nodes; the top subtrees in parallel.
 #include "bvh/bvh.h"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <deque>
 #include <limits>
+#include <optional>
 #include <thread>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+#include <utility>
 
 namespace rt {
 namespace {
 
+constexpr float inf = std::numeric_limits<float>::infinity();
+
 struct Box {
-    float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
-                   std::numeric_limits<float>::infinity()};
-    float hi[3] = {-std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
-                   -std::numeric_limits<float>::infinity()};
+    float lo[3] = {inf, inf, inf};
+    float hi[3] = {-inf, -inf, -inf};
 
     void grow(const Box& b) {
         for (int a = 0; a < 3; ++a) {
@@ -29,12 +38,30 @@ struct Box {
             hi[a] = std::max(hi[a], p[a]);
         }
     }
+    /// Surface area in double, for the statistics.
     [[nodiscard]] double area() const {
         if (!(hi[0] >= lo[0])) return 0;
         const double x = double(hi[0]) - lo[0], y = double(hi[1]) - lo[1], z = double(hi[2]) - lo[2];
         return 2 * (x * y + y * z + z * x);
     }
+    /// Half the surface area of the box scaled by `s`, in float, for comparing splits of one node
+    /// (`s` keeps huge and tiny scenes away from overflow and underflow); 0 for an empty box.
+    [[nodiscard]] float half_area(float s) const {
+        if (!(hi[0] >= lo[0])) return 0;
+        const float x = (hi[0] - lo[0]) * s, y = (hi[1] - lo[1]) * s, z = (hi[2] - lo[2]) * s;
+        return x * y + y * z + z * x;
+    }
 };
+
+/// std::nextafter(x, +inf) and (x, -inf), bit for bit (checked on every float), without the
+/// library call: a build pads millions of boxes.
+float next_up(float x) {
+    if (!(x < inf)) return x;  // NaN, +inf
+    const float y = x + 0.f;   // -0 becomes +0, whose successor is the least denormal
+    const auto bits = std::bit_cast<std::int32_t>(y);
+    return std::bit_cast<float>(y >= 0 ? bits + 1 : bits - 1);
+}
+float next_down(float x) { return -next_up(-x); }
 
 /// Pads a primitive box outward: a relative margin for the rounding of the primitive tests
 /// (grazing hits, points on edges) plus a few ulps of the coordinates.
@@ -43,156 +70,481 @@ Box padded(Box b) {
     for (int a = 0; a < 3; ++a) extent = std::max(extent, b.hi[a] - b.lo[a]);
     for (int a = 0; a < 3; ++a) {
         const float m = 1e-4f * extent + 4e-7f * std::max(std::fabs(b.lo[a]), std::fabs(b.hi[a]));
-        b.lo[a] = std::nextafter(b.lo[a] - m, -std::numeric_limits<float>::infinity());
-        b.hi[a] = std::nextafter(b.hi[a] + m, std::numeric_limits<float>::infinity());
+        b.lo[a] = next_down(b.lo[a] - m);
+        b.hi[a] = next_up(b.hi[a] + m);
     }
     return b;
 }
 
-struct Builder {
-    std::vector<Box> boxes;        // per primitive id
-    std::vector<float> centroid;   // 3 per primitive id
-    std::vector<std::int32_t>& prims;
+/// One primitive as the build moves it (32 bytes, partitioned in place): its padded box, its id,
+/// and its bin in the bins of the node that holds it (set when the node is binned).
+struct Ref {
+    Box box;
+    std::int32_t id;
+    std::int32_t bin;
+    /// Twice the centroid on `axis` (the build bins lo + hi, saving the halving).
+    [[nodiscard]] float centre(int axis) const { return box.lo[axis] + box.hi[axis]; }
+};
 
-    static constexpr int bins = 32;
-    static constexpr int max_leaf = 8;
-
-    /// Builds the subtree of prims[begin, end) into `nodes` (its root at nodes[root]).
-    void build(std::vector<BvhNode>& nodes, std::size_t root, std::int32_t begin, std::int32_t end, int threads) {
-        Box bounds, cbounds;
-        for (std::int32_t i = begin; i < end; ++i) {
-            bounds.grow(boxes[std::size_t(prims[std::size_t(i)])]);
-            cbounds.grow(&centroid[3 * std::size_t(prims[std::size_t(i)])]);
-        }
-        BvhNode& node = nodes[root];
-        for (int a = 0; a < 3; ++a) {
-            node.lo[a] = bounds.lo[a];
-            node.hi[a] = bounds.hi[a];
-        }
-        const std::int32_t count = end - begin;
-        const auto make_leaf = [&] {
-            nodes[root].first = begin;
-            nodes[root].count = std::int16_t(count);
-        };
-        int axis = 0;
-        for (int a = 1; a < 3; ++a)
-            if (cbounds.hi[a] - cbounds.lo[a] > cbounds.hi[axis] - cbounds.lo[axis]) axis = a;
-        const float c_lo = cbounds.lo[axis], c_extent = cbounds.hi[axis] - cbounds.lo[axis];
-        if (count <= 2) return make_leaf();
-        const auto median_split = [&] {
-            const std::int32_t m = begin + count / 2;
-            std::nth_element(prims.begin() + begin, prims.begin() + m, prims.begin() + end,
-                             [&](std::int32_t p, std::int32_t q) {
-                                 const float cp = centroid[3 * std::size_t(p) + std::size_t(axis)];
-                                 const float cq = centroid[3 * std::size_t(q) + std::size_t(axis)];
-                                 return cp < cq || (cp == cq && p < q);
-                             });
-            return m;
-        };
-        std::int32_t mid;
-        if (!(c_extent > 0)) {
-            // All centroids coincide: no plane separates them; split the id range if too many.
-            if (count <= max_leaf) return make_leaf();
-            mid = begin + count / 2;
-        } else {
-            // Binned SAH: bin centroids, sweep the bins - 1 planes for the cheapest split.
-            Box bin_box[bins];
-            std::int32_t bin_count[bins] = {};
-            const auto bin_of = [&](std::int32_t prim) {
-                const float c = centroid[3 * std::size_t(prim) + std::size_t(axis)];
-                return std::clamp(int(float(bins) * ((c - c_lo) / c_extent)), 0, bins - 1);
-            };
-            for (std::int32_t i = begin; i < end; ++i) {
-                const int k = bin_of(prims[std::size_t(i)]);
-                bin_box[k].grow(boxes[std::size_t(prims[std::size_t(i)])]);
-                ++bin_count[k];
-            }
-            double right_area[bins] = {};
-            std::int32_t right_count[bins] = {};
-            Box acc;
-            std::int32_t n = 0;
-            for (int k = bins - 1; k > 0; --k) {
-                acc.grow(bin_box[k]);
-                n += bin_count[k];
-                right_area[k] = acc.area();
-                right_count[k] = n;
-            }
-            Box left;
-            std::int32_t nl = 0;
-            double best_cost = std::numeric_limits<double>::infinity();
-            int best = -1;
-            for (int k = 1; k < bins; ++k) {
-                left.grow(bin_box[k - 1]);
-                nl += bin_count[k - 1];
-                if (nl == 0 || right_count[k] == 0) continue;
-                const double cost = left.area() * nl + right_area[k] * right_count[k];
-                if (cost < best_cost) {
-                    best_cost = cost;
-                    best = k;
-                }
-            }
-            // A leaf when splitting costs more than testing everything (one traversal step
-            // costs about one primitive test).
-            const double split_cost = 1.0 + best_cost / std::max(bounds.area(), 1e-30);
-            if (count <= max_leaf && (best < 0 || split_cost >= double(count))) return make_leaf();
-            mid = best < 0 ? begin
-                           : std::int32_t(std::partition(prims.begin() + begin, prims.begin() + end,
-                                                         [&](std::int32_t p) { return bin_of(p) < best; }) -
-                                          prims.begin());
-            if (mid == begin || mid == end) mid = median_split();
-        }
-
-        nodes[root].axis = std::int16_t(axis);
-        if (threads > 1 && count > 65536) {
-            // Both halves at once, each into its own array, then spliced after the root's children.
-            std::vector<BvhNode> left_nodes(1), right_nodes(1);
-            std::thread t([&] { build(left_nodes, 0, begin, mid, 1); });
-            build(right_nodes, 0, mid, end, 1);
-            t.join();
-            const std::size_t first = nodes.size();
-            nodes[root].first = std::int32_t(first);
-            nodes.resize(first + 2);
-            const auto splice = [&](std::vector<BvhNode>& sub, std::size_t slot) {
-                const std::size_t base = nodes.size() - 1;  // sub[k] goes to base + k for k >= 1
-                BvhNode top = sub[0];
-                if (top.count == 0) top.first += std::int32_t(base);
-                nodes[slot] = top;
-                for (std::size_t k = 1; k < sub.size(); ++k) {
-                    BvhNode n = sub[k];
-                    if (n.count == 0) n.first += std::int32_t(base);
-                    nodes.push_back(n);
-                }
-            };
-            splice(left_nodes, first);
-            splice(right_nodes, first + 1);
-            return;
-        }
-        const std::size_t first = nodes.size();
-        nodes[root].first = std::int32_t(first);
-        nodes.resize(first + 2);
-        build(nodes, first, begin, mid, 1);
-        build(nodes, first + 1, mid, end, 1);
+/// A node's boxes: of its primitives, and of their (doubled) centroids.
+struct Bounds {
+    Box box, centres;
+    void grow(const Ref& r) {
+        box.grow(r.box);
+        const float c[3] = {r.centre(0), r.centre(1), r.centre(2)};
+        centres.grow(c);
+    }
+    void grow(const Bounds& b) {
+        box.grow(b.box);
+        centres.grow(b.centres);
     }
 };
 
-void gather_stats(const Bvh& bvh, std::size_t node, std::size_t depth, double root_area, BvhStats& s) {
-    const BvhNode& n = bvh.nodes[node];
-    Box b;
+Bounds bounds_of(const Ref* refs, std::int32_t begin, std::int32_t end) {
+    Bounds b;
+    for (std::int32_t i = begin; i < end; ++i) b.grow(refs[i]);
+    return b;
+}
+
+int longest_axis(const Box& b) {
+    int axis = 0;
+    for (int a = 1; a < 3; ++a)
+        if (b.hi[a] - b.lo[a] > b.hi[axis] - b.lo[axis]) axis = a;
+    return axis;
+}
+
+/// Scale for `Box::half_area` over the subtree of `b`: 1 / its largest extent (1 if that fails).
+float area_scale(const Box& b) {
+    float extent = 0;
+    for (int a = 0; a < 3; ++a) extent = std::max(extent, b.hi[a] - b.lo[a]);
+    const float s = 1.f / extent;
+    return s <= std::numeric_limits<float>::max() ? s : 1.f;
+}
+
+constexpr int max_bins = 32;
+constexpr int max_leaf = 8;
+constexpr std::int32_t small_node = 16;        // at most this many primitives: exact sweep, no bins
+constexpr std::int32_t parallel_node = 65536;  // more than this: the two subtrees on two threads
+
+/// Asks the kernel for huge pages under a large buffer about to be written (Linux): a build
+/// writes tens of MB of fresh memory, and faulting it in 4 KB at a time was a tenth of the build.
+void prefer_huge_pages(void* data, std::size_t bytes) {
+#if defined(MADV_HUGEPAGE)
+    constexpr std::uintptr_t huge = std::uintptr_t(2) << 20;
+    const std::uintptr_t begin = (std::uintptr_t(data) + huge - 1) & ~(huge - 1);
+    const std::uintptr_t end = (std::uintptr_t(data) + bytes) & ~(huge - 1);
+    if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+    (void)data;
+    (void)bytes;
+#endif
+}
+
+/// Bins per binned node: fewer for smaller nodes, where the sweep over the bins, not the
+/// binning of the primitives, is most of the cost.
+int bins_for(std::int32_t count) { return count > 128 ? max_bins : 16; }
+
+/// The bin of `r` among bins from `lo` (the least centroid) on `axis`: (c - lo) * scale >= 0.
+int bin_index(const Ref& r, int axis, float lo, float scale, float last) {
+    return int(std::min((r.centre(axis) - lo) * scale, last));
+}
+
+/// Bins of one node along its longest centroid axis: a centroid c goes to bin
+/// int((c - lo) * scale), clamped to the last. A bin keeps the box, the centroid bounds and the
+/// count of its primitives, so the two sides of a split know their bounds without a pass.
+struct Binning {
+    int axis = 0, count = 0;
+    float lo = 0, scale = 0, last = 0;
+    Box box[max_bins], centres[max_bins];
+    std::int32_t n[max_bins] = {};
+
+    /// Empties `bins` bins over the centroid range `b.centres`.
+    void reset(const Bounds& b, int bins) {
+        axis = longest_axis(b.centres);
+        count = bins;
+        lo = b.centres.lo[axis];
+        scale = float(count) / (b.centres.hi[axis] - lo);
+        last = float(count - 1);
+        for (int k = 0; k < count; ++k) {
+            box[k] = Box{};
+            centres[k] = Box{};
+            n[k] = 0;
+        }
+    }
+    /// False when the centroid range is too small to divide by (denormal or 0) or not finite.
+    [[nodiscard]] bool usable() const {
+        return std::isfinite(lo) && scale > 0 && scale <= std::numeric_limits<float>::max();
+    }
+
+    void add(Ref& r) {
+        const int k = bin_index(r, axis, lo, scale, last);
+        r.bin = k;
+        box[k].grow(r.box);
+        const float c[3] = {r.centre(0), r.centre(1), r.centre(2)};
+        centres[k].grow(c);
+        ++n[k];
+    }
+    void add(Ref* refs, std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) add(refs[i]);
+    }
+    void merge(const Binning& b) {
+        for (int k = 0; k < count; ++k) {
+            box[k].grow(b.box[k]);
+            centres[k].grow(b.centres[k]);
+            n[k] += b.n[k];
+        }
+    }
+};
+
+/// Sets the centroid bounds of `b` to twice its box, which contains its doubled centroids: enough
+/// for the sides of a small node (their axis and the sweep's check for coincident centroids), not
+/// for bins (a large primitive would stretch them over empty space: SAH cost +15% on bunny_field).
+void approximate_centres(Bounds& b) {
     for (int a = 0; a < 3; ++a) {
-        b.lo[a] = n.lo[a];
-        b.hi[a] = n.hi[a];
+        b.centres.lo[a] = 2 * b.box.lo[a];
+        b.centres.hi[a] = 2 * b.box.hi[a];
     }
-    const double rel = root_area > 0 ? b.area() / root_area : 1.0;
-    s.depth = std::max(s.depth, depth);
-    if (n.count > 0) {
-        ++s.leaves;
-        s.max_leaf = std::max<std::size_t>(s.max_leaf, std::size_t(n.count));
-        s.sah_cost += rel * n.count;
-        return;
+}
+
+/// Whether a node is split by binning: more than a few primitives whose centroids differ.
+bool binned_node(std::int32_t count, const Bounds& b) {
+    const int axis = longest_axis(b.centres);
+    return count > small_node && b.centres.hi[axis] - b.centres.lo[axis] > 0;
+}
+
+/// A chosen split: primitives [begin, mid) left, [mid, end) right, with both sides' bounds;
+/// `cost` is the SAH cost relative to the node (1 + expected primitive tests), or inf if none.
+struct Split {
+    std::int32_t mid = 0;
+    float cost = inf;
+    Bounds left, right;
+};
+
+/// Where the partition bins one side's primitives for that side's split: `Binning::add` with
+/// the parameters in locals (the loop's stores could alias them in memory), alternating between
+/// two sets of bins by position. Inactive (`on` false) when that side is not binned.
+struct Sink {
+    Binning* set[2] = {};
+    int axis = 0;
+    float lo = 0, scale = 0, last = 0;
+    bool on = false;
+
+    void add(Ref& r, std::int32_t position) {
+        if (!on) return;
+        const int k = bin_index(r, axis, lo, scale, last);
+        r.bin = k;
+        Binning& b = *set[position & 1];
+        b.box[k].grow(r.box);
+        const float c[3] = {r.centre(0), r.centre(1), r.centre(2)};
+        b.centres[k].grow(c);
+        ++b.n[k];
     }
-    s.sah_cost += rel;
-    gather_stats(bvh, std::size_t(n.first), depth + 1, root_area, s);
-    gather_stats(bvh, std::size_t(n.first) + 1, depth + 1, root_area, s);
+};
+
+/// Bins in use while a node at one depth is split: its children's (two sets each), and its
+/// own when its parent could not fill them. Kept per depth, out of the recursion's frames.
+struct LevelBins {
+    Binning child[2][2];  // [side][set]: the second set takes odd positions on large sides
+    Binning own;
+};
+
+struct Builder {
+    Ref* refs;
+    std::deque<LevelBins> levels = {};  ///< levels[d]: for the node being split at depth d
+
+    /// Builds the subtree of refs[begin, end) (bounds `b`, at `depth`, the root 0) into `nodes`,
+    /// its root at nodes[slot]; returns its depth (a leaf: 1). `bins`: the node's bins if the
+    /// parent filled them (else null). `threads` > 1 builds the two subtrees of large nodes at once.
+    int build(std::vector<BvhNode>& nodes, std::size_t slot, std::int32_t begin, std::int32_t end, const Bounds& b,
+              const Binning* bins, std::size_t depth, int threads) {
+        BvhNode& node = nodes[slot];
+        for (int a = 0; a < 3; ++a) {
+            node.lo[a] = b.box.lo[a];
+            node.hi[a] = b.box.hi[a];
+        }
+        const std::int32_t count = end - begin;
+        node.first = begin;
+        node.count = std::int16_t(count);
+        if (count <= 2) return 1;
+        const int axis = longest_axis(b.centres);
+        Split split;
+        const Binning* child_bins[2] = {};
+        if (!(b.centres.hi[axis] - b.centres.lo[axis] > 0)) {
+            // All centroids coincide: no plane separates them; split the id range if too many.
+            if (count <= max_leaf) return 1;
+            split.mid = begin + count / 2;
+            split.left = bounds_of(refs, begin, split.mid);
+            split.right = bounds_of(refs, split.mid, end);
+        } else if (count <= small_node) {
+            split = sweep(begin, end, b, axis);
+            // A leaf when splitting costs more than testing everything (one traversal step
+            // costs about one primitive test).
+            if (count <= max_leaf && split.cost >= float(count)) return 1;
+        } else {
+            if (levels.size() <= depth) levels.resize(depth + 1);
+            LevelBins& level = levels[depth];
+            if (bins == nullptr) {
+                level.own.reset(b, bins_for(count));
+                if (level.own.usable()) level.own.add(refs, std::size_t(begin), std::size_t(end));
+                bins = &level.own;
+            }
+            split = bins->usable() ? binned(begin, end, b, *bins, level, child_bins) : median(begin, end, axis);
+        }
+
+        node.count = 0;
+        node.axis = std::int16_t(axis);
+        const std::size_t first = nodes.size();
+        node.first = std::int32_t(first);
+        nodes.resize(first + 2);
+        if (threads > 1 && count > parallel_node) {
+            // The left subtree into its own array on another thread, then appended after ours.
+            std::vector<BvhNode> left;
+            left.reserve(2 * std::size_t(split.mid - begin));
+            prefer_huge_pages(left.data(), left.capacity() * sizeof(BvhNode));
+            left.resize(1);
+            int depth_left = 0;
+            std::thread t([&] {
+                Builder sub{refs};
+                depth_left = sub.build(left, 0, begin, split.mid, split.left, child_bins[0], depth + 1, threads / 2);
+            });
+            const int depth_right =
+                build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, threads - threads / 2);
+            t.join();
+            const auto base = std::int32_t(nodes.size() - 1);  // left[k] goes to base + k for k >= 1
+            for (BvhNode& n : left)
+                if (n.count == 0) n.first += base;
+            nodes[first] = left[0];
+            nodes.insert(nodes.end(), left.begin() + 1, left.end());
+            return 1 + std::max(depth_left, depth_right);
+        }
+        const int depth_left = build(nodes, first, begin, split.mid, split.left, child_bins[0], depth + 1, 1);
+        const int depth_right = build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, 1);
+        return 1 + std::max(depth_left, depth_right);
+    }
+
+    /// Binned SAH (Wald 2007): sweep the planes between `bins`, partition in place. The sides'
+    /// bounds are the unions of their bins, so the partition can bin each side for its own split
+    /// (into `level`, pointed to by `child_bins`) as it goes: one pass over the primitives per level.
+    Split binned(std::int32_t begin, std::int32_t end, const Bounds& b, const Binning& bins, LevelBins& level,
+                 const Binning* (&child_bins)[2]) {
+        const float s = area_scale(b.box);
+        float right_area[max_bins];
+        std::int32_t right_n[max_bins];
+        Box acc;
+        std::int32_t n = 0;
+        for (int k = bins.count - 1; k > 0; --k) {
+            acc.grow(bins.box[k]);
+            n += bins.n[k];
+            right_area[k] = acc.half_area(s);
+            right_n[k] = n;
+        }
+        Split split;
+        Box left;
+        std::int32_t nl = 0;
+        int best = -1;
+        for (int k = 1; k < bins.count; ++k) {
+            left.grow(bins.box[k - 1]);
+            nl += bins.n[k - 1];
+            if (nl == 0 || right_n[k] == 0) continue;
+            const float cost = left.half_area(s) * float(nl) + right_area[k] * float(right_n[k]);
+            if (cost < split.cost) {
+                split.cost = cost;
+                best = k;
+            }
+        }
+        if (best < 0) return median(begin, end, bins.axis);
+        split.cost = 1.f + split.cost / std::max(b.box.half_area(s), 1e-30f);
+        const std::int32_t n_side[2] = {end - begin - right_n[best], right_n[best]};
+        Bounds* side[2] = {&split.left, &split.right};
+        for (int k = 0; k < bins.count; ++k) {
+            side[k < best ? 0 : 1]->box.grow(bins.box[k]);
+            side[k < best ? 0 : 1]->centres.grow(bins.centres[k]);
+        }
+        // Neighbours often share a bin; on large sides a second set of bins for odd positions
+        // makes two independent chains of min/max through memory instead of one.
+        Sink to[2];
+        for (int k = 0; k < 2; ++k) {
+            if (!binned_node(n_side[k], *side[k])) continue;
+            Binning* set = level.child[k];
+            set[0].reset(*side[k], bins_for(n_side[k]));
+            child_bins[k] = &set[0];
+            if (!set[0].usable()) continue;
+            to[k] = Sink{{&set[0], &set[0]}, set[0].axis, set[0].lo, set[0].scale, set[0].last, true};
+            if (n_side[k] > 512) {
+                set[1].reset(*side[k], set[0].count);
+                to[k].set[1] = &set[1];
+            }
+        }
+        // Hoare partition: [begin, i) is left, [j, end) right; swap the strays of both ends.
+        std::int32_t i = begin, j = end;
+        for (;;) {
+            for (; i < j && refs[i].bin < best; ++i) to[0].add(refs[i], i);
+            for (; i < j && refs[j - 1].bin >= best; --j) to[1].add(refs[j - 1], j);
+            if (i == j) break;
+            std::swap(refs[i], refs[j - 1]);
+            to[0].add(refs[i], i);
+            to[1].add(refs[j - 1], j);
+            ++i;
+            --j;
+        }
+        for (const Sink& t : to)
+            if (t.set[1] != t.set[0]) t.set[0]->merge(*t.set[1]);
+        split.mid = i;
+        return split;
+    }
+
+    /// Exact SAH over the sorted centroids of a small node: every plane between neighbours. The
+    /// sides' boxes come from the sweeps.
+    Split sweep(std::int32_t begin, std::int32_t end, const Bounds& b, int axis) {
+        const std::int32_t n = end - begin;
+        Ref* r = refs + begin;
+        // Insertion sort in place: linear when a parent already sorted them on this axis.
+        for (std::int32_t k = 1; k < n; ++k) {
+            const Ref key = r[k];
+            const float c = key.centre(axis);
+            std::int32_t m = k;
+            for (; m > 0 && c < r[m - 1].centre(axis); --m) r[m] = r[m - 1];
+            r[m] = key;
+        }
+        Split split;
+        if (r[0].centre(axis) == r[n - 1].centre(axis)) {
+            // All centroids coincide on the longest axis of the box: as when they coincide.
+            if (n <= max_leaf) return split;
+            split.mid = begin + n / 2;
+            split.left = bounds_of(refs, begin, split.mid);
+            split.right = bounds_of(refs, split.mid, end);
+            return split;
+        }
+        const float s = area_scale(b.box);
+        float right_area[small_node];
+        Box right_box[small_node];
+        Box acc;
+        for (std::int32_t k = n - 1; k > 0; --k) {
+            acc.grow(r[k].box);
+            right_box[k] = acc;
+            right_area[k] = acc.half_area(s);
+        }
+        Box left, best_left;
+        std::int32_t best = 1;
+        for (std::int32_t k = 1; k < n; ++k) {
+            left.grow(r[k - 1].box);
+            const float cost = left.half_area(s) * float(k) + right_area[k] * float(n - k);
+            if (cost < split.cost) {
+                split.cost = cost;
+                best = k;
+                best_left = left;
+            }
+        }
+        split.cost = 1.f + split.cost / std::max(b.box.half_area(s), 1e-30f);
+        split.mid = begin + best;
+        split.left.box = best_left;
+        split.right.box = right_box[best];
+        approximate_centres(split.left);
+        approximate_centres(split.right);
+        return split;
+    }
+
+    /// The median split along `axis` (ties by id): when no bin plane separates anything.
+    Split median(std::int32_t begin, std::int32_t end, int axis) {
+        Split split;
+        split.mid = begin + (end - begin) / 2;
+        std::nth_element(refs + begin, refs + split.mid, refs + end, [axis](const Ref& p, const Ref& q) {
+            const float cp = p.centre(axis), cq = q.centre(axis);
+            return cp < cq || (cp == cq && p.id < q.id);
+        });
+        split.left = bounds_of(refs, begin, split.mid);
+        split.right = bounds_of(refs, split.mid, end);
+        return split;
+    }
+
+};
+
+/// Runs `f(begin, end)` over [0, n) in `threads` contiguous chunks (the last on this thread).
+template <class F>
+void parallel_chunks(std::size_t n, int threads, F&& f) {
+    std::vector<std::thread> pool;
+    const std::size_t chunk = (n + std::size_t(threads) - 1) / std::size_t(threads);
+    for (int t = 0; t + 1 < threads; ++t)
+        pool.emplace_back(f, t, std::min(n, t * chunk), std::min(n, (t + 1) * chunk));
+    f(threads - 1, std::min(n, std::size_t(threads - 1) * chunk), n);
+    for (std::thread& t : pool) t.join();
+}
+
+/// Fills `refs` with the padded boxes of all primitives; returns their bounds.
+Bounds make_refs(const Spheres& spheres, const Triangles& triangles, std::vector<Ref>& refs, int threads) {
+    const std::size_t ns = spheres.size(), n = refs.size();
+    std::vector<Bounds> part(std::size_t(threads), Bounds{});
+    parallel_chunks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
+        Bounds b;
+        for (std::size_t i = begin; i < end; ++i) {
+            Box box;
+            if (i < ns) {
+                const float c[3] = {spheres.cx[i], spheres.cy[i], spheres.cz[i]}, r = spheres.radius[i];
+                for (int a = 0; a < 3; ++a) {
+                    box.lo[a] = c[a] - r;
+                    box.hi[a] = c[a] + r;
+                }
+            } else {
+                const std::size_t j = i - ns;
+                const float vb[3] = {triangles.bx[j], triangles.by[j], triangles.bz[j]};
+                const float vc[3] = {triangles.cx[j], triangles.cy[j], triangles.cz[j]};
+                box.lo[0] = box.hi[0] = triangles.ax[j];
+                box.lo[1] = box.hi[1] = triangles.ay[j];
+                box.lo[2] = box.hi[2] = triangles.az[j];
+                box.grow(vb);
+                box.grow(vc);
+            }
+            refs[i].box = padded(box);
+            refs[i].id = std::int32_t(i);
+            refs[i].bin = 0;
+            b.grow(refs[i]);
+        }
+        part[std::size_t(t)] = b;
+    });
+    for (std::size_t t = 1; t < part.size(); ++t) part[0].grow(part[t]);
+    return part[0];
+}
+
+/// Leaf count, largest leaf and SAH cost (node areas relative to the root's). Two fixed halves
+/// of the nodes, on two threads if `threads` > 1, summed in order: the same figures either way.
+void gather_stats(const Bvh& bvh, int threads, BvhStats& s) {
+    const auto area = [](const BvhNode& n) {
+        Box b;
+        for (int a = 0; a < 3; ++a) {
+            b.lo[a] = n.lo[a];
+            b.hi[a] = n.hi[a];
+        }
+        return b.area();
+    };
+    struct Part {
+        std::size_t leaves = 0, max_leaf = 0;
+        double weighted = 0;  // sum of node area times (leaf: primitives; inner: 1)
+    };
+    Part part[2];
+    const auto sum = [&](int t, std::size_t begin, std::size_t end) {
+        Part& p = part[t];
+        for (std::size_t k = begin; k < end; ++k) {
+            const BvhNode& n = bvh.nodes[k];
+            if (n.count > 0) {
+                ++p.leaves;
+                p.max_leaf = std::max<std::size_t>(p.max_leaf, std::size_t(n.count));
+            }
+            p.weighted += area(n) * (n.count > 0 ? double(n.count) : 1.0);
+        }
+    };
+    const std::size_t half = bvh.nodes.size() / 2;
+    if (threads > 1 && half > std::size_t(parallel_node)) {
+        std::thread t(sum, 1, half, bvh.nodes.size());
+        sum(0, 0, half);
+        t.join();
+    } else {
+        sum(0, 0, half);
+        sum(1, half, bvh.nodes.size());
+    }
+    s.leaves = part[0].leaves + part[1].leaves;
+    s.max_leaf = std::max(part[0].max_leaf, part[1].max_leaf);
+    const double root_area = area(bvh.nodes[0]), weighted = part[0].weighted + part[1].weighted;
+    s.sah_cost = root_area > 0 ? weighted / root_area : double(bvh.nodes.size() + bvh.prims.size() - s.leaves);
 }
 
 }  // namespace
@@ -200,44 +552,37 @@ void gather_stats(const Bvh& bvh, std::size_t node, std::size_t depth, double ro
 Bvh build_bvh(const Spheres& spheres, const Triangles& triangles, int threads) {
     const auto t0 = std::chrono::steady_clock::now();
     Bvh bvh;
-    const std::size_t ns = spheres.size(), n = ns + triangles.size();
-    bvh.prims.resize(n);
-    Builder b{{}, {}, bvh.prims};
-    b.boxes.resize(n);
-    b.centroid.resize(3 * n);
-    for (std::size_t i = 0; i < ns; ++i) {
-        const float c[3] = {spheres.cx[i], spheres.cy[i], spheres.cz[i]}, r = spheres.radius[i];
-        Box box;
-        for (int a = 0; a < 3; ++a) {
-            box.lo[a] = c[a] - r;
-            box.hi[a] = c[a] + r;
-        }
-        b.boxes[i] = padded(box);
-    }
-    for (std::size_t j = 0; j < triangles.size(); ++j) {
-        Box box;
-        const float va[3] = {triangles.ax[j], triangles.ay[j], triangles.az[j]};
-        const float vb[3] = {triangles.bx[j], triangles.by[j], triangles.bz[j]};
-        const float vc[3] = {triangles.cx[j], triangles.cy[j], triangles.cz[j]};
-        box.grow(va);
-        box.grow(vb);
-        box.grow(vc);
-        b.boxes[ns + j] = padded(box);
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-        bvh.prims[i] = std::int32_t(i);
-        for (int a = 0; a < 3; ++a) b.centroid[3 * i + std::size_t(a)] = 0.5f * (b.boxes[i].lo[a] + b.boxes[i].hi[a]);
-    }
+    const std::size_t n = spheres.size() + triangles.size();
     if (n > 0) {
-        bvh.nodes.reserve(2 * n / 2 + 1);
-        bvh.nodes.resize(1);
-        b.build(bvh.nodes, 0, 0, std::int32_t(n), threads);
-        Box root;
-        for (int a = 0; a < 3; ++a) {
-            root.lo[a] = bvh.nodes[0].lo[a];
-            root.hi[a] = bvh.nodes[0].hi[a];
+        // Setup and the root's binning (a pass over everything each) in parallel too; the bins
+        // merge exactly, so the tree does not depend on `threads`.
+        const int setup_threads = threads > 1 && n > std::size_t(parallel_node) ? 2 : 1;
+        std::vector<Ref> refs;
+        refs.reserve(n);
+        prefer_huge_pages(refs.data(), n * sizeof(Ref));
+        refs.resize(n);
+        const Bounds root = make_refs(spheres, triangles, refs, setup_threads);
+        Builder b{refs.data()};
+        std::optional<Binning> bins;
+        if (binned_node(std::int32_t(n), root)) {
+            std::vector<Binning> part(static_cast<std::size_t>(setup_threads));
+            for (Binning& p : part) p.reset(root, bins_for(std::int32_t(n)));
+            if (part[0].usable()) {
+                parallel_chunks(n, setup_threads, [&](int t, std::size_t begin, std::size_t end) {
+                    part[std::size_t(t)].add(refs.data(), begin, end);
+                });
+                for (std::size_t t = 1; t < part.size(); ++t) part[0].merge(part[t]);
+                bins = part[0];
+            }
         }
-        gather_stats(bvh, 0, 1, root.area(), bvh.stats);
+        bvh.nodes.reserve(2 * n);
+        prefer_huge_pages(bvh.nodes.data(), bvh.nodes.capacity() * sizeof(BvhNode));
+        bvh.nodes.resize(1);
+        bvh.stats.depth =
+            std::size_t(b.build(bvh.nodes, 0, 0, std::int32_t(n), root, bins ? &*bins : nullptr, 0, threads));
+        bvh.prims.resize(n);
+        for (std::size_t i = 0; i < n; ++i) bvh.prims[i] = refs[i].id;
+        gather_stats(bvh, threads, bvh.stats);
         bvh.stats.nodes = bvh.nodes.size();
         bvh.stats.mean_leaf = double(n) / double(bvh.stats.leaves);
     }
