@@ -42,10 +42,11 @@ target_include_directories(rt_simd SYSTEM INTERFACE ${RT_XSIMD_INCLUDE})
 set(RT_ISAS sse42 avx2 avx512)
 set(RT_ISA_FLAGS_sse42 -msse4.2 -mpopcnt)
 set(RT_ISA_FLAGS_avx2 -mavx2 -mfma -mbmi -mbmi2 -mpopcnt)
-# -Wno-maybe-uninitialized: g++ 12 warns inside its own avx512fintrin.h (the _mm512_undefined
-# operand of the masked intrinsics xsimd uses), not in our code.
+# -Wno-(maybe-)uninitialized: g++ 12 warns inside its own avx512fintrin.h (the _mm512_undefined
+# operand of the masked intrinsics xsimd uses, e.g. in rt::exp's float/int conversions), not in
+# our code; which of the two it says depends on inlining.
 set(RT_ISA_FLAGS_avx512 -mavx512f -mavx512cd -mavx512dq -mavx512bw -mavx2 -mfma -mbmi -mbmi2 -mpopcnt
-    -Wno-maybe-uninitialized)
+    -Wno-maybe-uninitialized -Wno-uninitialized)
 foreach(isa IN LISTS RT_ISAS)
   add_library(rt_isa_${isa} OBJECT src/render/isa_${isa}.cpp)
   target_include_directories(rt_isa_${isa} PRIVATE ${PROJECT_SOURCE_DIR}/src)
