@@ -17,27 +17,32 @@
 #endif
 #include <utility>
 
+#include "simd/lanes.h"
+
 namespace rt {
 namespace {
 
 constexpr float inf = std::numeric_limits<float>::infinity();
 
-struct Box {
-    float lo[3] = {inf, inf, inf};
-    float hi[3] = {-inf, -inf, -inf};
+/// A row of a box: x, y, z and a pad lane, one SSE register (baseline x86-64), so that growing a
+/// box is one minps and one maxps. The pad lane means nothing.
+using Row = simd::Batch<xsimd::sse2>;
 
-    void grow(const Box& b) {
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], b.lo[a]);
-            hi[a] = std::max(hi[a], b.hi[a]);
-        }
+/// `simd::fast_min(x, acc)` is `x < acc ? x : acc`, which is `std::min(acc, x)` bit for bit (NaN
+/// and signed zeros included): the operand order keeps the tree identical to the scalar build.
+[[nodiscard]] inline Row grown_lo(const Row& acc, const Row& x) { return simd::fast_min(x, acc); }
+[[nodiscard]] inline Row grown_hi(const Row& acc, const Row& x) { return simd::fast_max(x, acc); }
+
+struct Box {
+    alignas(16) float lo[4] = {inf, inf, inf, inf};
+    alignas(16) float hi[4] = {-inf, -inf, -inf, -inf};
+
+    void grow(const Row& l, const Row& h) {
+        grown_lo(Row::load_aligned(lo), l).store_aligned(lo);
+        grown_hi(Row::load_aligned(hi), h).store_aligned(hi);
     }
-    void grow(const float p[3]) {
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], p[a]);
-            hi[a] = std::max(hi[a], p[a]);
-        }
-    }
+    void grow(const Box& b) { grow(Row::load_aligned(b.lo), Row::load_aligned(b.hi)); }
+    void grow(const Row& p) { grow(p, p); }
     /// Surface area in double, for the statistics.
     [[nodiscard]] double area() const {
         if (!(hi[0] >= lo[0])) return 0;
@@ -76,24 +81,53 @@ Box padded(Box b) {
     return b;
 }
 
+/// The lanes x, y, z of a row kept, the pad lane zeroed.
+[[nodiscard]] inline Row xyz(const Row& r) {
+    alignas(16) static constexpr std::int32_t keep[4] = {-1, -1, -1, 0};
+    return r & simd::as_float(simd::Int<Row>::load_aligned(keep));
+}
+
 /// One primitive as the build moves it (32 bytes, partitioned in place): its padded box, its id,
-/// and its bin in the bins of the node that holds it (set when the node is binned).
-struct Ref {
-    Box box;
+/// and its bin in the bins of the node that holds it (set when the node is binned). The id and
+/// the bin sit in the pad lanes of the box's rows, so a row is one aligned load.
+struct alignas(16) Ref {
+    float lo[3];
     std::int32_t id;
+    float hi[3];
     std::int32_t bin;
+
+    // Copies move the two rows as two 16-byte moves: the row loads that follow a swap or a
+    // shift (partition, insertion sort) then forward from the stores instead of stalling on
+    // several narrower ones.
+    Ref() = default;
+    Ref(const Ref& r) { *this = r; }
+    Ref& operator=(const Ref& r) {
+        Row::load_aligned(r.lo).store_aligned(lo);
+        Row::load_aligned(r.hi).store_aligned(hi);
+        return *this;
+    }
+
+    void set_box(const Box& b) {
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = b.lo[a];
+            hi[a] = b.hi[a];
+        }
+    }
+    [[nodiscard]] Row lo_row() const { return xyz(Row::load_aligned(lo)); }
+    [[nodiscard]] Row hi_row() const { return xyz(Row::load_aligned(hi)); }
     /// Twice the centroid on `axis` (the build bins lo + hi, saving the halving).
-    [[nodiscard]] float centre(int axis) const { return box.lo[axis] + box.hi[axis]; }
+    [[nodiscard]] float centre(int axis) const { return lo[axis] + hi[axis]; }
 };
+static_assert(sizeof(Ref) == 32);
 
 /// A node's boxes: of its primitives, and of their (doubled) centroids.
 struct Bounds {
     Box box, centres;
-    void grow(const Ref& r) {
-        box.grow(r.box);
-        const float c[3] = {r.centre(0), r.centre(1), r.centre(2)};
-        centres.grow(c);
+    void grow(const Row& l, const Row& h) {
+        box.grow(l, h);
+        centres.grow(l + h);
     }
+    void grow(const Ref& r) { grow(r.lo_row(), r.hi_row()); }
     void grow(const Bounds& b) {
         box.grow(b.box);
         centres.grow(b.centres);
@@ -177,11 +211,11 @@ struct Binning {
     }
 
     void add(Ref& r) {
+        const Row l = r.lo_row(), h = r.hi_row();  // before the store to `bin`, in h's pad lane
         const int k = bin_index(r, axis, lo, scale, last);
         r.bin = k;
-        box[k].grow(r.box);
-        const float c[3] = {r.centre(0), r.centre(1), r.centre(2)};
-        centres[k].grow(c);
+        box[k].grow(l, h);
+        centres[k].grow(l + h);
         ++n[k];
     }
     void add(Ref* refs, std::size_t begin, std::size_t end) {
@@ -231,12 +265,12 @@ struct Sink {
 
     void add(Ref& r, std::int32_t position) {
         if (!on) return;
+        const Row l = r.lo_row(), h = r.hi_row();  // before the store to `bin`, in h's pad lane
         const int k = bin_index(r, axis, lo, scale, last);
         r.bin = k;
         Binning& b = *set[position & 1];
-        b.box[k].grow(r.box);
-        const float c[3] = {r.centre(0), r.centre(1), r.centre(2)};
-        b.centres[k].grow(c);
+        b.box[k].grow(l, h);
+        b.centres[k].grow(l + h);
         ++b.n[k];
     }
 };
@@ -420,14 +454,14 @@ struct Builder {
         Box right_box[small_node];
         Box acc;
         for (std::int32_t k = n - 1; k > 0; --k) {
-            acc.grow(r[k].box);
+            acc.grow(r[k].lo_row(), r[k].hi_row());
             right_box[k] = acc;
             right_area[k] = acc.half_area(s);
         }
         Box left, best_left;
         std::int32_t best = 1;
         for (std::int32_t k = 1; k < n; ++k) {
-            left.grow(r[k - 1].box);
+            left.grow(r[k - 1].lo_row(), r[k - 1].hi_row());
             const float cost = left.half_area(s) * float(k) + right_area[k] * float(n - k);
             if (cost < split.cost) {
                 split.cost = cost;
@@ -486,18 +520,19 @@ Bounds make_refs(const Spheres& spheres, const Triangles& triangles, std::vector
                 }
             } else {
                 const std::size_t j = i - ns;
-                const float vb[3] = {triangles.bx[j], triangles.by[j], triangles.bz[j]};
-                const float vc[3] = {triangles.cx[j], triangles.cy[j], triangles.cz[j]};
+                alignas(16) const float vb[4] = {triangles.bx[j], triangles.by[j], triangles.bz[j], 0.f};
+                alignas(16) const float vc[4] = {triangles.cx[j], triangles.cy[j], triangles.cz[j], 0.f};
                 box.lo[0] = box.hi[0] = triangles.ax[j];
                 box.lo[1] = box.hi[1] = triangles.ay[j];
                 box.lo[2] = box.hi[2] = triangles.az[j];
-                box.grow(vb);
-                box.grow(vc);
+                box.grow(Row::load_aligned(vb));
+                box.grow(Row::load_aligned(vc));
             }
-            refs[i].box = padded(box);
+            box = padded(box);
+            refs[i].set_box(box);
             refs[i].id = std::int32_t(i);
             refs[i].bin = 0;
-            b.grow(refs[i]);
+            b.grow(xyz(Row::load_aligned(box.lo)), xyz(Row::load_aligned(box.hi)));
         }
         part[std::size_t(t)] = b;
     });
