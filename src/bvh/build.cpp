@@ -13,10 +13,10 @@
 #include <optional>
 #include <thread>
 #if defined(__linux__)
-#include <sys/mman.h>
 #endif
 #include <utility>
 
+#include "bvh/memory.h"
 #include "simd/lanes.h"
 
 namespace rt {
@@ -160,19 +160,6 @@ constexpr int max_leaf = 8;
 constexpr std::int32_t small_node = 16;        // at most this many primitives: exact sweep, no bins
 constexpr std::int32_t parallel_node = 65536;  // more than this: the two subtrees on two threads
 
-/// Asks the kernel for huge pages under a large buffer about to be written (Linux): a build
-/// writes tens of MB of fresh memory, and faulting it in 4 KB at a time was a tenth of the build.
-void prefer_huge_pages(void* data, std::size_t bytes) {
-#if defined(MADV_HUGEPAGE)
-    constexpr std::uintptr_t huge = std::uintptr_t(2) << 20;
-    const std::uintptr_t begin = (std::uintptr_t(data) + huge - 1) & ~(huge - 1);
-    const std::uintptr_t end = (std::uintptr_t(data) + bytes) & ~(huge - 1);
-    if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#else
-    (void)data;
-    (void)bytes;
-#endif
-}
 
 /// Bins per binned node: fewer for smaller nodes, where the sweep over the bins, not the
 /// binning of the primitives, is most of the cost.

@@ -1,6 +1,8 @@
 // Collapsing the binary SAH tree into 8-wide SoA nodes and SoA leaf groups.
 #include "bvh/wide.h"
 
+#include "bvh/memory.h"
+
 #include <algorithm>
 #include <cstdio>
 #include <stdexcept>
@@ -21,7 +23,8 @@ struct Collapser {
     WideBvh& out;
     std::size_t tri_lanes = 0, sphere_lanes = 0, children = 0;
 
-    std::vector<std::int32_t> spheres_below, triangles_below;  // per binary node
+    std::vector<std::int32_t> spheres_below{}, triangles_below{};  // per binary node
+    std::vector<std::int32_t> scratch{};                           // a leaf's primitive ids
 
     /// Counts the spheres and triangles of binary subtree `i`.
     void count_below(std::size_t i) {
@@ -61,10 +64,12 @@ struct Collapser {
     /// The primitives of subtree `b` as (at most) one triangle group and one sphere group.
     void make_leaf(std::size_t b, std::int32_t& child, std::int32_t& sphere_group) {
         const auto n_spheres = std::int32_t(spheres.size());
-        std::vector<std::int32_t> ids;
+        std::vector<std::int32_t>& ids = scratch;
+        ids.clear();
         gather(b, ids);
-        TriangleGroup tg{};
-        SphereGroup sg{};
+        TriangleGroup tg;
+        SphereGroup sg;
+        tg.count = sg.count = 0;
         for (const std::int32_t id : ids) {
             if (id < n_spheres) {
                 if (sg.count == wide_arity) throw std::logic_error("collapse_bvh: a leaf holds more than 8 spheres");
@@ -167,8 +172,15 @@ WideBvh collapse_bvh(const Bvh& bvh, const Spheres& spheres, const Triangles& tr
     out.triangles.emplace_back();  // group 0: none
     out.spheres.emplace_back();
     if (bvh.nodes.empty()) return out;
-    out.nodes.reserve(bvh.nodes.size() / 4 + 1);
-    out.triangles.reserve(triangles.size() / 2 + 2);
+    // Upper bounds: every wide leaf holds at least one binary leaf, every wide node at least
+    // one binary inner node (or is the root); huge pages spare the fresh memory's page faults.
+    const std::size_t binary_leaves = bvh.stats.leaves > 0 ? bvh.stats.leaves : bvh.nodes.size();
+    out.nodes.reserve(bvh.nodes.size() - binary_leaves + 1);
+    out.triangles.reserve(std::min(binary_leaves, triangles.size()) + 1);
+    out.spheres.reserve(std::min(binary_leaves, spheres.size()) + 1);
+    prefer_huge_pages(out.nodes.data(), out.nodes.capacity() * sizeof(WideNode));
+    prefer_huge_pages(out.triangles.data(), out.triangles.capacity() * sizeof(TriangleGroup));
+    prefer_huge_pages(out.spheres.data(), out.spheres.capacity() * sizeof(SphereGroup));
     Collapser c{bvh, spheres, triangles, out};
     c.spheres_below.assign(bvh.nodes.size(), 0);
     c.triangles_below.assign(bvh.nodes.size(), 0);
