@@ -15,3 +15,5 @@
 /// Forces inlining of a kernel called from a SIMD loop: a call spills every vector register the
 /// caller holds (GCC declines to inline large bodies with several call sites on its own).
 #define RT_INLINE [[gnu::always_inline]] inline
+/// The same for a lambda called in a hot loop (GCC's attribute syntax for lambdas).
+#define RT_INLINE_LAMBDA __attribute__((always_inline))

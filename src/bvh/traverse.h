@@ -142,7 +142,7 @@ private:
 /// Visits, nearest first, the leaves below `start` that `r` may reach before far(); calls
 /// leaf(triangle group, sphere group), which returns true to stop (any hit found).
 template <class Float, class Far, class Leaf>
-inline void traverse_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, Far&& far, Leaf&& leaf) {
+RT_INLINE void traverse_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, Far&& far, Leaf&& leaf) {
     TraversalStack<StackEntry> storage(bvh.stack_size);
     StackEntry* stack = storage.data();
     int top = 0;
@@ -231,7 +231,7 @@ inline void closest_single(const BvhScene& s, const SingleRay& r, StackEntry sta
     const WideBvh& bvh = *s.bvh;
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
-    traverse_single<Float>(bvh, r, start, [&] { return t; }, [&](std::int32_t tg, std::int32_t sg) {
+    traverse_single<Float>(bvh, r, start, [&]() RT_INLINE_LAMBDA { return t; }, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
         if (tg != 0) {
             const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
             for (int c = 0; c < g.count; c += step) {
@@ -258,7 +258,7 @@ template <class Float>
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
     bool blocked = false;
-    traverse_single<Float>(bvh, r, start, [&] { return t_max; }, [&](std::int32_t tg, std::int32_t sg) {
+    traverse_single<Float>(bvh, r, start, [&]() RT_INLINE_LAMBDA { return t_max; }, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
         if (tg != 0) {
             const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
             for (int c = 0; c < g.count && !blocked; c += step) {
@@ -313,7 +313,7 @@ struct PacketLanes {
 /// the offsets of the near plane rows), so each slab's entry and exit planes are the same for
 /// all lanes and the test needs no min/max per axis.
 template <class Float, class Live, class Far, class Leaf>
-inline void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const Vec3<Float>& inv, bool ordered,
+RT_INLINE void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const Vec3<Float>& inv, bool ordered,
                             const int near_row[3], Live&& live, Far&& far, Leaf&& leaf) {
     TraversalStack<PacketEntry<Float>> storage(bvh.stack_size);
     PacketEntry<Float>* stack = storage.data();
@@ -443,8 +443,8 @@ template <class Float>
         }
         const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);  // once per packet, not per triangle
         traverse_packet<Float>(
-            *s.bvh, ray, inv, ordered, near_row, [&] { return active; }, [&] { return hit.t; },
-            [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) {
+            *s.bvh, ray, inv, ordered, near_row, [&]() RT_INLINE_LAMBDA { return active; }, [&]() RT_INLINE_LAMBDA { return hit.t; },
+            [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
                 const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
                 for (int k = 0; k < g.count; ++k) {
                     const TriangleData tri{{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]},
@@ -485,8 +485,8 @@ template <class Float>
         simd::Mask<Float> blocked(false);
         const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);
         traverse_packet<Float>(
-            *s.bvh, ray, inv, ordered, near_row, [&] { return active && !blocked; }, [&] { return t_max; },
-            [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) {
+            *s.bvh, ray, inv, ordered, near_row, [&]() RT_INLINE_LAMBDA { return active && !blocked; }, [&]() RT_INLINE_LAMBDA { return t_max; },
+            [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
                 const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
                 for (int k = 0; k < g.count; ++k) {
                     const TriangleData tri{{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]},

@@ -17,7 +17,7 @@ template <class Float>
 /// e^x, relative error about 1 ulp over the float range; 0 below -87.3 (and for -inf),
 /// +inf above ln(FLT_MAX) = 88.7228, NaN for NaN.
 template <class Float>
-[[nodiscard]] inline Float exp(const Float& x_in) {
+[[nodiscard]] RT_INLINE Float exp(const Float& x_in) {
     const Float x = simd::min(simd::max(x_in, Float(-87.3f)), Float(88.72283f));
     const Float n = floor_small(x * Float(1.44269504088896341f) + Float(0.5f));
     // Cody-Waite: subtract n ln 2 in two pieces so r keeps its low bits.
@@ -42,7 +42,7 @@ template <class Float>
 
 /// Natural logarithm for normal x > 0 (callers guarantee it; pow below filters the rest).
 template <class Float>
-[[nodiscard]] inline Float log_positive(const Float& x_in) {
+[[nodiscard]] RT_INLINE Float log_positive(const Float& x_in) {
     using Int = simd::Int<Float>;
     const Int bits = simd::as_int(x_in);
     // x = m 2^e with m in [0.5, 1).
@@ -70,7 +70,7 @@ template <class Float>
 /// x^p for x >= 0 and p > 0 (the Blinn-Phong exponent): exp(p log x). x below 2^-100 gives 0
 /// (well under anything a colour can show), which also keeps denormals out of log_positive.
 template <class Float>
-[[nodiscard]] inline Float pow(const Float& x, const Float& p) {
+[[nodiscard]] RT_INLINE Float pow(const Float& x, const Float& p) {
     const simd::Mask<Float> tiny = x < Float(7.8886091e-31f);
     const Float safe = simd::select(tiny, Float(1.f), x);
     // Qualified: unqualified exp(batch) would find xsimd::exp by argument-dependent lookup,

@@ -19,7 +19,7 @@ struct SphereData {
 /// form cancels catastrophically for far-away spheres and reports grazing hits that miss by
 /// more than the sphere's radius (Haines et al., Ray Tracing Gems ch. 7).
 template <class Float>
-inline simd::Mask<Float> sphere_t(const Vec3<Float>& center, const Float& radius2, const Vec3<Float>& org,
+RT_INLINE simd::Mask<Float> sphere_t(const Vec3<Float>& center, const Float& radius2, const Vec3<Float>& org,
                                   const Vec3<Float>& dir, const Float& t_min, Float& t) {
     const Vec3<Float> oc = center - org;
     const Float h = dot(dir, oc);
@@ -37,7 +37,7 @@ inline simd::Mask<Float> sphere_t(const Vec3<Float>& center, const Float& radius
 /// call the form above with spheres in lanes and the ray broadcast: the same operations on
 /// the same values, so both give the same bits.
 template <class Float>
-inline simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray, Float& t) {
+RT_INLINE simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray, Float& t) {
     return sphere_t(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir, ray.t_min, t);
 }
 
@@ -45,7 +45,7 @@ inline simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray, Fl
 /// Lanes in `active` whose hit in (t_min, hit.t) is closer (see `closer`) are updated;
 /// returns those lanes.
 template <class Float>
-[[nodiscard]] inline simd::Mask<Float> intersect(const SphereData& s, std::int32_t prim, const Ray<Float>& ray,
+[[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const SphereData& s, std::int32_t prim, const Ray<Float>& ray,
                                                  Hit<Float>& hit, simd::Mask<Float> active) {
     Float t(0.f);
     active = active && sphere_t(s, ray, t);
@@ -58,7 +58,7 @@ template <class Float>
 
 /// Any hit in (t_min, t_max): true for lanes in `active` that the sphere blocks.
 template <class Float>
-[[nodiscard]] inline simd::Mask<Float> occludes(const SphereData& s, const Ray<Float>& ray, const Float& t_max,
+[[nodiscard]] RT_INLINE simd::Mask<Float> occludes(const SphereData& s, const Ray<Float>& ray, const Float& t_max,
                                                 simd::Mask<Float> active) {
     Float t(0.f);
     active = active && sphere_t(s, ray, t);

@@ -69,7 +69,7 @@ struct TriangleRay {
 
 /// (v[kx], v[ky], v[kz]) per lane.
 template <class Float>
-[[nodiscard]] inline Vec3<Float> permute(const TriangleRay<Float>& r, const Vec3<Float>& v) {
+[[nodiscard]] RT_INLINE Vec3<Float> permute(const TriangleRay<Float>& r, const Vec3<Float>& v) {
     // kz = x: kx = y, ky = z;  kz = y: kx = z, ky = x;  kz = z: kx = x, ky = y.
     const Float kz = simd::select(r.kz_is_x, v.x, simd::select(r.kz_is_y, v.y, v.z));
     const Float kx = simd::select(r.kz_is_x, v.y, simd::select(r.kz_is_y, v.z, v.x));
@@ -78,7 +78,7 @@ template <class Float>
 }
 
 template <class Float>
-[[nodiscard]] inline TriangleRay<Float> prepare_triangle_ray(const Ray<Float>& ray) {
+[[nodiscard]] RT_INLINE TriangleRay<Float> prepare_triangle_ray(const Ray<Float>& ray) {
     TriangleRay<Float> r;
     r.org = ray.org;
     r.t_min = ray.t_min;
@@ -168,7 +168,7 @@ template <class Float>
 }
 
 template <class Float>
-[[nodiscard]] inline Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r,
+[[nodiscard]] RT_INLINE Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r,
                                                         const simd::Mask<Float>& live = simd::Mask<Float>(true)) {
     if (r.uniform) {  // the same values as the selects below give, chosen by index
         const float va[3] = {tri.a.x, tri.a.y, tri.a.z}, vb[3] = {tri.b.x, tri.b.y, tri.b.z},
@@ -187,7 +187,7 @@ template <class Float>
 /// Nearest hit with triangle `tri` (id `prim`) by the watertight test; updates lanes in
 /// `active` that hit it closer than `hit` within (t_min, hit.t); returns those lanes.
 template <class Float>
-[[nodiscard]] inline simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim,
+[[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim,
                                                  const TriangleRay<Float>& ray, Hit<Float>& hit,
                                                  simd::Mask<Float> active) {
     const Watertight<Float> s = solve_watertight(tri, ray, active);
@@ -198,21 +198,21 @@ template <class Float>
 }
 
 template <class Float>
-[[nodiscard]] inline simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim, const Ray<Float>& ray,
+[[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim, const Ray<Float>& ray,
                                                  Hit<Float>& hit, simd::Mask<Float> active) {
     return intersect(tri, prim, prepare_triangle_ray(ray), hit, active);
 }
 
 /// Any hit in (t_min, t_max) for lanes in `active`.
 template <class Float>
-[[nodiscard]] inline simd::Mask<Float> occludes(const TriangleData& tri, const TriangleRay<Float>& ray,
+[[nodiscard]] RT_INLINE simd::Mask<Float> occludes(const TriangleData& tri, const TriangleRay<Float>& ray,
                                                 const Float& t_max, simd::Mask<Float> active) {
     const Watertight<Float> s = solve_watertight(tri, ray, active);
     return active && s.valid && s.t > ray.t_min && s.t < t_max;
 }
 
 template <class Float>
-[[nodiscard]] inline simd::Mask<Float> occludes(const TriangleData& tri, const Ray<Float>& ray, const Float& t_max,
+[[nodiscard]] RT_INLINE simd::Mask<Float> occludes(const TriangleData& tri, const Ray<Float>& ray, const Float& t_max,
                                                 simd::Mask<Float> active) {
     return occludes(tri, prepare_triangle_ray(ray), t_max, active);
 }

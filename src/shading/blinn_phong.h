@@ -11,7 +11,7 @@ RT_ISA_BEGIN
 /// and v = -d the direction to the viewer. `n` faces the viewer, `l` points to the light; both
 /// unit. Lanes where n.l <= 0 get zero (the light is behind the surface).
 template <class Float>
-[[nodiscard]] inline Vec3<Float> blinn_phong(const Vec3<Float>& n, const Vec3<Float>& l, const Vec3<Float>& d,
+[[nodiscard]] RT_INLINE Vec3<Float> blinn_phong(const Vec3<Float>& n, const Vec3<Float>& l, const Vec3<Float>& d,
                                              const Vec3<Float>& kd, const Vec3<Float>& ks, const Float& shininess,
                                              const Vec3<Float>& intensity) {
     const Float n_dot_l = dot(n, l);

@@ -8,7 +8,7 @@ RT_ISA_BEGIN
 
 /// Reflects direction `d` about unit normal `n` (either side). Unit in, unit out (to rounding).
 template <class Float>
-[[nodiscard]] inline Vec3<Float> reflect(const Vec3<Float>& d, const Vec3<Float>& n) {
+[[nodiscard]] RT_INLINE Vec3<Float> reflect(const Vec3<Float>& d, const Vec3<Float>& n) {
     const Float two_dn = Float(2.f) * dot(d, n);
     return d - n * two_dn;
 }
