@@ -231,7 +231,8 @@ inline void closest_single(const BvhScene& s, const SingleRay& r, StackEntry sta
     const WideBvh& bvh = *s.bvh;
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
-    traverse_single<Float>(bvh, r, start, [&]() RT_INLINE_LAMBDA { return t; }, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
+    const auto far = [&]() RT_INLINE_LAMBDA { return t; };
+    traverse_single<Float>(bvh, r, start, far, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
         if (tg != 0) {
             const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
             for (int c = 0; c < g.count; c += step) {
@@ -258,7 +259,8 @@ template <class Float>
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
     bool blocked = false;
-    traverse_single<Float>(bvh, r, start, [&]() RT_INLINE_LAMBDA { return t_max; }, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
+    const auto far = [&]() RT_INLINE_LAMBDA { return t_max; };
+    traverse_single<Float>(bvh, r, start, far, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
         if (tg != 0) {
             const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
             for (int c = 0; c < g.count && !blocked; c += step) {
@@ -411,6 +413,14 @@ template <class Float>
     return orgs > incoherent_origin_spread * bvh.extent ? PacketPlan::single : PacketPlan::mixed;
 }
 
+/// Primitive k of a leaf group, broadcast to every lane of a packet.
+[[nodiscard]] inline TriangleData group_triangle(const TriangleGroup& g, int k) {
+    return {{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]}, {g.v[6][k], g.v[7][k], g.v[8][k]}};
+}
+[[nodiscard]] inline SphereData group_sphere(const SphereGroup& g, int k) {
+    return {{g.v[0][k], g.v[1][k], g.v[2][k]}, g.v[3][k]};
+}
+
 // ---- the queries -----------------------------------------------------------------------------
 
 /// Closest hit through the BVH; the same hit (primitive and t bits) as testing every primitive.
@@ -443,17 +453,17 @@ template <class Float>
         }
         const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);  // once per packet, not per triangle
         traverse_packet<Float>(
-            *s.bvh, ray, inv, ordered, near_row, [&]() RT_INLINE_LAMBDA { return active; }, [&]() RT_INLINE_LAMBDA { return hit.t; },
+            *s.bvh, ray, inv, ordered, near_row,  //
+            [&]() RT_INLINE_LAMBDA { return active; },  //
+            [&]() RT_INLINE_LAMBDA { return hit.t; },
             [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
                 const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
                 for (int k = 0; k < g.count; ++k) {
-                    const TriangleData tri{{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]},
-                                           {g.v[6][k], g.v[7][k], g.v[8][k]}};
-                    (void)intersect(tri, g.id[k], tri_ray, hit, reach);
+                    (void)intersect(group_triangle(g, k), g.id[k], tri_ray, hit, reach);
                 }
                 const SphereGroup& b = s.bvh->spheres[std::size_t(sg)];
                 for (int k = 0; k < b.count; ++k)
-                    (void)intersect(SphereData{{b.v[0][k], b.v[1][k], b.v[2][k]}, b.v[3][k]}, b.id[k], ray, hit, reach);
+                    (void)intersect(group_sphere(b, k), b.id[k], ray, hit, reach);
             });
         return hit;
     }
@@ -485,18 +495,17 @@ template <class Float>
         simd::Mask<Float> blocked(false);
         const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);
         traverse_packet<Float>(
-            *s.bvh, ray, inv, ordered, near_row, [&]() RT_INLINE_LAMBDA { return active && !blocked; }, [&]() RT_INLINE_LAMBDA { return t_max; },
+            *s.bvh, ray, inv, ordered, near_row,  //
+            [&]() RT_INLINE_LAMBDA { return active && !blocked; },  //
+            [&]() RT_INLINE_LAMBDA { return t_max; },
             [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
                 const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
                 for (int k = 0; k < g.count; ++k) {
-                    const TriangleData tri{{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]},
-                                           {g.v[6][k], g.v[7][k], g.v[8][k]}};
-                    blocked = blocked || occludes(tri, tri_ray, t_max, reach && !blocked);
+                    blocked = blocked || occludes(group_triangle(g, k), tri_ray, t_max, reach && !blocked);
                 }
                 const SphereGroup& b = s.bvh->spheres[std::size_t(sg)];
                 for (int k = 0; k < b.count; ++k)
-                    blocked = blocked || occludes(SphereData{{b.v[0][k], b.v[1][k], b.v[2][k]}, b.v[3][k]}, ray,
-                                                  t_max, reach && !blocked);
+                    blocked = blocked || occludes(group_sphere(b, k), ray, t_max, reach && !blocked);
             });
         return blocked;
     }
