@@ -1046,39 +1046,31 @@ TEST_CASE("BVH of an empty scene and of one primitive", "[bvh]") {
         CHECK(h.t == inf);
         CHECK_FALSE(rt::occluded<float>(data, r, inf, true));
     }
-    {
-        TestScene s("one sphere at the origin", 502);
-        s.sphere(V(0, 0, 0), 1.f);
+    // One primitive (a one-leaf tree), hit head-on along -z from (0, 0, z) at distance t.
+    const auto check_one = [](const TestScene& s, float z, float t) {
         const rt::SceneData data = rt::make_scene_data(s.scene);
         (void)check_tree(data.bvh, s);
         check_wide(data.wide, s);
         CHECK(data.bvh.nodes.size() == 1);
         check_traversal(s, data, 20000);
         rt::Ray<float> r;
-        r.org = V(0, 0, 5);
+        r.org = V(0, 0, z);
         r.dir = V(0, 0, -1);
         const rt::Hit<float> h = rt::intersect_closest<float>(data, r, true);
         CHECK(h.prim == 0);
-        CHECK(h.t == 4.f);
-        CHECK_FALSE(rt::occluded<float>(data, r, 4.f, true));  // open at t_max
-        CHECK(rt::occluded<float>(data, r, std::nextafter(4.f, inf), true));
+        CHECK(h.t == t);
+        CHECK_FALSE(rt::occluded<float>(data, r, t, true));  // open at t_max
+        CHECK(rt::occluded<float>(data, r, std::nextafter(t, inf), true));
+    };
+    {
+        TestScene s("one sphere at the origin", 502);
+        s.sphere(V(0, 0, 0), 1.f);
+        check_one(s, 5.f, 4.f);
     }
     {
         TestScene s("one triangle", 503);
         (void)s.triangle(V(-1, -1, 0), V(1, -1, 0), V(0, 1, 0));
-        const rt::SceneData data = rt::make_scene_data(s.scene);
-        (void)check_tree(data.bvh, s);
-        check_wide(data.wide, s);
-        CHECK(data.bvh.nodes.size() == 1);
-        check_traversal(s, data, 20000);
-        rt::Ray<float> r;
-        r.org = V(0, 0, 3);
-        r.dir = V(0, 0, -1);
-        const rt::Hit<float> h = rt::intersect_closest<float>(data, r, true);
-        CHECK(h.prim == 0);
-        CHECK(h.t == 3.f);
-        CHECK_FALSE(rt::occluded<float>(data, r, 3.f, true));
-        CHECK(rt::occluded<float>(data, r, std::nextafter(3.f, inf), true));
+        check_one(s, 3.f, 3.f);
     }
 }
 

@@ -38,13 +38,6 @@ template <class Float>
     return {inv(d.x), inv(d.y), inv(d.z)};
 }
 
-/// The primitives of a scene as the traversal sees them.
-struct BvhScene {
-    const WideBvh* bvh;
-    const Spheres* spheres;
-    const Triangles* triangles;
-};
-
 [[nodiscard]] inline SphereData sphere_at(const Spheres& s, std::size_t i) {
     return {Float3{s.cx[i], s.cy[i], s.cz[i]}, s.radius[i]};
 }
@@ -227,8 +220,7 @@ template <class Float>
 
 /// Closest hit of one ray: (t, id) updated in place; `t` starts at the segment's far end.
 template <class Float>
-inline void closest_single(const BvhScene& s, const SingleRay& r, StackEntry start, float& t, std::int32_t& id) {
-    const WideBvh& bvh = *s.bvh;
+inline void closest_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, float& t, std::int32_t& id) {
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
     const auto far = [&]() RT_INLINE_LAMBDA { return t; };
@@ -254,8 +246,7 @@ inline void closest_single(const BvhScene& s, const SingleRay& r, StackEntry sta
 
 /// True if something blocks (t_min, t_max) of one ray.
 template <class Float>
-[[nodiscard]] inline bool occluded_single(const BvhScene& s, const SingleRay& r, StackEntry start, float t_max) {
-    const WideBvh& bvh = *s.bvh;
+[[nodiscard]] inline bool occluded_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, float t_max) {
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
     bool blocked = false;
@@ -289,26 +280,22 @@ struct PacketEntry {
     std::int32_t ref, spheres;
 };
 
-/// Lane k of a packet ray as a single ray.
-template <class Float>
-struct PacketLanes {
-    alignas(64) float ox[simd::lanes<Float>], oy[simd::lanes<Float>], oz[simd::lanes<Float>];
-    alignas(64) float dx[simd::lanes<Float>], dy[simd::lanes<Float>], dz[simd::lanes<Float>];
-    alignas(64) float t_min[simd::lanes<Float>];
-
-    explicit PacketLanes(const Ray<Float>& ray) {
-        simd::store<Float>(ox, ray.org.x), simd::store<Float>(oy, ray.org.y), simd::store<Float>(oz, ray.org.z);
-        simd::store<Float>(dx, ray.dir.x), simd::store<Float>(dy, ray.dir.y), simd::store<Float>(dz, ray.dir.z);
-        simd::store<Float>(t_min, ray.t_min);
-    }
-    [[nodiscard]] SingleRay lane(int k) const {
+/// Calls f(k, lane k of `ray` prepared as a single ray) for each lane k of `active`.
+template <class Float, class F>
+inline void for_each_single_ray(const Ray<Float>& ray, const simd::Mask<Float>& active, F&& f) {
+    constexpr int w = simd::lanes<Float>;
+    alignas(64) float ox[w], oy[w], oz[w], dx[w], dy[w], dz[w], t_min[w];
+    simd::store<Float>(ox, ray.org.x), simd::store<Float>(oy, ray.org.y), simd::store<Float>(oz, ray.org.z);
+    simd::store<Float>(dx, ray.dir.x), simd::store<Float>(dy, ray.dir.y), simd::store<Float>(dz, ray.dir.z);
+    simd::store<Float>(t_min, ray.t_min);
+    simd::for_each_lane(active, [&](int k) {
         Ray<float> r;
         r.org = {ox[k], oy[k], oz[k]};
         r.dir = {dx[k], dy[k], dz[k]};
         r.t_min = t_min[k];
-        return prepare_single_ray(r);
-    }
-};
+        f(k, prepare_single_ray(r));
+    });
+}
 
 /// Visits the subtrees some lane of live() reaches before far(), calling leaf(tg, sg, reach) for
 /// leaves. If `ordered`, every lane's direction has the same sign on each axis (`near_row` holds
@@ -425,27 +412,26 @@ template <class Float>
 
 /// Closest hit through the BVH; the same hit (primitive and t bits) as testing every primitive.
 template <class Float>
-[[nodiscard]] inline Hit<Float> bvh_closest(const BvhScene& s, const Ray<Float>& ray, simd::Mask<Float> active) {
+[[nodiscard]] inline Hit<Float> bvh_closest(const WideBvh& bvh, const Ray<Float>& ray, simd::Mask<Float> active) {
     Hit<Float> hit;
-    if (s.bvh->nodes.empty() || simd::none(active)) return hit;
+    if (bvh.nodes.empty() || simd::none(active)) return hit;
     if constexpr (simd::is_scalar<Float>) {
-        closest_single<float>(s, prepare_single_ray(ray), {0, 0, ray.t_min}, hit.t, hit.prim);
+        closest_single<float>(bvh, prepare_single_ray(ray), {0, 0, ray.t_min}, hit.t, hit.prim);
         return hit;
     } else {
         constexpr int w = simd::lanes<Float>;
         const Vec3<Float> inv = safe_inverse(ray.dir);
         int near_row[3] = {0, 0, 0};
-        const PacketPlan plan = plan_packet(*s.bvh, ray, inv, active, near_row);
+        const PacketPlan plan = plan_packet(bvh, ray, inv, active, near_row);
         const bool ordered = plan == PacketPlan::ordered;
         if (plan == PacketPlan::single) {
             // Incoherent: one ray at a time, each testing 8 children or primitives per step.
-            const PacketLanes<Float> lanes(ray);
             alignas(64) float t[w];
             alignas(64) std::int32_t id[w];
             simd::store<Float>(t, hit.t);
             simd::store<Float>(id, hit.prim);
-            simd::for_each_lane(active, [&](int k) {
-                closest_single<Float>(s, lanes.lane(k), {0, 0, lanes.t_min[k]}, t[k], id[k]);
+            for_each_single_ray(ray, active, [&](int k, const SingleRay& r) {
+                closest_single<Float>(bvh, r, {0, 0, r.t_min}, t[k], id[k]);
             });
             hit.t = simd::load<Float>(t);
             hit.prim = simd::load<Float>(id);
@@ -453,15 +439,15 @@ template <class Float>
         }
         const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);  // once per packet, not per triangle
         traverse_packet<Float>(
-            *s.bvh, ray, inv, ordered, near_row,  //
+            bvh, ray, inv, ordered, near_row,  //
             [&]() RT_INLINE_LAMBDA { return active; },  //
             [&]() RT_INLINE_LAMBDA { return hit.t; },
             [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
-                const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
+                const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
                 for (int k = 0; k < g.count; ++k) {
                     (void)intersect(group_triangle(g, k), g.id[k], tri_ray, hit, reach);
                 }
-                const SphereGroup& b = s.bvh->spheres[std::size_t(sg)];
+                const SphereGroup& b = bvh.spheres[std::size_t(sg)];
                 for (int k = 0; k < b.count; ++k)
                     (void)intersect(group_sphere(b, k), b.id[k], ray, hit, reach);
             });
@@ -471,39 +457,38 @@ template <class Float>
 
 /// Lanes of `active` whose segment (t_min, t_max) is blocked by some primitive.
 template <class Float>
-[[nodiscard]] inline simd::Mask<Float> bvh_occluded(const BvhScene& s, const Ray<Float>& ray, const Float& t_max,
+[[nodiscard]] inline simd::Mask<Float> bvh_occluded(const WideBvh& bvh, const Ray<Float>& ray, const Float& t_max,
                                                     simd::Mask<Float> active) {
-    if (s.bvh->nodes.empty() || simd::none(active)) return simd::Mask<Float>(false);
+    if (bvh.nodes.empty() || simd::none(active)) return simd::Mask<Float>(false);
     if constexpr (simd::is_scalar<Float>) {
-        return occluded_single<float>(s, prepare_single_ray(ray), {0, 0, ray.t_min}, t_max);
+        return occluded_single<float>(bvh, prepare_single_ray(ray), {0, 0, ray.t_min}, t_max);
     } else {
         constexpr int w = simd::lanes<Float>;
         const Vec3<Float> inv = safe_inverse(ray.dir);
         int near_row[3] = {0, 0, 0};
-        const PacketPlan plan = plan_packet(*s.bvh, ray, inv, active, near_row);
+        const PacketPlan plan = plan_packet(bvh, ray, inv, active, near_row);
         const bool ordered = plan == PacketPlan::ordered;
         if (plan == PacketPlan::single) {
-            const PacketLanes<Float> lanes(ray);
             alignas(64) float t_max_lane[w];
             simd::store<Float>(t_max_lane, t_max);
             std::uint32_t found = 0;
-            simd::for_each_lane(active, [&](int k) {
-                if (occluded_single<Float>(s, lanes.lane(k), {0, 0, lanes.t_min[k]}, t_max_lane[k])) found |= 1u << k;
+            for_each_single_ray(ray, active, [&](int k, const SingleRay& r) {
+                if (occluded_single<Float>(bvh, r, {0, 0, r.t_min}, t_max_lane[k])) found |= 1u << k;
             });
             return simd::from_bitmask<Float>(found);
         }
         simd::Mask<Float> blocked(false);
         const TriangleRay<Float> tri_ray = prepare_triangle_ray(ray);
         traverse_packet<Float>(
-            *s.bvh, ray, inv, ordered, near_row,  //
+            bvh, ray, inv, ordered, near_row,  //
             [&]() RT_INLINE_LAMBDA { return active && !blocked; },  //
             [&]() RT_INLINE_LAMBDA { return t_max; },
             [&](std::int32_t tg, std::int32_t sg, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
-                const TriangleGroup& g = s.bvh->triangles[std::size_t(tg)];
+                const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
                 for (int k = 0; k < g.count; ++k) {
                     blocked = blocked || occludes(group_triangle(g, k), tri_ray, t_max, reach && !blocked);
                 }
-                const SphereGroup& b = s.bvh->spheres[std::size_t(sg)];
+                const SphereGroup& b = bvh.spheres[std::size_t(sg)];
                 for (int k = 0; k < b.count; ++k)
                     blocked = blocked || occludes(group_sphere(b, k), ray, t_max, reach && !blocked);
             });

@@ -13,7 +13,7 @@ template <class Float>
 [[nodiscard]] inline Hit<Float> intersect_closest(const SceneData& scene, const Ray<Float>& ray,
                                                   simd::Mask<Float> active) {
     if (simd::none(active)) return Hit<Float>();
-    return bvh_closest(BvhScene{&scene.wide, scene.spheres, scene.triangles}, ray, active);
+    return bvh_closest(scene.wide, ray, active);
 }
 
 /// Lanes in `active` whose segment (t_min, t_max) is blocked by any primitive. Every object,
@@ -22,7 +22,7 @@ template <class Float>
 [[nodiscard]] inline simd::Mask<Float> occluded(const SceneData& scene, const Ray<Float>& ray, const Float& t_max,
                                                 simd::Mask<Float> active) {
     if (simd::none(active)) return active;
-    return bvh_occluded(BvhScene{&scene.wide, scene.spheres, scene.triangles}, ray, t_max, active);
+    return bvh_occluded(scene.wide, ray, t_max, active);
 }
 
 /// Reference: the closest hit by testing every primitive in id order (tests compare the BVH with it).
