@@ -49,14 +49,10 @@ struct TestScene {
     std::uint32_t seed = 0;
     rt::Scene scene;
 
-    TestScene(std::string n, std::uint32_t s) : name(std::move(n)), seed(s) {
-        scene.path = "<bvh_test:" + name + ">";
-        scene.camera = rt::CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16};
-        rt::Material m;
-        m.name = "grey";
-        m.kd = {0.5f, 0.5f, 0.5f};
-        scene.materials.push_back(m);
-    }
+    TestScene(std::string n, std::uint32_t s)
+        : name(std::move(n)), seed(s),
+          scene(rt::test::grey_scene("<bvh_test:" + name + ">",
+                                    rt::CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16})) {}
     void sphere(const V& c, float r) {
         rt::Spheres& s = scene.spheres;
         s.cx.push_back(c.x);

@@ -746,13 +746,8 @@ TEST_CASE("closest_hits on a small random scene is bit-equal at every width", "[
     const std::vector<Isa> isas = rt::test::runnable_simd_isas();
     const std::uint32_t seed = 4242u;
     Rng rng(seed);
-    rt::Scene scene;
-    scene.path = "<lanes_test>";
-    scene.camera = rt::CameraSpec{{0, 1, 12}, {0, 0, 0}, {0, 1, 0}, 45.f, 64, 48};
-    rt::Material m;
-    m.name = "grey";
-    m.kd = {0.5f, 0.5f, 0.5f};
-    scene.materials.push_back(m);
+    rt::Scene scene =
+        rt::test::grey_scene("<lanes_test>", rt::CameraSpec{{0, 1, 12}, {0, 0, 0}, {0, 1, 0}, 45.f, 64, 48});
     rt::Spheres& sp = scene.spheres;
     const auto add_sphere = [&](V c, float r) {
         sp.cx.push_back(c.x);

@@ -12,9 +12,23 @@
 #include <random>
 
 #include "core/vec3.h"
+#include "scene/scene.h"
 #include "simd/isa.h"
 
 namespace rt::test {
+
+/// An empty scene named `path` with `camera` and one material, "grey" (kd 0.5): the primitive
+/// tests' fixture, which never shades.
+inline rt::Scene grey_scene(const std::string& path, const rt::CameraSpec& camera) {
+    rt::Scene scene;
+    scene.path = path;
+    scene.camera = camera;
+    rt::Material m;
+    m.name = "grey";
+    m.kd = {0.5f, 0.5f, 0.5f};
+    scene.materials.push_back(m);
+    return scene;
+}
 
 /// Random numbers from a fixed-seed std::mt19937: runs are repeatable, the seed is printed.
 struct Rng {

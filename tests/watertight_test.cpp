@@ -104,13 +104,8 @@ Mesh cube(const V& center, float half) {
 
 /// A scene holding `mesh` (through the loader's append_triangle, which computes the normals).
 rt::Scene scene_of(const Mesh& mesh) {
-    rt::Scene scene;
-    scene.path = "<watertight_test>";
-    scene.camera = rt::CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16};
-    rt::Material m;
-    m.name = "grey";
-    m.kd = {0.5f, 0.5f, 0.5f};
-    scene.materials.push_back(m);
+    rt::Scene scene =
+        rt::test::grey_scene("<watertight_test>", rt::CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16});
     int rejected = 0;
     for (const auto& f : mesh.faces) {
         const V a = mesh.vertices[std::size_t(f[0])], b = mesh.vertices[std::size_t(f[1])],
