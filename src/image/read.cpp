@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "image/image.h"
 
 namespace rt {
@@ -21,30 +22,8 @@ namespace {
 using Bytes = std::vector<std::uint8_t>;
 
 Bytes read_file(const std::string& path) {
-    const auto failure = [&path](int err) { return Error(path + ": cannot read: " + std::strerror(err), 2); };
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) throw failure(errno);
-    struct stat info {};
-    if (::fstat(fd, &info) != 0 || S_ISDIR(info.st_mode)) {
-        const int err = S_ISDIR(info.st_mode) ? EISDIR : errno;
-        ::close(fd);
-        throw failure(err);
-    }
-    Bytes bytes;
-    std::uint8_t chunk[1 << 16];
-    for (;;) {
-        const ssize_t n = ::read(fd, chunk, sizeof chunk);
-        if (n == 0) break;
-        if (n < 0) {
-            if (errno == EINTR) continue;
-            const int err = errno;
-            ::close(fd);
-            throw failure(err);
-        }
-        bytes.insert(bytes.end(), chunk, chunk + n);
-    }
-    ::close(fd);
-    return bytes;
+    const std::string text = read_input_file(path, "image");
+    return Bytes(text.begin(), text.end());
 }
 
 bool starts_with(const Bytes& bytes, const char* magic) {

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "scene/append_triangle.h"
 #include "scene/json_positions.h"
 #include "scene/json_reader.h"
@@ -287,17 +288,7 @@ Scene parse_scene(const std::string& text, const std::string& path) {
 }
 
 Scene load_scene_file(const std::string& path) {
-    std::FILE* file = std::fopen(path.c_str(), "rb");
-    if (file == nullptr) throw Error(path + ": cannot read scene file: " + std::strerror(errno));
-    std::string text;
-    char buffer[1 << 16];
-    std::size_t n = 0;
-    while ((n = std::fread(buffer, 1, sizeof buffer, file)) > 0) text.append(buffer, n);
-    const bool failed = std::ferror(file) != 0;
-    const int error = errno;
-    std::fclose(file);
-    if (failed) throw Error(path + ": cannot read scene file: " + std::strerror(error));
-    return parse_scene(text, path);
+    return parse_scene(read_input_file(path, "scene file"), path);
 }
 
 }  // namespace rt

@@ -18,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/input_file.h"
 #include "scene/append_triangle.h"
 #include "scene/name_suggestions.h"
 
@@ -60,23 +61,6 @@ std::string count_of(std::size_t n, const char* one, const char* many) {
 }
 
 bool is_finite(const Float3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-
-/// The whole file, or false with the system's reason in `error`.
-bool read_file(const std::string& path, std::string& text, std::string& error) {
-    std::FILE* file = std::fopen(path.c_str(), "rb");
-    if (file == nullptr) {
-        error = std::strerror(errno);
-        return false;
-    }
-    char buffer[1 << 16];
-    std::size_t n = 0;
-    while ((n = std::fread(buffer, 1, sizeof buffer, file)) > 0) text.append(buffer, n);
-    const bool failed = std::ferror(file) != 0;
-    const int code = errno;
-    std::fclose(file);
-    if (failed) error = std::strerror(code);
-    return !failed;
-}
 
 /// The first non-empty line of a message, trimmed (tinyobjloader ends its messages with newlines).
 std::string first_line(const std::string& message) {
@@ -237,7 +221,7 @@ std::size_t append_mesh(const JsonReader& reader, const JsonNode& mesh, std::uin
     };
     const std::string path = (std::filesystem::path(reader.file()).parent_path() / file).string();
     std::string text, read_error;
-    if (!read_file(path, text, read_error)) fail("cannot read " + path + ": " + read_error);
+    if (!try_read_input_file(path, text, read_error)) fail("cannot read " + path + ": " + read_error);
 
     const std::shared_ptr<const ParsedObj> parsed = parse_cached(path, std::move(text));
     if (!parsed->error.empty()) fail(parsed->error);
