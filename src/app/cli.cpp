@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include "app/stats_json.h"
 #include "bvh/bvh.h"
 #include "core/error.h"
+#include "core/input_file.h"
 #include "image/image.h"
 #include "render/renderer.h"
 #include "render/scene_data.h"
@@ -33,7 +35,8 @@ constexpr const char* usage_text =
     "  raylanes info SCENE.json        counts, bounds, materials, ISAs\n"
     "  raylanes diff A B [--max-diff K] pixels that differ, max channel difference, PSNR; exit 1 over K\n"
     "  raylanes                        renders the built-in default scene to raylanes.png\n"
-    "  raylanes --help | --version\n";
+    "  raylanes --help | --version\n"
+    "  any command: --max-input-size BYTES[K|M|G]  largest scene, mesh or image file read (default 1G)\n";
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -325,10 +328,42 @@ int cmd_diff(Args& args) {
     return d.max_diff > max_diff ? 1 : 0;
 }
 
+/// Takes `--max-input-size N[K|M|G]` (a global option, valid with every command) out of `argv`
+/// and applies it (core/input_file.h; docs/security.md).
+std::vector<std::string> take_input_limit(std::vector<std::string> argv) {
+    const std::string flag = "--max-input-size";
+    for (std::size_t i = 0; i < argv.size();) {
+        std::string text;
+        if (argv[i] == flag) {
+            if (i + 1 >= argv.size()) throw Error(flag + ": missing value");
+            text = argv[i + 1];
+            argv.erase(argv.begin() + std::ptrdiff_t(i), argv.begin() + std::ptrdiff_t(i) + 2);
+        } else if (argv[i].rfind(flag + "=", 0) == 0) {
+            text = argv[i].substr(flag.size() + 1);
+            argv.erase(argv.begin() + std::ptrdiff_t(i));
+        } else {
+            ++i;
+            continue;
+        }
+        int shift = 0;
+        std::string digits = text;
+        if (!digits.empty()) {
+            const char unit = char(std::toupper(static_cast<unsigned char>(digits.back())));
+            shift = unit == 'K' ? 10 : unit == 'M' ? 20 : unit == 'G' ? 30 : 0;
+            if (shift != 0) digits.pop_back();
+        }
+        const long long limit = 1LL << 40;
+        const long long v = parse_integer(flag, digits, 1, limit >> shift);
+        set_max_input_bytes(std::uint64_t(v) << shift);
+    }
+    return argv;
+}
+
 }  // namespace
 
-int run(const std::vector<std::string>& argv) {
+int run(const std::vector<std::string>& all_argv) {
     try {
+        const std::vector<std::string> argv = take_input_limit(all_argv);
         Args args(argv);
         if (args.done()) {
             RenderArgs r;
