@@ -17,6 +17,7 @@
 #include <utility>
 
 #include "bvh/memory.h"
+#include "core/text.h"
 #include "simd/lanes.h"
 
 namespace rt {
@@ -615,8 +616,8 @@ Bvh build_bvh(const Spheres& spheres, const Triangles& triangles, int threads) {
 std::string describe_bvh(const BvhStats& s) {
     char buf[512];
     std::snprintf(buf, sizeof buf,
-                  "bvh: %zu nodes, %zu leaves, depth %zu, leaf size mean %.2f max %zu, SAH cost %.2f, built in %.3f s\n",
-                  s.nodes, s.leaves, s.depth, s.mean_leaf, s.max_leaf, s.sah_cost, s.build_seconds);
+                  "bvh: %s, %s, depth %zu, leaf size mean %.2f max %zu, SAH cost %.2f, built in %.3f s\n",
+                  count_of(s.nodes, "node", "nodes").c_str(), count_of(s.leaves, "leaf", "leaves").c_str(), s.depth, s.mean_leaf, s.max_leaf, s.sah_cost, s.build_seconds);
     return buf;
 }
 

@@ -2,6 +2,7 @@
 #include "bvh/wide.h"
 
 #include "bvh/memory.h"
+#include "core/text.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -202,9 +203,10 @@ WideBvh collapse_bvh(const Bvh& bvh, const Spheres& spheres, const Triangles& tr
 std::string describe_wide(const WideStats& s) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
-                  "wide bvh: %zu 8-wide nodes, %zu leaves, depth %zu, %.2f children per node, "
+                  "wide bvh: %s, %s, depth %zu, %.2f children per node, "
                   "leaf group lanes used: triangles %.0f%%, spheres %.0f%%\n",
-                  s.nodes, s.leaves, s.depth, s.mean_children, 100 * s.triangle_lanes_used, 100 * s.sphere_lanes_used);
+                  count_of(s.nodes, "8-wide node", "8-wide nodes").c_str(), count_of(s.leaves, "leaf", "leaves").c_str(),
+                  s.depth, s.mean_children, 100 * s.triangle_lanes_used, 100 * s.sphere_lanes_used);
     return buf;
 }
 
