@@ -19,6 +19,7 @@ find_package(Threads REQUIRED)
 find_package(xsimd REQUIRED)            # Debian 12: xsimd 8.1, target `xsimd`
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(tinyobjloader REQUIRED)    # Debian 12: libtinyobjloader-dev ships a compiled libtinyobjloader.so (float)
+find_package(ZLIB REQUIRED)              # the PNG writer (src/image/png.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
@@ -70,7 +71,7 @@ add_library(rt_core STATIC ${RT_CORE_SOURCES} ${PROJECT_BINARY_DIR}/generated/de
   $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>)
 target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
 target_link_libraries(rt_core PUBLIC rt_simd rt_fp Threads::Threads
-  PRIVATE rt_warnings nlohmann_json::nlohmann_json PkgConfig::STB tinyobjloader::tinyobjloader)
+  PRIVATE rt_warnings nlohmann_json::nlohmann_json PkgConfig::STB tinyobjloader::tinyobjloader ZLIB::ZLIB)
 target_compile_definitions(rt_core PUBLIC RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 file(GLOB RT_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
@@ -83,7 +84,7 @@ if(RAYLANES_TESTS)
   include(Catch)
   file(GLOB RT_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
   add_executable(raylanes_tests ${RT_TEST_SOURCES})
-  target_link_libraries(raylanes_tests PRIVATE rt_core rt_warnings Catch2::Catch2 nlohmann_json::nlohmann_json PkgConfig::STB)
+  target_link_libraries(raylanes_tests PRIVATE rt_core rt_warnings Catch2::Catch2 nlohmann_json::nlohmann_json PkgConfig::STB ZLIB::ZLIB)
   target_compile_definitions(raylanes_tests PRIVATE
     RT_RAYLANES_EXE="$<TARGET_FILE:raylanes>" RT_TEST_TMP="${PROJECT_BINARY_DIR}/test-tmp")
   add_dependencies(raylanes_tests raylanes)

@@ -16,7 +16,11 @@ struct Image {
 };
 
 /// 8-bit RGB: round(255 * clamp(c, 0, 1)) per channel, after the sRGB curve when `tonemap` is srgb.
+/// Computed through an exact table (image/tonemap.cpp), about 1 ns a channel.
 [[nodiscard]] std::vector<std::uint8_t> to_8bit(const Image& image, Tonemap tonemap);
+
+/// One channel by the definition above, in double with std::pow: what to_8bit must equal.
+[[nodiscard]] std::uint8_t tonemap_byte(float c, Tonemap tonemap);
 
 /// Writes `image` as PNG, PPM (P6) or Radiance HDR (linear float), chosen by the extension of
 /// `path` (.png, .ppm, .hdr; case-insensitive). The file is written to a temporary file in the

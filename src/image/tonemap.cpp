@@ -1,6 +1,11 @@
 // Tonemapping: linear float film to 8-bit RGB, by clamping or by the sRGB transfer curve (IEC 61966-2-1).
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
 
 #include "image/image.h"
 
@@ -10,18 +15,68 @@ namespace {
 
 /// One channel: NaN -> 0, clamp to [0, 1], the sRGB curve when asked, then round(255 v).
 /// In double with std::pow, so the output is the same on every build: this is output, not a kernel.
+/// It is the definition; `ByteTable` computes the same function faster.
 std::uint8_t to_byte(float c, Tonemap tonemap) {
     double v = std::isnan(c) ? 0.0 : std::clamp(static_cast<double>(c), 0.0, 1.0);
     if (tonemap == Tonemap::srgb) v = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
     return static_cast<std::uint8_t>(std::lround(255.0 * v));
 }
 
+/// to_byte as a table over float bit patterns. to_byte is a non-decreasing step function of c on
+/// [0, 1], so it is fixed by its 255 thresholds: the smallest float giving each byte k >= 1.
+/// The floats of [0, 1] are split into buckets of 2^12 consecutive bit patterns (at most 2.4e-4
+/// wide, while thresholds are at least ~1e-3 apart), so a bucket holds at most one threshold:
+/// byte = the bucket's first byte, plus one if c reaches the next threshold. Exact by construction
+/// for a non-decreasing to_byte; tests/image_test.cpp checks it against to_byte around every threshold.
+class ByteTable {
+public:
+    explicit ByteTable(Tonemap tonemap) {
+        constexpr std::uint32_t one = 0x3f800000u;  // bits of 1.0f
+        for (int k = 1; k < 256; ++k) {
+            std::uint32_t lo = 0, hi = one;  // to_byte(lo) < k <= to_byte(hi)
+            while (hi - lo > 1) {
+                const std::uint32_t mid = lo + (hi - lo) / 2;
+                (to_byte(std::bit_cast<float>(mid), tonemap) >= k ? hi : lo) = mid;
+            }
+            threshold_[std::size_t(k)] = hi;
+        }
+        threshold_[256] = std::numeric_limits<std::uint32_t>::max();
+        std::uint32_t k = 0;
+        for (std::uint32_t b = 0; b < buckets; ++b) {
+            while (k < 255 && threshold_[k + 1] <= (b << shift)) ++k;
+            first_[b] = std::uint8_t(k);
+        }
+    }
+
+    [[nodiscard]] std::uint8_t operator()(float c) const {
+        // Negative floats and NaN map to 0, everything from 1.0 up (and +inf) to 255.
+        if (!(c > 0.f)) return 0;
+        const std::uint32_t bits = std::min(std::bit_cast<std::uint32_t>(c), 0x3f800000u);
+        const std::uint8_t k = first_[bits >> shift];
+        return std::uint8_t(k + (bits >= threshold_[std::size_t(k) + 1]));
+    }
+
+private:
+    static constexpr int shift = 12;
+    static constexpr std::uint32_t buckets = (0x3f800000u >> shift) + 1;
+    std::array<std::uint32_t, 257> threshold_{};  ///< [k]: smallest bits with byte >= k (k = 1..255)
+    std::array<std::uint8_t, buckets> first_{};   ///< byte of the first float of each bucket
+};
+
+const ByteTable& table(Tonemap tonemap) {
+    static const std::unique_ptr<ByteTable> clamp = std::make_unique<ByteTable>(Tonemap::clamp);
+    static const std::unique_ptr<ByteTable> srgb = std::make_unique<ByteTable>(Tonemap::srgb);
+    return tonemap == Tonemap::srgb ? *srgb : *clamp;
+}
+
 }  // namespace
 
+std::uint8_t tonemap_byte(float c, Tonemap tonemap) { return to_byte(c, tonemap); }
+
 std::vector<std::uint8_t> to_8bit(const Image& image, Tonemap tonemap) {
+    const ByteTable& t = table(tonemap);
     std::vector<std::uint8_t> out(image.rgb.size());
-    std::transform(image.rgb.begin(), image.rgb.end(), out.begin(),
-                   [tonemap](float c) { return to_byte(c, tonemap); });
+    std::transform(image.rgb.begin(), image.rgb.end(), out.begin(), [&t](float c) { return t(c); });
     return out;
 }
 

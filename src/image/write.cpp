@@ -1,4 +1,4 @@
-// Image writers: PNG (stb_image_write), binary PPM (P6) and Radiance HDR (RGBE), all written atomically.
+// Image writers: PNG (image/png.h), binary PPM (P6) and Radiance HDR (RGBE), all written atomically.
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -13,6 +13,7 @@
 #include "image/atomic_file.h"
 #include "image/format.h"
 #include "image/image.h"
+#include "image/png.h"
 
 namespace rt {
 
@@ -29,11 +30,7 @@ void append_bytes(void* context, void* data, int size) {
 
 Bytes encode_png(const Image& image, Tonemap tonemap) {
     const Bytes pixels = to_8bit(image, tonemap);
-    Bytes out;
-    if (stbi_write_png_to_func(append_bytes, &out, image.width, image.height, 3, pixels.data(),
-                               image.width * 3) == 0)
-        out.clear();
-    return out;
+    return encode_png_rgb8(pixels.data(), image.width, image.height);
 }
 
 Bytes encode_ppm(const Image& image, Tonemap tonemap) {

@@ -1,0 +1,134 @@
+// The PNG writer (image/png.h) and the exact tonemap table (image/tonemap.cpp).
+#include <catch2/catch.hpp>
+
+#include <zlib.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <vector>
+
+#include "image/image.h"
+#include "image/png.h"
+#include "test_util.h"
+
+namespace {
+
+std::uint32_t be32(const std::uint8_t* p) {
+    return std::uint32_t(p[0]) << 24 | std::uint32_t(p[1]) << 16 | std::uint32_t(p[2]) << 8 | p[3];
+}
+
+/// Decodes `png` independently of the writer: chunk CRCs, zlib (whose Adler-32 `uncompress`
+/// checks) and the Sub filter undone by hand. Returns the RGB bytes.
+std::vector<std::uint8_t> decode(const std::vector<std::uint8_t>& png, int& width, int& height) {
+    REQUIRE(png.size() > 8);
+    REQUIRE(std::vector<std::uint8_t>(png.begin(), png.begin() + 8) ==
+            std::vector<std::uint8_t>{0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'});
+    std::vector<std::uint8_t> idat;
+    std::size_t at = 8;
+    bool ended = false;
+    while (at + 12 <= png.size()) {
+        const std::uint32_t size = be32(&png[at]);
+        const std::string type(reinterpret_cast<const char*>(&png[at + 4]), 4);
+        REQUIRE(at + 12 + size <= png.size());
+        CHECK(be32(&png[at + 8 + size]) == crc32(0, &png[at + 4], uInt(size + 4)));
+        const std::uint8_t* data = &png[at + 8];
+        if (type == "IHDR") {
+            REQUIRE(size == 13);
+            width = int(be32(data));
+            height = int(be32(data + 4));
+            CHECK(data[8] == 8);   // bit depth
+            CHECK(data[9] == 2);   // truecolour
+            CHECK(data[12] == 0);  // no interlace
+        } else if (type == "IDAT") {
+            idat.insert(idat.end(), data, data + size);
+        } else if (type == "IEND") {
+            ended = true;
+        }
+        at += 12 + size;
+    }
+    CHECK(ended);
+    CHECK(at == png.size());
+    const std::size_t stride = std::size_t(width) * 3;
+    std::vector<std::uint8_t> filtered(std::size_t(height) * (stride + 1));
+    uLongf length = uLongf(filtered.size());
+    REQUIRE(uncompress(filtered.data(), &length, idat.data(), uLong(idat.size())) == Z_OK);
+    REQUIRE(length == filtered.size());
+    std::vector<std::uint8_t> rgb(std::size_t(height) * stride);
+    for (int y = 0; y < height; ++y) {
+        const std::uint8_t* row = &filtered[std::size_t(y) * (stride + 1)];
+        REQUIRE(row[0] == 1);  // Sub
+        for (std::size_t i = 0; i < stride; ++i)
+            rgb[std::size_t(y) * stride + i] =
+                std::uint8_t(row[1 + i] + (i >= 3 ? rgb[std::size_t(y) * stride + i - 3] : 0));
+    }
+    return rgb;
+}
+
+}  // namespace
+
+TEST_CASE("encode_png_rgb8 writes a valid PNG of the exact pixels, for one band and many", "[image][png]") {
+    rt::test::Rng rng(20261217);
+    // 1 row; exactly one 64-row band; a partial last band; several bands and an odd width.
+    const std::vector<std::pair<int, int>> sizes = {{1, 1}, {5, 1}, {64, 64}, {3, 200}, {257, 129}};
+    for (const auto& [w, h] : sizes) {
+        std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3);
+        // Half noise, half smooth gradient: both the literal and the match paths of deflate.
+        for (std::size_t i = 0; i < rgb.size(); ++i)
+            rgb[i] = i % 2 ? std::uint8_t(rng.gen()) : std::uint8_t((i / 3) % 251);
+        int dw = 0, dh = 0;
+        const std::vector<std::uint8_t> png = rt::encode_png_rgb8(rgb.data(), w, h);
+        INFO(w << "x" << h);
+        CHECK(decode(png, dw, dh) == rgb);
+        CHECK(dw == w);
+        CHECK(dh == h);
+        // The same pixels always give the same file.
+        CHECK(rt::encode_png_rgb8(rgb.data(), w, h) == png);
+    }
+}
+
+TEST_CASE("write_image's PNG reads back through stb_image with the tonemapped bytes", "[image][png]") {
+    const std::filesystem::path dir = std::filesystem::path(RT_TEST_TMP) / "png";
+    std::filesystem::create_directories(dir);
+    rt::Image image;
+    image.width = 37;
+    image.height = 70;
+    for (int i = 0; i < image.width * image.height * 3; ++i) image.rgb.push_back(float(i % 300) / 256.f);
+    const std::string path = (dir / "ramp.png").string();
+    rt::write_image(path, image, rt::Tonemap::srgb);
+    bool hdr = true;
+    const rt::Image back = rt::read_image(path, &hdr);
+    CHECK_FALSE(hdr);
+    REQUIRE(back.rgb.size() == image.rgb.size());
+    const std::vector<std::uint8_t> bytes = rt::to_8bit(image, rt::Tonemap::srgb);
+    for (std::size_t i = 0; i < bytes.size(); ++i) REQUIRE(std::lround(back.rgb[i] * 255.f) == bytes[i]);
+}
+
+TEST_CASE("to_8bit's table equals the tonemap definition", "[image][tonemap]") {
+    // Worked by hand: clamp 0.5 -> round(127.5) = 128; sRGB 0.5 -> 1.055 * 0.5^(1/2.4) - 0.055
+    // = 0.735357 -> round(187.516) = 188; sRGB 0.002 (linear part) -> 12.92 * 0.002 * 255 = 6.59 -> 7.
+    CHECK(rt::tonemap_byte(0.5f, rt::Tonemap::clamp) == 128);
+    CHECK(rt::tonemap_byte(0.5f, rt::Tonemap::srgb) == 188);
+    CHECK(rt::tonemap_byte(0.002f, rt::Tonemap::srgb) == 7);
+    for (const rt::Tonemap t : {rt::Tonemap::clamp, rt::Tonemap::srgb}) {
+        rt::Image image;
+        const float inf = std::numeric_limits<float>::infinity();
+        image.rgb = {0.f, -0.f, -1.f, 0.5f, 0.002f, 1.f, 1.0000001f, 7.f, inf, -inf,
+                     std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::denorm_min(),
+                     std::numeric_limits<float>::max()};
+        // Every 509th float of [0, 1] (2.1 million of them): each threshold's neighbourhood is hit
+        // on both sides. (The whole of [0, 1] was checked once, exhaustively: 1.07e9 floats per curve.)
+        for (std::uint32_t bits = 0; bits <= 0x3f800000u; bits += 509) image.rgb.push_back(std::bit_cast<float>(bits));
+        while (image.rgb.size() % 3) image.rgb.push_back(0.25f);
+        image.width = int(image.rgb.size() / 3);
+        image.height = 1;
+        const std::vector<std::uint8_t> fast = rt::to_8bit(image, t);
+        for (std::size_t i = 0; i < image.rgb.size(); ++i) {
+            if (fast[i] == rt::tonemap_byte(image.rgb[i], t)) continue;
+            FAIL("float bits " << std::bit_cast<std::uint32_t>(image.rgb[i]) << ": table " << int(fast[i])
+                               << ", definition " << int(rt::tonemap_byte(image.rgb[i], t)));
+        }
+    }
+}
