@@ -20,6 +20,7 @@ find_package(xsimd REQUIRED)            # Debian 12: xsimd 8.1, target `xsimd`
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(tinyobjloader REQUIRED)    # Debian 12: libtinyobjloader-dev ships a compiled libtinyobjloader.so (float)
 find_package(ZLIB REQUIRED)              # the PNG writer (src/image/png.cpp)
+find_package(OpenEXR 3 QUIET)            # optional: `-o out.exr` (src/image/exr.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
@@ -73,6 +74,10 @@ target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SO
 target_link_libraries(rt_core PUBLIC rt_simd rt_fp Threads::Threads
   PRIVATE rt_warnings nlohmann_json::nlohmann_json PkgConfig::STB tinyobjloader::tinyobjloader ZLIB::ZLIB)
 target_compile_definitions(rt_core PUBLIC RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(OpenEXR_FOUND)
+  target_link_libraries(rt_core PRIVATE OpenEXR::OpenEXR)
+  set_property(SOURCE src/image/exr.cpp APPEND PROPERTY COMPILE_DEFINITIONS RT_HAVE_OPENEXR=1)
+endif()
 
 file(GLOB RT_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 add_executable(raylanes ${RT_APP_SOURCES})
@@ -88,6 +93,10 @@ if(RAYLANES_TESTS)
   target_compile_definitions(raylanes_tests PRIVATE
     RT_RAYLANES_EXE="$<TARGET_FILE:raylanes>" RT_TEST_TMP="${PROJECT_BINARY_DIR}/test-tmp")
   add_dependencies(raylanes_tests raylanes)
+  if(OpenEXR_FOUND)
+    target_link_libraries(raylanes_tests PRIVATE OpenEXR::OpenEXR)
+    target_compile_definitions(raylanes_tests PRIVATE RT_HAVE_OPENEXR=1)
+  endif()
   # Test names become CMake list items: no ";" in a name, and none may start with "-".
   catch_discover_tests(raylanes_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   # One binary for every x86-64 CPU: no per-ISA start-up code; runs where AVX-512 is missing.

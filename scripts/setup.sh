@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs raylanes' build dependencies from Debian 12's archive; does nothing when they are present.
 set -euo pipefail
-packages=(g++ cmake make pkg-config libxsimd-dev catch2 libbenchmark-dev libstb-dev nlohmann-json3-dev zlib1g-dev
+packages=(g++ cmake make pkg-config libxsimd-dev catch2 libbenchmark-dev libstb-dev nlohmann-json3-dev zlib1g-dev libopenexr-dev
           libtinyobjloader-dev assimp-testmodels valgrind binutils)
 missing=()
 for p in "${packages[@]}"; do

@@ -239,7 +239,7 @@ TEST_CASE("line and block comments are accepted anywhere whitespace is", "[scene
     });
     // "{" was line 1: put it back before the comment, and end the text inside the last comment.
     REQUIRE(text.back() == '\n');
-    const rt::Scene s = rt::parse_scene("{" + text.substr(0, text.size() - 1), "t.json");
+    const rt::Scene s = rt::parse_scene(std::string("{").append(text, 0, text.size() - 1), "t.json");
     CHECK(s.camera.fov_y == 45.f);
     CHECK(s.spheres.size() == 1);
 }

@@ -5,12 +5,13 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "image/exr.h"
 
 namespace rt {
 
 namespace {
 
-constexpr const char* known_extensions = "known: .png, .ppm, .hdr";
+constexpr const char* known_extensions = "known: .png, .ppm, .hdr, .exr";
 
 std::string lower(std::string s) {
     for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -25,6 +26,10 @@ ImageFormat image_format(const std::string& path) {
     if (key == ".png") return ImageFormat::png;
     if (key == ".ppm") return ImageFormat::ppm;
     if (key == ".hdr") return ImageFormat::hdr;
+    if (key == ".exr") {
+        if (!exr_supported()) throw Error(path + ": this build of raylanes has no OpenEXR support (.exr)", 2);
+        return ImageFormat::exr;
+    }
     if (ext.empty()) throw Error(path + ": no image extension (" + known_extensions + ")", 2);
     throw Error(path + ": unknown image extension '" + ext + "' (" + known_extensions + ")", 2);
 }

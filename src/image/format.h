@@ -5,9 +5,9 @@
 
 namespace rt {
 
-enum class ImageFormat { png, ppm, hdr };
+enum class ImageFormat { png, ppm, hdr, exr };
 
-/// The format named by the extension of `path` (.png, .ppm, .hdr; case-insensitive).
+/// The format named by the extension of `path` (.png, .ppm, .hdr, .exr; case-insensitive).
 /// Throws rt::Error(exit code 2) naming the file and listing the known extensions otherwise.
 [[nodiscard]] ImageFormat image_format(const std::string& path);
 

@@ -23,7 +23,7 @@ struct Image {
 [[nodiscard]] std::uint8_t tonemap_byte(float c, Tonemap tonemap);
 
 /// Writes `image` as PNG, PPM (P6) or Radiance HDR (linear float), chosen by the extension of
-/// `path` (.png, .ppm, .hdr; case-insensitive). The file is written to a temporary file in the
+/// `path` (.png, .ppm, .hdr, .exr; case-insensitive). The file is written to a temporary file in the
 /// same folder and renamed over `path`, so on failure no file appears and an existing one is
 /// untouched. Throws rt::Error(exit code 1) when writing fails, (exit code 2) for an unknown extension.
 void write_image(const std::string& path, const Image& image, Tonemap tonemap);

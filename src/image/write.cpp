@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "image/atomic_file.h"
+#include "image/exr.h"
 #include "image/format.h"
 #include "image/image.h"
 #include "image/png.h"
@@ -77,6 +78,7 @@ void write_image(const std::string& path, const Image& image, Tonemap tonemap) {
         case ImageFormat::png: bytes = encode_png(image, tonemap); break;
         case ImageFormat::ppm: bytes = encode_ppm(image, tonemap); break;
         case ImageFormat::hdr: bytes = encode_hdr(image); break;
+        case ImageFormat::exr: bytes = encode_exr(image); break;
     }
     if (bytes.empty()) throw Error(path + ": cannot write: encoding failed", 1);
     write_file_atomically(path, bytes);

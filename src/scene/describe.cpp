@@ -16,7 +16,11 @@ std::string format(float v) {
     return s.str();
 }
 
-std::string format(const Float3& v) { return "(" + format(v.x) + ", " + format(v.y) + ", " + format(v.z) + ")"; }
+std::string format(const Float3& v) {
+    std::ostringstream s;
+    s << '(' << v.x << ", " << v.y << ", " << v.z << ')';
+    return s.str();
+}
 
 std::string plural(std::size_t n, const std::string& noun) {
     return std::to_string(n) + " " + noun + (n == 1 ? "" : "s");
