@@ -29,7 +29,7 @@ add_library(rt_warnings INTERFACE)
 target_compile_options(rt_warnings INTERFACE -Wall -Wextra -Wpedantic)
 
 # Identical images across widths need IEEE rounding of every operation: no contraction
-# into FMA, no fast-math. (DESIGN.md, Determinism.)
+# into FMA, no fast-math. (docs/design-notes.md, "Determinism across widths".)
 add_library(rt_fp INTERFACE)
 target_compile_options(rt_fp INTERFACE -ffp-contract=off -fno-fast-math)
 

@@ -342,7 +342,7 @@ void trace_all(Api api, Isa isa, const Workload& w, Rays which, int threads, Res
 }
 
 /// Incoherent rays are traced a 16th of the set per iteration, in order, 16 iterations per run:
-/// every API traces the whole set once, and no iteration takes a second (DESIGN.md's < 1 s rule
+/// every API traces the whole set once, and no iteration takes a second (docs/benchmarks.md's < 1 s rule
 /// for benchmarks; raylanes' packets do about 0.2 Mrays/s on balls256k).
 constexpr int incoherent_slices = 16;
 

@@ -1,4 +1,4 @@
-// Mesh objects: OBJ files placed by scale, rotate_y and translate; degenerate faces skipped; bad files as rt::Error (DESIGN.md, Scene format).
+// Mesh objects: OBJ files placed by scale, rotate_y and translate; degenerate faces skipped; bad files as rt::Error (docs/scene-format.md).
 #include <catch2/catch.hpp>
 
 #include <algorithm>

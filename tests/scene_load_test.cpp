@@ -1,4 +1,4 @@
-// Scene loading: every field read back, defaults, comments, and one test per class of bad input (DESIGN.md, Scene format).
+// Scene loading: every field read back, defaults, comments, and one test per class of bad input (docs/scene-format.md).
 #include <catch2/catch.hpp>
 
 #include <cmath>

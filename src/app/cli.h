@@ -1,4 +1,4 @@
-// The raylanes command line (DESIGN.md, CLI): render, info, diff, and the bare default render.
+// The raylanes command line (README.md, "The CLI"): render, info, diff, and the bare default render.
 #pragma once
 
 #include <string>

@@ -1,4 +1,4 @@
-// The --stats JSON document (DESIGN.md, Stats).
+// The --stats JSON document (docs/stats.md).
 #pragma once
 
 #include <string>

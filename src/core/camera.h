@@ -10,7 +10,7 @@
 
 namespace rt {
 
-/// The camera as an orthonormal frame (DESIGN.md, Pixels): forward = normalize(look_at - eye),
+/// The camera as an orthonormal frame (docs/scene-format.md, "Pixels and samplers"): forward = normalize(look_at - eye),
 /// right = normalize(forward x up), up = right x forward; the image plane at distance 1 spans
 /// [-half_w, half_w] x [-half_h, half_h] with half_h = tan(fov_y / 2).
 struct CameraFrame {

@@ -17,7 +17,7 @@ struct TriangleData {
 /// Solves e + t d = a + beta (b - a) + gamma (c - a) as the 3x3 system
 ///   [a-b  a-c  d] [beta gamma t]^T = a - e
 /// by Cramer's rule, with FoCG's names a..l for the matrix entries. The hit is inside when
-/// beta >= 0, gamma >= 0, beta + gamma <= 1: edges belong to the triangle (DESIGN.md), so
+/// beta >= 0, gamma >= 0, beta + gamma <= 1: edges belong to the triangle (docs/scene-format.md, "Intersections and normals"), so
 /// neighbours sharing an edge don't leave a crack between them. A ray parallel to the plane
 /// has M = 0 and misses.
 template <class Float>
@@ -109,7 +109,7 @@ template <class Float>
 
 /// The watertight test: the triangle's vertices relative to the origin, sheared into ray space,
 /// give 2D edge functions U, V, W; a point on an edge shared by two triangles gets the same edge
-/// value (up to sign) from both, so it is never rejected by both. Edges inclusive (DESIGN.md).
+/// value (up to sign) from both, so it is never rejected by both. Edges inclusive (docs/scene-format.md).
 /// Solves for t by barycentric interpolation of the sheared z (the division only at the end).
 template <class Float>
 struct Watertight {

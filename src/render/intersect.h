@@ -17,7 +17,7 @@ template <class Float>
 }
 
 /// Lanes in `active` whose segment (t_min, t_max) is blocked by any primitive. Every object,
-/// glass included, casts an opaque shadow (DESIGN.md).
+/// glass included, casts an opaque shadow (docs/scene-format.md, "Shadows").
 template <class Float>
 [[nodiscard]] inline simd::Mask<Float> occluded(const SceneData& scene, const Ray<Float>& ray, const Float& t_max,
                                                 simd::Mask<Float> active) {

@@ -10,7 +10,7 @@
 
 namespace rt {
 
-/// Render modes (DESIGN.md): the scalar reference, packets of coherent rays, wavefront queues.
+/// Render modes (README.md): the scalar reference, packets of coherent rays, wavefront queues.
 enum class Mode { scalar, packet, wavefront };
 
 /// Rays in SoA form for the probe entry points used by tests and benchmarks; every array

@@ -1,4 +1,4 @@
-// Scene loading: JSON (with comments) -> validated Scene, or an rt::Error naming file:line:col (DESIGN.md, Scene format).
+// Scene loading: JSON (with comments) -> validated Scene, or an rt::Error naming file:line:col (docs/scene-format.md).
 #include "scene/load.h"
 
 #include <array>

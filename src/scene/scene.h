@@ -1,4 +1,4 @@
-// Scene: everything a render needs, validated, in structure-of-arrays form (DESIGN.md, Scene format).
+// Scene: everything a render needs, validated, in structure-of-arrays form (docs/scene-format.md).
 #pragma once
 
 #include <cstddef>
