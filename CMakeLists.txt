@@ -74,8 +74,36 @@ target_link_libraries(rt_core PUBLIC rt_simd rt_fp Threads::Threads
 target_compile_definitions(rt_core PUBLIC RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 file(GLOB RT_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
+list(FILTER RT_APP_SOURCES EXCLUDE REGEX "/distributed_(mpi|none)\\.cpp$")
 add_executable(raylanes ${RT_APP_SOURCES})
 target_link_libraries(raylanes PRIVATE rt_core rt_warnings nlohmann_json::nlohmann_json)
+
+# ---- MPI: one frame over the ranks of an mpirun job (docs/distributed.md) ------------------
+# Optional: without MPI (Debian: openmpi-bin, libopenmpi-dev) raylanes renders in one process.
+# FindMPI's C component needs the C language (only to probe the MPI library; no C sources).
+include(CheckLanguage)
+check_language(C)
+if(CMAKE_C_COMPILER)
+  enable_language(C)
+  find_package(MPI COMPONENTS C QUIET)
+endif()
+if(MPI_C_FOUND)
+  target_sources(raylanes PRIVATE src/app/distributed_mpi.cpp)
+  target_link_libraries(raylanes PRIVATE MPI::MPI_C)
+  # The C API from C++: no deprecated C++ bindings (Open MPI: OMPI_SKIP_MPICXX, MPICH: MPICH_SKIP_MPICXX).
+  target_compile_definitions(raylanes PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  message(STATUS "raylanes: MPI ${MPI_C_VERSION} found, mpirun renders one frame over many ranks")
+  if(RAYLANES_BENCH)
+    # Tile requests per second of the dispenser (docs/distributed.md); not part of bench_smoke.
+    add_executable(raylanes_mpi_dispatch_bench bench/mpi/dispatch_bench.cpp)
+    target_include_directories(raylanes_mpi_dispatch_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)
+    target_link_libraries(raylanes_mpi_dispatch_bench PRIVATE MPI::MPI_C Threads::Threads rt_warnings)
+    target_compile_definitions(raylanes_mpi_dispatch_bench PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  endif()
+else()
+  target_sources(raylanes PRIVATE src/app/distributed_none.cpp)
+  message(STATUS "raylanes: MPI not found, raylanes renders in one process")
+endif()
 
 if(RAYLANES_TESTS)
   enable_testing()
@@ -95,6 +123,14 @@ if(RAYLANES_TESTS)
                    $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(portability_without_avx512 PROPERTIES COMMAND_EXPAND_LISTS TRUE)
+  # Distributed frames: same bytes over 2 and 3 ranks, a bad scene, a killed rank.
+  if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
+    add_test(NAME mpi_distributed_frames
+             COMMAND bash ${PROJECT_SOURCE_DIR}/tests/mpi_test.sh $<TARGET_FILE:raylanes> ${MPIEXEC_EXECUTABLE}
+                     ${PROJECT_BINARY_DIR}/test-tmp/mpi
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(mpi_distributed_frames PROPERTIES TIMEOUT 900)
+  endif()
 endif()
 
 if(RAYLANES_BENCH)

@@ -12,6 +12,7 @@
 #include <optional>
 #include <thread>
 
+#include "app/distributed.h"
 #include "app/stats_json.h"
 #include "bvh/bvh.h"
 #include "core/error.h"
@@ -232,8 +233,10 @@ int cmd_render(RenderArgs r) {
         r.output = r.use_default_scene ? "raylanes.png"
                                        : std::filesystem::path(r.scene_path).stem().string() + ".png";
     }
-    check_output_path(r.output);
-    check_stats_path(r.stats);
+    if (is_root()) {  // only rank 0 of an MPI job writes (docs/distributed.md)
+        check_output_path(r.output);
+        check_stats_path(r.stats);
+    }
 
     RenderOptions options;
     options.mode = r.mode;
@@ -244,8 +247,10 @@ int cmd_render(RenderArgs r) {
     ProgressBar bar(show);
     options.progress = [&](double f) { bar.update(f); };
 
-    RenderResult result = render(scene, options);
+    Frame frame = render_frame(scene, options);  // one process, or every rank of an MPI job
     bar.finish();
+    if (!is_root()) return 0;
+    const RenderResult& result = frame.result;
 
     const auto t_write = Clock::now();
     write_image(r.output, result.image, scene.render.tonemap);
@@ -262,7 +267,7 @@ int cmd_render(RenderArgs r) {
                             result.build_seconds,
                             result.seconds,
                             write_s};
-        const std::string text = stats_json(in, result);
+        const std::string text = stats_json(in, result, frame.distributed);
         if (r.stats == "-") {
             std::fwrite(text.data(), 1, text.size(), stdout);
         } else {
@@ -325,6 +330,14 @@ int cmd_diff(Args& args) {
     return d.max_diff > max_diff ? 1 : 0;
 }
 
+/// Prints the one error line (in an MPI job: once, for the whole job) and returns the exit code.
+int report_error(int code, std::string message) {
+    bool print = true;
+    code = on_error(code, message, print);
+    if (print) std::fprintf(stderr, "raylanes: error: %s\n", message.c_str());
+    return code;
+}
+
 }  // namespace
 
 int run(const std::vector<std::string>& argv) {
@@ -349,14 +362,11 @@ int run(const std::vector<std::string>& argv) {
         }
         throw Error("unknown command '" + command + "'\n" + usage_text);
     } catch (const Error& e) {
-        std::fprintf(stderr, "raylanes: error: %s\n", e.what());
-        return e.exit_code();
+        return report_error(e.exit_code(), e.what());
     } catch (const std::bad_alloc&) {
-        std::fprintf(stderr, "raylanes: error: out of memory\n");
-        return 1;
+        return report_error(1, "out of memory");
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "raylanes: error: %s\n", e.what());
-        return 1;
+        return report_error(1, e.what());
     }
 }
 

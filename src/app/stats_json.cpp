@@ -5,7 +5,7 @@
 
 namespace rt::app {
 
-std::string stats_json(const StatsInput& in, const RenderResult& result) {
+std::string stats_json(const StatsInput& in, const RenderResult& result, const nlohmann::ordered_json& distributed) {
     using nlohmann::ordered_json;
     std::uint64_t primary = 0, secondary = 0, shadow = 0;
     ordered_json bounces = ordered_json::array();
@@ -44,6 +44,7 @@ std::string stats_json(const StatsInput& in, const RenderResult& result) {
     j["time_s"] = {{"load", in.load_s}, {"build", in.build_s}, {"render", in.render_s}, {"write", in.write_s}};
     j["mrays_per_s"] = in.render_s > 0 ? double(total) / in.render_s / 1e6 : 0.0;
     j["bounces"] = bounces;
+    if (!distributed.is_null()) j["distributed"] = distributed;
     return j.dump(2) + "\n";
 }
 

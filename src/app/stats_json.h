@@ -3,6 +3,8 @@
 
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "render/renderer.h"
 
 namespace rt::app {
@@ -16,6 +18,8 @@ struct StatsInput {
 };
 
 /// The stats document for a finished render, pretty-printed, newline-terminated.
-[[nodiscard]] std::string stats_json(const StatsInput& in, const RenderResult& result);
+/// `distributed`, unless null, is added as the "distributed" block (docs/distributed.md).
+[[nodiscard]] std::string stats_json(const StatsInput& in, const RenderResult& result,
+                                     const nlohmann::ordered_json& distributed = nullptr);
 
 }  // namespace rt::app

@@ -48,8 +48,8 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     const auto work = [&](int thread) {
         FilmTile film;
         while (true) {
-            const int tile = next_tile.fetch_add(1, std::memory_order_relaxed);
-            if (tile >= tiles) break;
+            const int tile = options.next_tile ? options.next_tile(thread) : next_tile.fetch_add(1, std::memory_order_relaxed);
+            if (tile < 0 || tile >= tiles) break;
             const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
             film.reset(x0, y0, std::min(ts, width - x0), std::min(ts, height - y0));
             kernels.render_tile(data, options.mode, film, counters[std::size_t(thread)]);

@@ -20,6 +20,11 @@ struct RenderOptions {
     /// When set, used instead of building the kernel view (and BVH) of the scene again; it must
     /// have been made from the same scene with the same render settings and camera.
     const SceneData* prebuilt = nullptr;
+    /// When set, hands out the tiles instead of the internal counter: called by rendering thread
+    /// `thread` (0..threads-1) for its next tile, an index into the row-major grid of tile_size
+    /// tiles; a value outside the grid means no more. Several processes can share one frame this
+    /// way (docs/distributed.md); pixels of tiles not handed out stay 0.
+    std::function<int(int thread)> next_tile;
 };
 
 struct RenderResult {
