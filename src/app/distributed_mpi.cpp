@@ -221,7 +221,14 @@ MpiSession::MpiSession() {
 }
 
 MpiSession::~MpiSession() {
-    if (state.initialised) MPI_Finalize();
+    if (!state.initialised) return;
+    // A rank that ends well without rendering a frame (info, diff, --help) still meets the
+    // agreement that a failing rank entered, so that neither waits forever.
+    if (state.phase == Phase::setup) {
+        const Outcome out = agree(0, "", 0);
+        if (out.code != 0 && state.rank == 0) std::fprintf(stderr, "raylanes: error: %s\n", out.message.c_str());
+    }
+    MPI_Finalize();
 }
 
 int rank() { return state.rank; }
