@@ -31,6 +31,11 @@ for n in 2 3; do
   same_bytes dielectric_odd $n scenes/assignment/07_dielectric.json --width 77 --height 45 --samples 1 --threads 1
 done
 
+# mpirun -n 1 is a plain render: no MPI (no "distributed" block in the stats), same bytes.
+"${mpi[@]}" -n 1 "$exe" render scenes/showcase.json -o "$tmp/n1.png" --quiet "${small[@]}" --stats "$tmp/n1.json" &&
+  cmp "$tmp/showcase_wavefront.one.png" "$tmp/n1.png" && ! grep -q '"distributed"' "$tmp/n1.json" ||
+  fail "mpirun -n 1 is not a plain render"
+
 # Ranks of one job on different ISAs (MPMD: one command per rank): the same bytes again.
 isas=(scalar sse4.2)
 grep -qw avx2 /proc/cpuinfo && isas+=(avx2)

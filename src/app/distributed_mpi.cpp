@@ -126,16 +126,16 @@ constexpr int record_doubles = int(sizeof(RankRecord) / sizeof(double));
 
 /// Sums every rank's counters onto rank 0 (the integers exactly; the stage times as doubles).
 void reduce_counters(RenderCounters& c) {
-    int depth = int(c.bounces.size()), max_depth = 0;
-    MPI_Allreduce(&depth, &max_depth, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    c.at(max_depth - 1);
+    int depth = int(c.bounces.size()), bounce_count = 0;
+    MPI_Allreduce(&depth, &bounce_count, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    if (bounce_count == 0) return;
+    c.at(bounce_count - 1);
     std::vector<std::uint64_t> counts;
     std::vector<double> times;
     for (const BounceStats& b : c.bounces) {
         counts.insert(counts.end(), {b.rays, b.shadow_rays, b.lanes_issued, b.lanes_live, b.lanes_uncompacted});
         times.insert(times.end(), {b.seconds_intersect, b.seconds_shade, b.seconds_shadow, b.seconds_compact});
     }
-    if (max_depth == 0) return;
     std::vector<std::uint64_t> count_sum(counts.size());
     std::vector<double> time_sum(times.size());
     MPI_Reduce(counts.data(), count_sum.data(), int(counts.size()), MPI_UINT64_T, MPI_SUM, 0, MPI_COMM_WORLD);
