@@ -17,17 +17,17 @@ for ranks in 1 2 3; do
   times=()
   for ((i = 0; i < reps; ++i)); do
     if ((ranks == 1)); then
-      "$exe" render "$scene" -o "$out/r1.png" "${args[@]}" --stats "$out/s.json"
+      /usr/bin/time -f %U -o "$out/cpu" "$exe" render "$scene" -o "$out/r1.png" "${args[@]}" --stats "$out/s.json"
     else
       "${mpi[@]}" -n "$ranks" "$exe" render "$scene" -o "$out/r$ranks.png" "${args[@]}" --stats "$out/s.json"
     fi
     t=$(field "$out/s.json" 'd["time_s"]["render"]')
     times+=("$t")
     if ((ranks > 1)); then
-      per=$(field "$out/s.json" '" ".join("r%d:%d tiles busy %.1fs idle %.1fs" % (r["rank"], r["tiles"], r["busy_s"], r["idle_s"]) for r in d["distributed"]["per_rank"])')
+      per=$(field "$out/s.json" '" ".join("r%d:%d tiles busy %.1fs idle %.1fs cpu %.1fs" % (r["rank"], r["tiles"], r["busy_s"], r["idle_s"], r["time_s"]["cpu"]) for r in d["distributed"]["per_rank"])')
       echo "  $ranks ranks run $i: render $t s, gather $(field "$out/s.json" '"%.3f" % d["distributed"]["gather"]["seconds"]') s; $per; load $(cut -d' ' -f1 /proc/loadavg)"
     else
-      echo "  1 rank run $i: render $t s; load $(cut -d' ' -f1 /proc/loadavg)"
+      echo "  1 rank run $i: render $t s, process user cpu $(cat "$out/cpu") s; load $(cut -d' ' -f1 /proc/loadavg)"
     fi
   done
   median[$ranks]=$(printf '%s\n' "${times[@]}" | sort -g | sed -n "$(( (reps + 1) / 2 ))p")

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <mutex>
 #include <vector>
 
@@ -22,6 +23,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double seconds_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+/// CPU seconds used by every thread of this process so far.
+double process_cpu_seconds() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + double(t.tv_nsec) * 1e-9;
+}
 
 /// Where the job is: errors are handled differently before, during and after the frame.
 enum class Phase { single, setup, setup_failed, rendering, done };
@@ -120,7 +128,7 @@ std::string host_name() {
 
 /// What each rank sends rank 0 about its share of the frame (doubles, for one MPI_Gather).
 struct RankRecord {
-    double tiles, busy_s, render_s, build_s, threads, isa, lanes, rays;
+    double tiles, busy_s, render_s, cpu_s, build_s, threads, isa, lanes, rays;
 };
 constexpr int record_doubles = int(sizeof(RankRecord) / sizeof(double));
 
@@ -295,6 +303,7 @@ Frame render_frame(const Scene& scene, const RenderOptions& options) {
     {
         MpiTileCounter counter(MPI_COMM_WORLD);  // ends with a barrier: every rank starts now
         const auto t0 = Clock::now();
+        const double cpu0 = process_cpu_seconds();
         RenderOptions o = options;
         o.prebuilt = &data;
         o.next_tile = [&](int thread) {
@@ -317,6 +326,7 @@ Frame render_frame(const Scene& scene, const RenderOptions& options) {
         o.progress = nullptr;
         frame.result = render(scene, o);
         const double render_s = seconds_between(t0, Clock::now());
+        const double cpu_s = process_cpu_seconds() - cpu0;
         frame.result.build_seconds = data.bvh.stats.build_seconds;
 
         std::uint64_t rays = 0;
@@ -324,7 +334,7 @@ Frame render_frame(const Scene& scene, const RenderOptions& options) {
         const auto t_gather = Clock::now();
         const double gathered_bytes = gather_tiles(frame.result.image, my_tiles, ts);
         reduce_counters(frame.result.counters);
-        const RankRecord mine{double(my_tiles.size()), busy_s, render_s, frame.result.build_seconds, double(threads),
+        const RankRecord mine{double(my_tiles.size()), busy_s, render_s, cpu_s, frame.result.build_seconds, double(threads),
                               double(int(frame.result.isa)), double(frame.result.lanes), double(rays)};
         std::vector<RankRecord> records(state.rank == 0 ? std::size_t(state.size) : 0);
         MPI_Gather(&mine, record_doubles, MPI_DOUBLE, records.data(), record_doubles, MPI_DOUBLE, 0, MPI_COMM_WORLD);
@@ -349,7 +359,7 @@ Frame render_frame(const Scene& scene, const RenderOptions& options) {
                 j["threads"] = int(rec.threads);
                 j["tiles"] = std::uint64_t(rec.tiles);
                 j["rays"] = std::uint64_t(rec.rays);
-                j["time_s"] = {{"build", rec.build_s}, {"render", rec.render_s}};
+                j["time_s"] = {{"build", rec.build_s}, {"render", rec.render_s}, {"cpu", rec.cpu_s}};
                 j["busy_s"] = rec.busy_s;
                 // Thread-seconds of the frame not spent on a tile: waiting for tiles, for the
                 // other ranks to finish, and for the gather.
