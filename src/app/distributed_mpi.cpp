@@ -1,6 +1,5 @@
 // Distributed rendering with MPI: agreement before the frame, tiles from a shared counter, a gather onto rank 0.
 #include <mpi.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -8,9 +7,11 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <ctime>
+#include <functional>
 #include <mutex>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "app/distributed.h"
@@ -210,6 +211,116 @@ double gather_tiles(Image& image, const std::vector<int>& my_tiles, int tile_siz
     return double(received.size() * sizeof(float) + tiles.size() * sizeof(int));
 }
 
+/// Builds this rank's kernel view of the scene, then agrees with every rank that all of them
+/// are ready to render the same frame; throws the job's error otherwise. Everything that can
+/// fail on one rank alone happens before the agreement.
+SceneData build_and_agree(const Scene& scene, const RenderOptions& options) {
+    SceneData data;
+    Outcome local;
+    try {
+        data = make_scene_data(scene, std::max(1, options.threads));
+    } catch (const Error& e) {
+        local = {e.exit_code(), e.what()};
+    } catch (const std::bad_alloc&) {
+        local = {1, "out of memory"};
+    } catch (const std::exception& e) {
+        local = {1, e.what()};
+    }
+    const Outcome agreed = agree(local.code, local.message, local.code ? 0 : frame_fingerprint(scene, options));
+    if (agreed.code != 0) {
+        state.phase = Phase::setup_failed;
+        throw Error(agreed.message, agreed.code);
+    }
+    return data;
+}
+
+/// The renderer's tile source on one rank: takes tiles from the shared counter, remembers which
+/// ones this rank rendered and how long its threads spent on them.
+class TileTaker {
+public:
+    TileTaker(MpiTileCounter& counter, int tiles, int threads, std::function<void(double)> progress)
+        : counter_(counter), tiles_(tiles), started_(static_cast<std::size_t>(threads)),
+          rendering_(static_cast<std::size_t>(threads), 0), progress_(std::move(progress)),
+          dies_(kill_rank() == state.rank) {}
+
+    /// The next tile for `thread` (>= the tile count when the frame is done).
+    int next(int thread) {
+        const auto t = std::size_t(thread);
+        {
+            const std::lock_guard<std::mutex> lock(mutex_);
+            if (rendering_[t]) busy_s_ += seconds_between(started_[t], Clock::now());
+            if (dies_ && !mine_.empty()) std::raise(SIGKILL);
+        }
+        const int tile = counter_.next();
+        const std::lock_guard<std::mutex> lock(mutex_);
+        rendering_[t] = tile < tiles_;
+        started_[t] = Clock::now();
+        if (tile < tiles_) {
+            mine_.push_back(tile);
+            if (progress_) progress_(double(tile) / double(tiles_));
+        }
+        return tile;
+    }
+    [[nodiscard]] const std::vector<int>& tiles() const { return mine_; }
+    [[nodiscard]] double busy_seconds() const { return busy_s_; }
+
+private:
+    MpiTileCounter& counter_;
+    int tiles_;
+    std::mutex mutex_;
+    std::vector<int> mine_;
+    double busy_s_ = 0;
+    std::vector<Clock::time_point> started_;
+    std::vector<char> rendering_;  ///< per thread: whether it holds a tile since started_
+    std::function<void(double)> progress_;
+    bool dies_;
+};
+
+/// Every rank's record, on rank 0 (empty elsewhere).
+std::vector<RankRecord> gather_records(const RankRecord& mine) {
+    std::vector<RankRecord> records(state.rank == 0 ? std::size_t(state.size) : 0);
+    MPI_Gather(&mine, record_doubles, MPI_DOUBLE, records.data(), record_doubles, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    return records;
+}
+
+/// Every rank's host name, on rank 0 (empty elsewhere).
+std::vector<std::string> gather_hosts() {
+    const std::string host = host_name();
+    std::vector<char> mine(MPI_MAX_PROCESSOR_NAME, '\0');
+    std::copy_n(host.data(), std::min(host.size(), std::size_t(MPI_MAX_PROCESSOR_NAME - 1)), mine.data());
+    std::vector<char> all(state.rank == 0 ? std::size_t(state.size) * MPI_MAX_PROCESSOR_NAME : 0);
+    MPI_Gather(mine.data(), MPI_MAX_PROCESSOR_NAME, MPI_CHAR, all.data(), MPI_MAX_PROCESSOR_NAME, MPI_CHAR, 0,
+               MPI_COMM_WORLD);
+    std::vector<std::string> hosts;
+    for (std::size_t r = 0; r < all.size() / MPI_MAX_PROCESSOR_NAME; ++r)
+        hosts.emplace_back(all.data() + r * MPI_MAX_PROCESSOR_NAME);
+    return hosts;
+}
+
+/// The per_rank array of --stats (docs/distributed.md); `frame_s` is the frame's wall time.
+nlohmann::ordered_json per_rank_json(const std::vector<RankRecord>& records, const std::vector<std::string>& hosts,
+                                     double frame_s) {
+    nlohmann::ordered_json per_rank = nlohmann::ordered_json::array();
+    for (std::size_t r = 0; r < records.size(); ++r) {
+        const RankRecord& rec = records[r];
+        nlohmann::ordered_json j;
+        j["rank"] = r;
+        j["host"] = hosts[r];
+        j["isa"] = simd::isa_name(simd::Isa(int(rec.isa)));
+        j["lanes"] = int(rec.lanes);
+        j["threads"] = int(rec.threads);
+        j["tiles"] = std::uint64_t(rec.tiles);
+        j["rays"] = std::uint64_t(rec.rays);
+        j["time_s"] = {{"build", rec.build_s}, {"render", rec.render_s}, {"cpu", rec.cpu_s}};
+        j["busy_s"] = rec.busy_s;
+        // Thread-seconds of the frame not spent on a tile: waiting for tiles, for the other
+        // ranks to finish, and for the gather.
+        j["idle_s"] = std::max(0.0, rec.threads * frame_s - rec.busy_s);
+        per_rank.push_back(j);
+    }
+    return per_rank;
+}
+
 }  // namespace
 
 MpiSession::MpiSession() {
@@ -269,109 +380,46 @@ int on_error(int code, std::string& message, bool& print) {
 
 Frame render_frame(const Scene& scene, const RenderOptions& options) {
     if (state.phase == Phase::single) return Frame{render(scene, options), nullptr};
-
-    // Everything that can fail on one rank alone happens before the agreement.
-    SceneData data;
-    Outcome local;
-    try {
-        data = make_scene_data(scene, std::max(1, options.threads));
-    } catch (const Error& e) {
-        local = {e.exit_code(), e.what()};
-    } catch (const std::bad_alloc&) {
-        local = {1, "out of memory"};
-    } catch (const std::exception& e) {
-        local = {1, e.what()};
-    }
-    const Outcome agreed = agree(local.code, local.message, local.code ? 0 : frame_fingerprint(scene, options));
-    if (agreed.code != 0) {
-        state.phase = Phase::setup_failed;
-        throw Error(agreed.message, agreed.code);
-    }
+    const SceneData data = build_and_agree(scene, options);
     state.phase = Phase::rendering;
 
     const int width = scene.camera.width, height = scene.camera.height, ts = options.tile_size;
     const int tiles = ((width + ts - 1) / ts) * ((height + ts - 1) / ts);
     const int threads = std::max(1, std::min(options.threads, tiles));
-    const bool dies = kill_rank() == state.rank;
-
     Frame frame;
-    std::vector<int> my_tiles;
-    double busy_s = 0;
-    std::vector<Clock::time_point> started(static_cast<std::size_t>(threads));
-    std::vector<char> busy(static_cast<std::size_t>(threads), 0);
-    std::mutex mutex;
     {
         MpiTileCounter counter(MPI_COMM_WORLD);  // ends with a barrier: every rank starts now
+        TileTaker taker(counter, tiles, threads, state.rank == 0 ? options.progress : nullptr);
         const auto t0 = Clock::now();
         const double cpu0 = process_cpu_seconds();
         RenderOptions o = options;
         o.prebuilt = &data;
-        o.next_tile = [&](int thread) {
-            const auto now = Clock::now();
-            {
-                const std::lock_guard<std::mutex> lock(mutex);
-                if (busy[std::size_t(thread)]) busy_s += seconds_between(started[std::size_t(thread)], now);
-                if (dies && !my_tiles.empty()) std::raise(SIGKILL);
-            }
-            const int tile = counter.next();
-            const std::lock_guard<std::mutex> lock(mutex);
-            busy[std::size_t(thread)] = tile < tiles;
-            started[std::size_t(thread)] = Clock::now();
-            if (tile < tiles) {
-                my_tiles.push_back(tile);
-                if (options.progress && state.rank == 0) options.progress(double(tile) / double(tiles));
-            }
-            return tile;
-        };
-        o.progress = nullptr;
+        o.next_tile = [&](int thread) { return taker.next(thread); };
+        o.progress = nullptr;  // the taker reports the whole frame's progress on rank 0
         frame.result = render(scene, o);
-        const double render_s = seconds_between(t0, Clock::now());
-        const double cpu_s = process_cpu_seconds() - cpu0;
         frame.result.build_seconds = data.bvh.stats.build_seconds;
-
         std::uint64_t rays = 0;
         for (const BounceStats& b : frame.result.counters.bounces) rays += b.rays + b.shadow_rays;
-        const auto t_gather = Clock::now();
-        const double gathered_bytes = gather_tiles(frame.result.image, my_tiles, ts);
-        reduce_counters(frame.result.counters);
-        const RankRecord mine{double(my_tiles.size()), busy_s, render_s, cpu_s, frame.result.build_seconds, double(threads),
+        const RankRecord mine{double(taker.tiles().size()), taker.busy_seconds(), seconds_between(t0, Clock::now()),
+                              process_cpu_seconds() - cpu0, frame.result.build_seconds, double(threads),
                               double(int(frame.result.isa)), double(frame.result.lanes), double(rays)};
-        std::vector<RankRecord> records(state.rank == 0 ? std::size_t(state.size) : 0);
-        MPI_Gather(&mine, record_doubles, MPI_DOUBLE, records.data(), record_doubles, MPI_DOUBLE, 0, MPI_COMM_WORLD);
-        const std::string host = host_name();
-        std::vector<char> hosts(state.rank == 0 ? std::size_t(state.size) * MPI_MAX_PROCESSOR_NAME : 0);
-        std::vector<char> my_host(MPI_MAX_PROCESSOR_NAME, '\0');
-        std::copy_n(host.data(), std::min(host.size(), std::size_t(MPI_MAX_PROCESSOR_NAME - 1)), my_host.data());
-        MPI_Gather(my_host.data(), MPI_MAX_PROCESSOR_NAME, MPI_CHAR, hosts.data(), MPI_MAX_PROCESSOR_NAME, MPI_CHAR, 0,
-                   MPI_COMM_WORLD);
+
+        const auto t_gather = Clock::now();
+        const double gathered_bytes = gather_tiles(frame.result.image, taker.tiles(), ts);
+        reduce_counters(frame.result.counters);
+        const std::vector<RankRecord> records = gather_records(mine);
+        const std::vector<std::string> hosts = gather_hosts();
         const auto t_end = Clock::now();
         frame.result.seconds = seconds_between(t0, t_end);
 
         if (state.rank == 0) {
-            nlohmann::ordered_json per_rank = nlohmann::ordered_json::array();
-            for (int r = 0; r < state.size; ++r) {
-                const RankRecord& rec = records[std::size_t(r)];
-                nlohmann::ordered_json j;
-                j["rank"] = r;
-                j["host"] = std::string(hosts.data() + std::size_t(r) * MPI_MAX_PROCESSOR_NAME);
-                j["isa"] = simd::isa_name(simd::Isa(int(rec.isa)));
-                j["lanes"] = int(rec.lanes);
-                j["threads"] = int(rec.threads);
-                j["tiles"] = std::uint64_t(rec.tiles);
-                j["rays"] = std::uint64_t(rec.rays);
-                j["time_s"] = {{"build", rec.build_s}, {"render", rec.render_s}, {"cpu", rec.cpu_s}};
-                j["busy_s"] = rec.busy_s;
-                // Thread-seconds of the frame not spent on a tile: waiting for tiles, for the
-                // other ranks to finish, and for the gather.
-                j["idle_s"] = std::max(0.0, rec.threads * frame.result.seconds - rec.busy_s);
-                per_rank.push_back(j);
-            }
             frame.distributed["ranks"] = state.size;
             frame.distributed["tile_size"] = ts;
             frame.distributed["tiles"] = tiles;
             frame.distributed["dispatch"] = "MPI_Fetch_and_op";
-            frame.distributed["gather"] = {{"seconds", seconds_between(t_gather, t_end)}, {"bytes", std::uint64_t(gathered_bytes)}};
-            frame.distributed["per_rank"] = per_rank;
+            frame.distributed["gather"] = {{"seconds", seconds_between(t_gather, t_end)},
+                                           {"bytes", std::uint64_t(gathered_bytes)}};
+            frame.distributed["per_rank"] = per_rank_json(records, hosts, frame.result.seconds);
         } else {
             frame.result.image = Image{};
         }
