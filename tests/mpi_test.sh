@@ -8,6 +8,8 @@ rm -rf "$tmp" && mkdir -p "$tmp"
 # This 2-core machine runs 3 ranks; CI runs as root.
 mpi=("$mpirun" --oversubscribe)
 [ "$(id -u)" -eq 0 ] && mpi+=(--allow-run-as-root)
+# Under the asan preset: Open MPI keeps allocations until exit that are not raylanes' leaks.
+export ASAN_OPTIONS=${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0
 failures=0
 fail() { echo "FAIL: $*" >&2; failures=$((failures + 1)); }
 
