@@ -89,7 +89,8 @@ struct Outcome {
 };
 
 /// Collective: every rank brings its own status (and, when fine, its frame's fingerprint); all
-/// leave with the same outcome, the lowest failing rank's error (its message sent to rank 0).
+/// leave with the same outcome, the lowest failing rank's error (its exit code to all, its
+/// message to rank 0).
 Outcome agree(int code, const std::string& message, std::uint64_t fingerprint) {
     int mine[2] = {code, code != 0 ? -state.rank : -state.size};
     int all[2] = {0, 0};
@@ -103,7 +104,8 @@ Outcome agree(int code, const std::string& message, std::uint64_t fingerprint) {
                    "(--width, --height, --samples, --max-depth, --seed) differ between ranks"};
     }
     const int failing = -all[1];
-    Outcome out{all[0], message};
+    Outcome out{code, message};
+    MPI_Bcast(&out.code, 1, MPI_INT, failing, MPI_COMM_WORLD);
     if (failing != 0) {
         if (state.rank == failing) {
             const int n = int(message.size());
