@@ -76,6 +76,18 @@ target_compile_definitions(rt_core PUBLIC RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 file(GLOB RT_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
 add_executable(raylanes ${RT_APP_SOURCES})
 target_link_libraries(raylanes PRIVATE rt_core rt_warnings nlohmann_json::nlohmann_json)
+# The machine block of --stats and --report (src/app/machine.cpp): version, build type, commit.
+find_package(Git QUIET)
+set(RT_GIT_COMMIT unknown)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --short HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                  OUTPUT_VARIABLE rt_commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE rt_git_result)
+  if(rt_git_result EQUAL 0 AND rt_commit)
+    set(RT_GIT_COMMIT ${rt_commit})
+  endif()
+endif()
+set_source_files_properties(src/app/machine.cpp PROPERTIES COMPILE_DEFINITIONS
+  "RT_VERSION=\"${PROJECT_VERSION}\";RT_GIT_COMMIT=\"${RT_GIT_COMMIT}\";RT_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
 
 if(RAYLANES_TESTS)
   enable_testing()

@@ -2,7 +2,8 @@
 # Installs raylanes' build dependencies from Debian 12's archive; does nothing when they are present.
 set -euo pipefail
 packages=(g++ cmake make pkg-config libxsimd-dev catch2 libbenchmark-dev libstb-dev nlohmann-json3-dev
-          libtinyobjloader-dev assimp-testmodels valgrind binutils)
+          libtinyobjloader-dev assimp-testmodels valgrind binutils
+          chromium)  # chromium: headless, loads the --report page in tests/report_test.cpp
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -13,11 +13,13 @@
 #include <optional>
 #include <thread>
 
+#include "app/report.h"
 #include "app/stats_json.h"
 #include "bvh/bvh.h"
 #include "core/error.h"
 #include "core/input_file.h"
 #include "image/image.h"
+#include "render/aov.h"
 #include "render/renderer.h"
 #include "render/scene_data.h"
 #include "scene/default_scene.h"
@@ -32,6 +34,7 @@ constexpr const char* usage_text =
     "  raylanes render SCENE.json [-o OUT.png|.ppm|.hdr] [--width W] [--height H] [--samples N]\n"
     "                  [--max-depth D] [--mode scalar|packet|wavefront] [--isa auto|scalar|sse4.2|avx2|avx512]\n"
     "                  [--threads T] [--seed S] [--stats FILE.json|-] [--progress auto|always|never] [--quiet]\n"
+    "                  [--aov lanes,nodes,tests,depth,rays] [--summary] [--report FILE.html]\n"
     "  raylanes info SCENE.json        counts, bounds, materials, ISAs\n"
     "  raylanes diff A B [--max-diff K] pixels that differ, max channel difference, PSNR; exit 1 over K\n"
     "  raylanes                        renders the built-in default scene to raylanes.png\n"
@@ -84,6 +87,9 @@ struct RenderArgs {
     std::string stats;
     std::string progress = "auto";
     bool quiet = false;
+    std::vector<AovKind> aovs;  ///< --aov: written beside the image (render/aov.h)
+    bool summary = false;       ///< --summary: a table on stderr
+    std::string report;         ///< --report: one HTML page (app/report.h)
 };
 
 RenderArgs parse_render(Args& args) {
@@ -123,6 +129,13 @@ RenderArgs parse_render(Args& args) {
             r.progress = args.value(a, inline_value);
             if (r.progress != "auto" && r.progress != "always" && r.progress != "never")
                 throw Error("--progress: expected auto, always or never, got '" + r.progress + "'");
+        } else if (a == "--aov") {
+            r.aovs = parse_aov_list(args.value(a, inline_value));
+        } else if (a == "--summary") {
+            r.summary = true;
+        } else if (a == "--report") {
+            r.report = args.value(a, inline_value);
+            check_report_path(r.report);
         } else if (a == "--quiet" || a == "-q") {
             r.quiet = true;
         } else if (!a.empty() && a[0] == '-') {
@@ -254,7 +267,13 @@ int cmd_render(RenderArgs r) {
     write_image(r.output, result.image, scene.render.tonemap);
     const double write_s = seconds_since(t_write);
 
-    if (!r.stats.empty()) {
+    std::vector<AovImage> aovs;
+    if (!r.aovs.empty()) {
+        aovs = render_aovs(scene, options, r.aovs);
+        write_aov_files(r.output, aovs);
+    }
+
+    if (!r.stats.empty() || r.summary || !r.report.empty()) {
         const StatsInput in{r.use_default_scene ? "<default>" : r.scene_path,
                             r.mode,
                             options.threads,
@@ -268,9 +287,11 @@ int cmd_render(RenderArgs r) {
         const std::string text = stats_json(in, result);
         if (r.stats == "-") {
             std::fwrite(text.data(), 1, text.size(), stdout);
-        } else {
+        } else if (!r.stats.empty()) {
             write_text_atomic(r.stats, text);
         }
+        if (r.summary) std::fputs(summary_text(in, result).c_str(), stderr);
+        if (!r.report.empty()) write_report(r.report, in.scene, text, result.image, scene.render.tonemap, aovs);
     }
     if (!r.quiet) {
         std::uint64_t rays = 0;

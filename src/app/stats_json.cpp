@@ -1,7 +1,10 @@
 // --stats: counts, times and lane utilisation of a render as JSON.
 #include "app/stats_json.h"
 
+#include <cstdio>
 #include <nlohmann/json.hpp>
+
+#include "app/machine.h"
 
 namespace rt::app {
 
@@ -44,7 +47,49 @@ std::string stats_json(const StatsInput& in, const RenderResult& result) {
     j["time_s"] = {{"load", in.load_s}, {"build", in.build_s}, {"render", in.render_s}, {"write", in.write_s}};
     j["mrays_per_s"] = in.render_s > 0 ? double(total) / in.render_s / 1e6 : 0.0;
     j["bounces"] = bounces;
+    const Machine m = this_machine();
+    j["machine"] = {{"cpu", m.cpu},       {"isas", m.isas},       {"compiler", m.compiler},
+                    {"build_type", m.build_type}, {"version", m.version}, {"commit", m.commit}};
     return j.dump(2) + "\n";
+}
+
+std::string summary_text(const StatsInput& in, const RenderResult& result) {
+    std::string out;
+    char line[256];
+    const auto add = [&](const char* format, auto... args) {
+        std::snprintf(line, sizeof line, format, args...);
+        out += line;
+    };
+    add("%-6s %12s %12s %7s", "depth", "rays", "shadow rays", "lanes");
+    const bool stages = in.mode == Mode::wavefront;
+    if (stages) add(" %10s %10s %10s %10s", "intersect", "shade", "shadow", "compact");
+    out += "\n";
+    std::uint64_t total = 0, live = 0, issued = 0;
+    double stage_s[4] = {0, 0, 0, 0};
+    for (std::size_t d = 0; d < result.counters.bounces.size(); ++d) {
+        const BounceStats& b = result.counters.bounces[d];
+        if (b.rays == 0 && b.shadow_rays == 0) continue;
+        total += b.rays + b.shadow_rays;
+        live += b.lanes_live;
+        issued += b.lanes_issued;
+        add("%-6zu %12llu %12llu %6.1f%%", d, (unsigned long long)b.rays, (unsigned long long)b.shadow_rays,
+            b.lanes_issued ? 100.0 * double(b.lanes_live) / double(b.lanes_issued) : 0.0);
+        if (stages) {
+            add(" %9.3fs %9.3fs %9.3fs %9.3fs", b.seconds_intersect, b.seconds_shade, b.seconds_shadow,
+                b.seconds_compact);
+            const double s[4] = {b.seconds_intersect, b.seconds_shade, b.seconds_shadow, b.seconds_compact};
+            for (int k = 0; k < 4; ++k) stage_s[k] += s[k];
+        }
+        out += "\n";
+    }
+    add("%-6s %25llu %6.1f%%", "all", (unsigned long long)total, issued ? 100.0 * double(live) / double(issued) : 0.0);
+    if (stages) add(" %9.3fs %9.3fs %9.3fs %9.3fs", stage_s[0], stage_s[1], stage_s[2], stage_s[3]);
+    out += "\n";
+    add("time: load %.3f s, build %.3f s, render %.3f s, write %.3f s\n", in.load_s, in.build_s, in.render_s,
+        in.write_s);
+    add("%.2f Mrays/s (%s, %s, %d lanes, %d threads)\n", in.render_s > 0 ? double(total) / in.render_s / 1e6 : 0.0,
+        mode_name(in.mode), simd::isa_name(result.isa), result.lanes, in.threads);
+    return out;
 }
 
 }  // namespace rt::app

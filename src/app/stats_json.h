@@ -15,7 +15,12 @@ struct StatsInput {
     double load_s, build_s, render_s, write_s;
 };
 
-/// The stats document for a finished render, pretty-printed, newline-terminated.
+/// The stats document for a finished render, pretty-printed, newline-terminated; it ends with
+/// the "machine" block (app/machine.h).
 [[nodiscard]] std::string stats_json(const StatsInput& in, const RenderResult& result);
+
+/// `render --summary`: rays per bounce, lane utilisation, time per stage and Mrays/s as a short
+/// table, newline-terminated (the same figures as stats_json).
+[[nodiscard]] std::string summary_text(const StatsInput& in, const RenderResult& result);
 
 }  // namespace rt::app

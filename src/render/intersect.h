@@ -9,20 +9,21 @@ RT_ISA_BEGIN
 
 /// The closest hit of each ray in `active`; lanes outside `active` come back as misses.
 /// Primitive ids: sphere i is i, triangle j is (sphere count + j).
-template <class Float>
+/// `counters`: NoCounters, or the AOV counters (render/aov_counters.h).
+template <class Float, class Counters = NoCounters>
 [[nodiscard]] inline Hit<Float> intersect_closest(const SceneData& scene, const Ray<Float>& ray,
-                                                  simd::Mask<Float> active) {
+                                                  simd::Mask<Float> active, Counters&& counters = Counters()) {
     if (simd::none(active)) return Hit<Float>();
-    return bvh_closest(scene.wide, ray, active);
+    return bvh_closest(scene.wide, ray, active, counters);
 }
 
 /// Lanes in `active` whose segment (t_min, t_max) is blocked by any primitive. Every object,
 /// glass included, casts an opaque shadow (DESIGN.md).
-template <class Float>
+template <class Float, class Counters = NoCounters>
 [[nodiscard]] inline simd::Mask<Float> occluded(const SceneData& scene, const Ray<Float>& ray, const Float& t_max,
-                                                simd::Mask<Float> active) {
+                                                simd::Mask<Float> active, Counters&& counters = Counters()) {
     if (simd::none(active)) return active;
-    return bvh_occluded(scene.wide, ray, t_max, active);
+    return bvh_occluded(scene.wide, ray, t_max, active, counters);
 }
 
 /// Reference: the closest hit by testing every primitive in id order (tests compare the BVH with it).

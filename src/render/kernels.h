@@ -10,6 +10,8 @@
 
 namespace rt {
 
+struct AovTile;  // render/aov.h
+
 /// Render modes (DESIGN.md): the scalar reference, packets of coherent rays, wavefront queues.
 enum class Mode { scalar, packet, wavefront };
 
@@ -50,6 +52,9 @@ struct Kernels {
     int lanes;
     /// Renders every sample of `film`'s tile (its x0, y0, width, height) into `film.sum`.
     void (*render_tile)(const SceneData& scene, Mode mode, FilmTile& film, RenderCounters& counters);
+    /// render_tile with per-pixel counters into `aov` (sized to the tile's pixels, render/aov.h).
+    void (*render_tile_counted)(const SceneData& scene, Mode mode, FilmTile& film, RenderCounters& counters,
+                                AovTile& aov);
     /// Closest hit of each ray against every primitive of `scene` (brute force or BVH, as the
     /// renderer does), in packets of `lanes`; lanes where active[i] == 0 are left untouched.
     void (*closest_hits)(const SceneData& scene, const ProbeRays& rays, const std::int32_t* active, ProbeHits hits);

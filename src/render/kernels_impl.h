@@ -1,6 +1,7 @@
 // The body of every ISA's kernel table: included by exactly one translation unit per ISA.
 #pragma once
 
+#include "render/aov_counters.h"
 #include "render/kernels.h"
 #include "render/tile.h"
 #include "render/wavefront.h"
@@ -40,6 +41,16 @@ void render_tile(const SceneData& scene, Mode mode, FilmTile& film, RenderCounte
         render_tile_wavefront<Float>(scene, film, counters);
     } else {
         render_tile_whitted<Float>(scene, film, counters);
+    }
+}
+
+template <class Float>
+void render_tile_counted(const SceneData& scene, Mode mode, FilmTile& film, RenderCounters& counters, AovTile& aov) {
+    PixelCounters pixels(aov);
+    if (mode == Mode::wavefront) {
+        render_tile_wavefront<Float>(scene, film, counters, pixels);
+    } else {
+        render_tile_whitted<Float>(scene, film, counters, pixels);
     }
 }
 
@@ -192,7 +203,7 @@ int compact(const float* in, std::uint32_t keep_bits, float* out) {
 /// is SIGILL on a CPU without AVX-512.
 template <class Float>
 [[nodiscard]] constexpr Kernels make_kernels(simd::Isa isa) {
-    return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &closest_hits<Float>, &any_hits<Float>,
+    return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &render_tile_counted<Float>, &closest_hits<Float>, &any_hits<Float>,
                    &sphere_hits<Float>, &triangle_hits<Float>, &sphere_list_hits<Float>,
                    &triangle_list_hits<Float>, &probe<Float>, &compact<Float>};
 }
