@@ -47,19 +47,23 @@ set(RT_ISA_FLAGS_avx2 -mavx2 -mfma -mbmi -mbmi2 -mpopcnt)
 # our code; which of the two it says depends on inlining.
 set(RT_ISA_FLAGS_avx512 -mavx512f -mavx512cd -mavx512dq -mavx512bw -mavx2 -mfma -mbmi -mbmi2 -mpopcnt
     -Wno-maybe-uninitialized -Wno-uninitialized)
+# rt_isa_<isa>_aov: the same ISA's renderers with AOV counters (render/kernels_counted.h), in their
+# own objects so that the product's kernels compile exactly as without them.
 foreach(isa IN LISTS RT_ISAS)
-  add_library(rt_isa_${isa} OBJECT src/render/isa_${isa}.cpp)
-  target_include_directories(rt_isa_${isa} PRIVATE ${PROJECT_SOURCE_DIR}/src)
-  target_compile_definitions(rt_isa_${isa} PRIVATE RT_ISA_NAME=${isa})
-  target_compile_options(rt_isa_${isa} PRIVATE ${RT_ISA_FLAGS_${isa}})
-  target_link_libraries(rt_isa_${isa} PRIVATE rt_simd rt_warnings rt_fp)
+  foreach(part IN ITEMS "" "_aov")
+    add_library(rt_isa_${isa}${part} OBJECT src/render/isa_${isa}${part}.cpp)
+    target_include_directories(rt_isa_${isa}${part} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+    target_compile_definitions(rt_isa_${isa}${part} PRIVATE RT_ISA_NAME=${isa})
+    target_compile_options(rt_isa_${isa}${part} PRIVATE ${RT_ISA_FLAGS_${isa}})
+    target_link_libraries(rt_isa_${isa}${part} PRIVATE rt_simd rt_warnings rt_fp)
+  endforeach()
 endforeach()
 
 # ---- the core library: everything but main ----------------------------------------------
 file(GLOB RT_CORE_SOURCES CONFIGURE_DEPENDS
   src/core/*.cpp src/geometry/*.cpp src/bvh/*.cpp src/shading/*.cpp src/render/*.cpp
   src/scene/*.cpp src/image/*.cpp simd/*.cpp)
-list(FILTER RT_CORE_SOURCES EXCLUDE REGEX "isa_[a-z0-9]+\\.cpp$")
+list(FILTER RT_CORE_SOURCES EXCLUDE REGEX "isa_[a-z0-9_]+\\.cpp$")
 
 # The built-in default scene is scenes/showcase.json, embedded at build time.
 file(READ ${PROJECT_SOURCE_DIR}/scenes/showcase.json RT_SHOWCASE_JSON)
@@ -67,7 +71,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS scenes/showcase.j
 configure_file(src/scene/default_scene.cpp.in ${PROJECT_BINARY_DIR}/generated/default_scene.cpp @ONLY)
 
 add_library(rt_core STATIC ${RT_CORE_SOURCES} ${PROJECT_BINARY_DIR}/generated/default_scene.cpp
-  $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>)
+  $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>
+  $<TARGET_OBJECTS:rt_isa_sse42_aov> $<TARGET_OBJECTS:rt_isa_avx2_aov> $<TARGET_OBJECTS:rt_isa_avx512_aov>)
 target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
 target_link_libraries(rt_core PUBLIC rt_simd rt_fp Threads::Threads
   PRIVATE rt_warnings nlohmann_json::nlohmann_json PkgConfig::STB tinyobjloader::tinyobjloader)
@@ -105,6 +110,7 @@ if(RAYLANES_TESTS)
   add_test(NAME portability_without_avx512
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/portability.sh $<TARGET_FILE:raylanes>
                    $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>
+                   $<TARGET_OBJECTS:rt_isa_sse42_aov> $<TARGET_OBJECTS:rt_isa_avx2_aov> $<TARGET_OBJECTS:rt_isa_avx512_aov>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(portability_without_avx512 PROPERTIES COMMAND_EXPAND_LISTS TRUE)
 endif()

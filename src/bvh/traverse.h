@@ -12,6 +12,7 @@
 #pragma once
 
 #include <algorithm>
+#include <type_traits>
 #include <vector>
 
 #include "bvh/wide.h"
@@ -22,18 +23,17 @@
 namespace rt {
 RT_ISA_BEGIN
 
-/// The counters of a render that asks for no AOV: every increment compiles to nothing, so the
-/// product's traversal and renderers are the same code as without counters (docs/benchmarks.md).
-/// render/aov_counters.h has the counting kind; counting happens in the one-ray walk only.
+/// The counters of a render that asks for no AOV. Counters are a template parameter of the
+/// traversal and the renderers, never a function parameter, and every count is made under
+/// `if constexpr (counting<Counters>)`: with NoCounters the compiler sees the very code it would
+/// without counters (docs/benchmarks.md has the instruction counts). render/aov_counters.h has
+/// the counting kind; counting happens in the one-ray walk only.
 struct NoCounters {
     static constexpr bool enabled = false;
-    template <class Float>
-    RT_INLINE void trace(const simd::Int<Float>&, const simd::Mask<Float>&, int) {}
-    template <class Float>
-    RT_INLINE void shadow(const simd::Int<Float>&, const simd::Mask<Float>&) {}
-    RT_INLINE void node() {}
-    RT_INLINE void tests(int) {}
 };
+
+template <class Counters>
+inline constexpr bool counting = Counters::enabled;
 
 /// Far distances are widened by 1 + 2 gamma(3) so that the slab test never rejects a ray that
 /// meets the box (Ize 2013).
@@ -147,10 +147,9 @@ private:
 
 /// Visits, nearest first, the leaves below `start` that `r` may reach before far(); calls
 /// leaf(triangle group, sphere group), which returns true to stop (any hit found).
-/// counters.node() counts each node whose children are tested.
-template <class Float, class Far, class Leaf, class Counters>
-RT_INLINE void traverse_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, Far&& far, Leaf&& leaf,
-                               Counters& counters) {
+/// Counters::node() counts each node whose children are tested.
+template <class Float, class Counters = NoCounters, class Far, class Leaf>
+RT_INLINE void traverse_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, Far&& far, Leaf&& leaf) {
     TraversalStack<StackEntry> storage(bvh.stack_size);
     StackEntry* stack = storage.data();
     int top = 0;
@@ -161,7 +160,7 @@ RT_INLINE void traverse_single(const WideBvh& bvh, const SingleRay& r, StackEntr
         if (!(e.near <= far() * slab_widening)) continue;  // a nearer hit was found since the push
         while (e.ref >= 0) {
             const WideNode& node = bvh.nodes[std::size_t(e.ref)];
-            counters.node();
+            if constexpr (counting<Counters>) Counters::node();
             std::uint32_t hits = hit_children<Float>(node, r, far(), near);
             if (hits == 0) goto next;
             int k = __builtin_ctz(hits);
@@ -235,18 +234,17 @@ template <class Float>
 }
 
 /// Closest hit of one ray: (t, id) updated in place; `t` starts at the segment's far end.
-/// counters.tests(n) counts the primitives tested (n per chunk of a leaf group).
+/// Counters::tests(n) counts the primitives tested (n per chunk of a leaf group).
 template <class Float, class Counters = NoCounters>
-inline void closest_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, float& t, std::int32_t& id,
-                           Counters&& counters = Counters()) {
+inline void closest_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, float& t, std::int32_t& id) {
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
     const auto far = [&]() RT_INLINE_LAMBDA { return t; };
-    traverse_single<Float>(bvh, r, start, far, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
+    traverse_single<Float, Counters>(bvh, r, start, far, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
         if (tg != 0) {
             const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
             for (int c = 0; c < g.count; c += step) {
-                counters.tests(std::min(step, g.count - c));
+                if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
                 const Watertight<Float> w = group_watertight<Float>(g, c, r, live);
                 merge_closest<Float>(live && w.valid && w.t > Float(r.t_min) && w.t <= Float(t), w.t, g.id + c, t, id);
             }
@@ -254,29 +252,28 @@ inline void closest_single(const WideBvh& bvh, const SingleRay& r, StackEntry st
         if (sg != 0) {
             const SphereGroup& g = bvh.spheres[std::size_t(sg)];
             for (int c = 0; c < g.count; c += step) {
-                counters.tests(std::min(step, g.count - c));
+                if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
                 Float ts(0.f);
                 const simd::Mask<Float> meets = live && group_sphere_t<Float>(g, c, r, ts);
                 merge_closest<Float>(meets && ts > Float(r.t_min) && ts <= Float(t), ts, g.id + c, t, id);
             }
         }
         return false;
-    }, counters);
+    });
 }
 
 /// True if something blocks (t_min, t_max) of one ray; counters as for closest_single.
 template <class Float, class Counters = NoCounters>
-[[nodiscard]] inline bool occluded_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, float t_max,
-                                          Counters&& counters = Counters()) {
+[[nodiscard]] inline bool occluded_single(const WideBvh& bvh, const SingleRay& r, StackEntry start, float t_max) {
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
     bool blocked = false;
     const auto far = [&]() RT_INLINE_LAMBDA { return t_max; };
-    traverse_single<Float>(bvh, r, start, far, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
+    traverse_single<Float, Counters>(bvh, r, start, far, [&](std::int32_t tg, std::int32_t sg) RT_INLINE_LAMBDA {
         if (tg != 0) {
             const TriangleGroup& g = bvh.triangles[std::size_t(tg)];
             for (int c = 0; c < g.count && !blocked; c += step) {
-                counters.tests(std::min(step, g.count - c));
+                if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
                 const Watertight<Float> w = group_watertight<Float>(g, c, r, live);
                 blocked = simd::any(live && w.valid && w.t > Float(r.t_min) && w.t < Float(t_max));
             }
@@ -284,14 +281,14 @@ template <class Float, class Counters = NoCounters>
         if (sg != 0 && !blocked) {
             const SphereGroup& g = bvh.spheres[std::size_t(sg)];
             for (int c = 0; c < g.count && !blocked; c += step) {
-                counters.tests(std::min(step, g.count - c));
+                if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
                 Float ts(0.f);
                 const simd::Mask<Float> meets = live && group_sphere_t<Float>(g, c, r, ts);
                 blocked = simd::any(meets && ts > Float(r.t_min) && ts < Float(t_max));
             }
         }
         return blocked;
-    }, counters);
+    });
     return blocked;
 }
 
@@ -434,18 +431,16 @@ template <class Float>
 // ---- the queries -----------------------------------------------------------------------------
 
 /// Closest hit through the BVH; the same hit (primitive and t bits) as testing every primitive.
-/// At width 1, `counters` count the nodes and primitive tests of the one-ray walk; wider
+/// At width 1, `Counters` count the nodes and primitive tests of the one-ray walk; wider
 /// traversal counts nothing (its work per ray depends on the packet: see render/aov.h).
 template <class Float, class Counters = NoCounters>
-[[nodiscard]] inline Hit<Float> bvh_closest(const WideBvh& bvh, const Ray<Float>& ray, simd::Mask<Float> active,
-                                            Counters&& counters = Counters()) {
+[[nodiscard]] inline Hit<Float> bvh_closest(const WideBvh& bvh, const Ray<Float>& ray, simd::Mask<Float> active) {
     Hit<Float> hit;
     if (bvh.nodes.empty() || simd::none(active)) return hit;
     if constexpr (simd::is_scalar<Float>) {
-        closest_single<float>(bvh, prepare_single_ray(ray), {0, 0, ray.t_min}, hit.t, hit.prim, counters);
+        closest_single<float, Counters>(bvh, prepare_single_ray(ray), {0, 0, ray.t_min}, hit.t, hit.prim);
         return hit;
     } else {
-        (void)counters;
         constexpr int w = simd::lanes<Float>;
         const Vec3<Float> inv = safe_inverse(ray.dir);
         int near_row[3] = {0, 0, 0};
@@ -486,12 +481,11 @@ template <class Float, class Counters = NoCounters>
 /// for bvh_closest.
 template <class Float, class Counters = NoCounters>
 [[nodiscard]] inline simd::Mask<Float> bvh_occluded(const WideBvh& bvh, const Ray<Float>& ray, const Float& t_max,
-                                                    simd::Mask<Float> active, Counters&& counters = Counters()) {
+                                                    simd::Mask<Float> active) {
     if (bvh.nodes.empty() || simd::none(active)) return simd::Mask<Float>(false);
     if constexpr (simd::is_scalar<Float>) {
-        return occluded_single<float>(bvh, prepare_single_ray(ray), {0, 0, ray.t_min}, t_max, counters);
+        return occluded_single<float, Counters>(bvh, prepare_single_ray(ray), {0, 0, ray.t_min}, t_max);
     } else {
-        (void)counters;
         constexpr int w = simd::lanes<Float>;
         const Vec3<Float> inv = safe_inverse(ray.dir);
         int near_row[3] = {0, 0, 0};

@@ -1,7 +1,6 @@
 // The body of every ISA's kernel table: included by exactly one translation unit per ISA.
 #pragma once
 
-#include "render/aov_counters.h"
 #include "render/kernels.h"
 #include "render/tile.h"
 #include "render/wavefront.h"
@@ -44,15 +43,9 @@ void render_tile(const SceneData& scene, Mode mode, FilmTile& film, RenderCounte
     }
 }
 
-template <class Float>
-void render_tile_counted(const SceneData& scene, Mode mode, FilmTile& film, RenderCounters& counters, AovTile& aov) {
-    PixelCounters pixels(aov);
-    if (mode == Mode::wavefront) {
-        render_tile_wavefront<Float>(scene, film, counters, pixels);
-    } else {
-        render_tile_whitted<Float>(scene, film, counters, pixels);
-    }
-}
+/// render_tile with AOV counters, compiled in its own translation unit per ISA
+/// (kernels_counted.h): sharing this one would change GCC's inlining of the product's code.
+void render_tile_counted(const SceneData& scene, Mode mode, FilmTile& film, RenderCounters& counters, AovTile& aov);
 
 template <class Float>
 void closest_hits(const SceneData& scene, const ProbeRays& rays, const std::int32_t* active, ProbeHits hits) {
@@ -203,7 +196,7 @@ int compact(const float* in, std::uint32_t keep_bits, float* out) {
 /// is SIGILL on a CPU without AVX-512.
 template <class Float>
 [[nodiscard]] constexpr Kernels make_kernels(simd::Isa isa) {
-    return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &render_tile_counted<Float>, &closest_hits<Float>, &any_hits<Float>,
+    return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &render_tile_counted, &closest_hits<Float>, &any_hits<Float>,
                    &sphere_hits<Float>, &triangle_hits<Float>, &sphere_list_hits<Float>,
                    &triangle_list_hits<Float>, &probe<Float>, &compact<Float>};
 }

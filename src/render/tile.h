@@ -72,11 +72,10 @@ inline void for_each_primary_packet(const SceneData& scene, const FilmTile& film
 /// The packet renderer (and, at width 1, the scalar reference) over one tile: every sample of
 /// every pixel block, each traced as a whole Whitted tree.
 template <class Float, class Counters = NoCounters>
-void render_tile_whitted(const SceneData& scene, FilmTile& film, RenderCounters& counters,
-                         Counters&& aov = Counters()) {
+void render_tile_whitted(const SceneData& scene, FilmTile& film, RenderCounters& counters) {
     counters.at(scene.render.max_depth + 1);  // sized once: references into it stay valid
     for_each_primary_packet<Float>(scene, film, [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) {
-        trace_whitted(scene, rays, 0, film, counters, inside, aov);
+        trace_whitted<Float, Counters>(scene, rays, 0, film, counters, inside);
     });
 }
 

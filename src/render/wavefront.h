@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
-#include <type_traits>
 
 #include "render/queue.h"
 #include "render/tile.h"
@@ -56,8 +55,8 @@ struct WavefrontQueues {
 template <class Float, class Counters = NoCounters>
 class Wavefront {
 public:
-    Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q, Counters& aov)
-        : scene_(scene), film_(film), counters_(counters), q_(q), aov_(aov) {}
+    Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
+        : scene_(scene), film_(film), counters_(counters), q_(q) {}
 
     /// Camera rays for every sample of every pixel of the tile, queued a chunk at a time.
     void render_tile() {
@@ -98,8 +97,9 @@ private:
         auto t0 = Clock::now();
         for (int i = 0; i < count; i += w) {
             const PathRay<Float> r = load_ray<Float>(q, start + i);
-            aov_.template trace<Float>(r.pixel, simd::first_lanes<Float>(count - i), depth);
-            const Hit<Float> h = intersect_closest(scene_, r.ray, simd::first_lanes<Float>(count - i), aov_);
+            if constexpr (counting<Counters>)
+                Counters::template trace<Float>(r.pixel, simd::first_lanes<Float>(count - i), depth);
+            const Hit<Float> h = intersect_closest<Float, Counters>(scene_, r.ray, simd::first_lanes<Float>(count - i));
             simd::store<Float>(q_.hits.t.data() + i, h.t);
             simd::store<Float>(q_.hits.prim.data() + i, h.prim);
         }
@@ -203,8 +203,8 @@ private:
         for (int i = 0; i < sq.size; i += w) {
             const simd::Mask<Float> live = simd::first_lanes<Float>(sq.size - i);
             const ShadowRay<Float> s = load_shadow<Float>(sq, i);
-            aov_.template shadow<Float>(s.pixel, live);
-            const simd::Mask<Float> blocked = occluded(scene_, s.ray, s.t_max, live, aov_);
+            if constexpr (counting<Counters>) Counters::template shadow<Float>(s.pixel, live);
+            const simd::Mask<Float> blocked = occluded<Float, Counters>(scene_, s.ray, s.t_max, live);
             deposit(film_, s.pixel, s.contribution, live && !blocked);
         }
         sq.size = 0;
@@ -215,16 +215,14 @@ private:
     FilmTile& film_;
     RenderCounters& counters_;
     WavefrontQueues& q_;
-    Counters& aov_;
 };
 
 /// The wavefront renderer over one tile.
 template <class Float, class Counters = NoCounters>
-void render_tile_wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters,
-                           Counters&& aov = Counters()) {
+void render_tile_wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters) {
     thread_local WavefrontQueues queues;  // per thread: no locks, no sharing
     queues.prepare(int(scene.lights.size()));
-    Wavefront<Float, std::remove_reference_t<Counters>>(scene, film, counters, queues, aov).render_tile();
+    Wavefront<Float, Counters>(scene, film, counters, queues).render_tile();
 }
 
 RT_ISA_END

@@ -9,30 +9,30 @@ namespace rt {
 RT_ISA_BEGIN
 
 /// Traces the rays in `active` at `depth`, adds everything they see to `film`, then recurses
-/// into the reflected and the refracted branch, each under its own mask. `aov` counts per pixel
-/// (render/aov_counters.h) or, as NoCounters, not at all.
+/// into the reflected and the refracted branch, each under its own mask. `Counters` count per
+/// pixel (render/aov_counters.h) or, as NoCounters, not at all.
 template <class Float, class Counters = NoCounters>
 void trace_whitted(const SceneData& scene, const PathRay<Float>& rays, int depth, FilmTile& film,
-                   RenderCounters& counters, simd::Mask<Float> active, Counters&& aov = Counters()) {
+                   RenderCounters& counters, simd::Mask<Float> active) {
     BounceStats& bounce = counters.at(depth);
     const int live = simd::popcount(active);
     bounce.rays += std::uint64_t(live);
     bounce.lanes_live += std::uint64_t(live);
     bounce.lanes_issued += std::uint64_t(simd::lanes<Float>);
 
-    aov.template trace<Float>(rays.pixel, active, depth);
-    const Hit<Float> hit = intersect_closest(scene, rays.ray, active, aov);
+    if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, active, depth);
+    const Hit<Float> hit = intersect_closest<Float, Counters>(scene, rays.ray, active);
     const auto cast_shadow = [&](const ShadowRay<Float>& shadow, simd::Mask<Float> lit) {
         bounce.shadow_rays += std::uint64_t(simd::popcount(lit));
-        aov.template shadow<Float>(shadow.pixel, lit);
-        const simd::Mask<Float> blocked = occluded(scene, shadow.ray, shadow.t_max, lit, aov);
+        if constexpr (counting<Counters>) Counters::template shadow<Float>(shadow.pixel, lit);
+        const simd::Mask<Float> blocked = occluded<Float, Counters>(scene, shadow.ray, shadow.t_max, lit);
         deposit(film, shadow.pixel, shadow.contribution, lit && !blocked);
     };
     const Spawned<Float> next = shade(scene, rays, hit, depth, film, cast_shadow, active);
     if (simd::any(next.reflect_active))
-        trace_whitted(scene, next.reflect, depth + 1, film, counters, next.reflect_active, aov);
+        trace_whitted<Float, Counters>(scene, next.reflect, depth + 1, film, counters, next.reflect_active);
     if (simd::any(next.refract_active))
-        trace_whitted(scene, next.refract, depth + 1, film, counters, next.refract_active, aov);
+        trace_whitted<Float, Counters>(scene, next.refract, depth + 1, film, counters, next.refract_active);
 }
 
 RT_ISA_END

@@ -1,0 +1,10 @@
+// The counted (AOV) renderers for AVX-512 (16 lanes), namespace rt::avx512 (render/kernels_counted.h).
+#include "render/kernels_counted.h"
+
+namespace rt {
+RT_ISA_BEGIN
+void render_tile_counted(const SceneData& scene, Mode mode, FilmTile& film, RenderCounters& counters, AovTile& aov) {
+    render_tile_counted_at<simd::Batch<xsimd::avx512dq>>(scene, mode, film, counters, aov);
+}
+RT_ISA_END
+}  // namespace rt
