@@ -63,7 +63,7 @@ std::string unescape_html(std::string s) {
 
 }  // namespace
 
-TEST_CASE("--stats has the machine block and keeps every field", "[report][cli]") {
+TEST_CASE("render --stats has the machine block and keeps every field", "[report][cli]") {
     const fs::path dir = scratch("stats");
     copy_scene(dir);
     REQUIRE(raylanes("render scene.json -o out.png --stats s.json --quiet --threads 1", dir) == 0);
@@ -103,7 +103,7 @@ TEST_CASE("render --summary prints rays, lane use, stage times and Mrays/s on st
     CHECK(err.find(std::to_string(s["rays"]["total"].get<long>())) != std::string::npos);
 }
 
-TEST_CASE("--report writes one self-contained page", "[report][cli]") {
+TEST_CASE("render --report writes one self-contained page", "[report][cli]") {
     const fs::path dir = scratch("page");
     copy_scene(dir);
     REQUIRE(raylanes("render scene.json -o out.png --aov lanes,nodes --report r.html --quiet", dir) == 0);
