@@ -17,9 +17,14 @@ struct StatsInput {
     double load_s, build_s, render_s, write_s;
 };
 
-/// The stats document for a finished render, pretty-printed, newline-terminated.
-/// `distributed`, unless null, is added as the "distributed" block (docs/distributed.md).
+/// The stats document for a finished render, pretty-printed, newline-terminated (docs/stats.md):
+/// the counts, then the "machine" block (app/machine.h), then `distributed` unless it is null
+/// (the "distributed" block of an MPI run, docs/distributed.md).
 [[nodiscard]] std::string stats_json(const StatsInput& in, const RenderResult& result,
                                      const nlohmann::ordered_json& distributed = nullptr);
+
+/// `render --summary`: rays per bounce, lane utilisation, time per stage and Mrays/s as a short
+/// table, newline-terminated (the same figures as stats_json).
+[[nodiscard]] std::string summary_text(const StatsInput& in, const RenderResult& result);
 
 }  // namespace rt::app

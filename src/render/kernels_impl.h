@@ -43,6 +43,10 @@ void render_tile(const SceneData& scene, Mode mode, FilmTile& film, RenderCounte
     }
 }
 
+/// render_tile with AOV counters, compiled in its own translation unit per ISA
+/// (kernels_counted.h): sharing this one would change GCC's inlining of the product's code.
+void render_tile_counted(const SceneData& scene, Mode mode, FilmTile& film, RenderCounters& counters, AovTile& aov);
+
 template <class Float>
 void closest_hits(const SceneData& scene, const ProbeRays& rays, const std::int32_t* active, ProbeHits hits) {
     probe_hits<Float>(rays, active, hits, [&](const Ray<Float>& ray, Hit<Float>& hit, simd::Mask<Float> m) {
@@ -192,7 +196,7 @@ int compact(const float* in, std::uint32_t keep_bits, float* out) {
 /// is SIGILL on a CPU without AVX-512.
 template <class Float>
 [[nodiscard]] constexpr Kernels make_kernels(simd::Isa isa) {
-    return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &closest_hits<Float>, &any_hits<Float>,
+    return Kernels{isa,           simd::lanes<Float>,     &render_tile<Float>, &render_tile_counted, &closest_hits<Float>, &any_hits<Float>,
                    &sphere_hits<Float>, &triangle_hits<Float>, &sphere_list_hits<Float>,
                    &triangle_list_hits<Float>, &probe<Float>, &compact<Float>};
 }

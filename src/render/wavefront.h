@@ -51,7 +51,8 @@ struct WavefrontQueues {
     }
 };
 
-template <class Float>
+/// `Counters`: NoCounters, or the AOV counters (render/aov_counters.h).
+template <class Float, class Counters = NoCounters>
 class Wavefront {
 public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
@@ -96,7 +97,9 @@ private:
         auto t0 = Clock::now();
         for (int i = 0; i < count; i += w) {
             const PathRay<Float> r = load_ray<Float>(q, start + i);
-            const Hit<Float> h = intersect_closest(scene_, r.ray, simd::first_lanes<Float>(count - i));
+            if constexpr (counting<Counters>)
+                Counters::template trace<Float>(r.pixel, simd::first_lanes<Float>(count - i), depth);
+            const Hit<Float> h = intersect_closest<Float, Counters>(scene_, r.ray, simd::first_lanes<Float>(count - i));
             simd::store<Float>(q_.hits.t.data() + i, h.t);
             simd::store<Float>(q_.hits.prim.data() + i, h.prim);
         }
@@ -200,7 +203,8 @@ private:
         for (int i = 0; i < sq.size; i += w) {
             const simd::Mask<Float> live = simd::first_lanes<Float>(sq.size - i);
             const ShadowRay<Float> s = load_shadow<Float>(sq, i);
-            const simd::Mask<Float> blocked = occluded(scene_, s.ray, s.t_max, live);
+            if constexpr (counting<Counters>) Counters::template shadow<Float>(s.pixel, live);
+            const simd::Mask<Float> blocked = occluded<Float, Counters>(scene_, s.ray, s.t_max, live);
             deposit(film_, s.pixel, s.contribution, live && !blocked);
         }
         sq.size = 0;
@@ -214,11 +218,11 @@ private:
 };
 
 /// The wavefront renderer over one tile.
-template <class Float>
+template <class Float, class Counters = NoCounters>
 void render_tile_wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters) {
     thread_local WavefrontQueues queues;  // per thread: no locks, no sharing
     queues.prepare(int(scene.lights.size()));
-    Wavefront<Float>(scene, film, counters, queues).render_tile();
+    Wavefront<Float, Counters>(scene, film, counters, queues).render_tile();
 }
 
 RT_ISA_END
