@@ -77,16 +77,19 @@ bool try_read_input_file(const std::string& path, std::string& text, std::string
     std::size_t used = 0;
     for (;;) {
         if (used == text.size()) {
-            // The file may have grown since fstat: read on, but never past the limit.
-            if (used >= cap) {
-                char probe = 0;
-                const ssize_t more = ::read(fd, &probe, 1);
-                if (more > 0) throw too_large();
-                if (more == 0) break;
+            // At the size fstat gave (or grown past it): probe one byte before growing the string,
+            // so a file that did not grow costs no reallocation, and one that did never passes the limit.
+            char probe = 0;
+            const ssize_t more = ::read(fd, &probe, 1);
+            if (more == 0) break;
+            if (more < 0) {
                 if (errno == EINTR) continue;
                 throw failure(std::strerror(errno));
             }
+            if (used >= cap) throw too_large();
             text.resize(static_cast<std::size_t>(std::min<std::uint64_t>(cap, used + (std::size_t{1} << 16))));
+            text[used++] = probe;
+            continue;
         }
         const ssize_t n = ::read(fd, text.data() + used, text.size() - used);
         if (n == 0) break;
