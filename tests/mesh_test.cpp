@@ -239,17 +239,19 @@ TEST_CASE("a bad mesh file is an rt::Error at the file value, naming the file an
         CHECK(bad("pentagon.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4 1000000\n") ==
               prefix(dir, "pentagon.obj") + "line 5: face vertex index 1000000 is out of range (the file has 4 vertices)");
     }
-    SECTION("parse errors tinyobjloader reports, with its line number") {
+    SECTION("malformed face corners, with the OBJ line (more in obj_strict_test.cpp)") {
+        const std::string rule = " is not i, i/j, i//k or i/j/k with non-zero integer indices";
         CHECK(bad("zero.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n") ==
-              prefix(dir, "zero.obj") + "Failed parse `f' line(e.g. zero value for face index. line 4.)");
+              prefix(dir, "zero.obj") + "line 4: face corner \"0\"" + rule);
         CHECK(bad("word.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 three\n") ==
-              prefix(dir, "word.obj") + "Failed parse `f' line(e.g. zero value for face index. line 4.)");
+              prefix(dir, "word.obj") + "line 4: face corner \"three\"" + rule);
     }
     SECTION("no triangles: empty, garbage, binary, only points") {
         const std::string none = "no triangles: the file has 0 vertices and no faces";
         CHECK(bad("empty.obj", "") == prefix(dir, "empty.obj") + none);
         CHECK(bad("garbage.obj", "this is not\nan OBJ file {at all}\n") == prefix(dir, "garbage.obj") + none);
-        CHECK(bad("binary.obj", std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR\xff\xfe", 18)) == prefix(dir, "binary.obj") + none);
+        CHECK(bad("binary.obj", std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR\xff\xfe", 18)) ==
+              prefix(dir, "binary.obj") + "line 3: a NUL byte: this is not a text OBJ file");
         CHECK(bad("points.obj", "v 0 0 0\nv 1 0 0\np 1 2\n") ==
               prefix(dir, "points.obj") + "no triangles: the file has 2 vertices and no faces");
         CHECK(bad("short.obj", "v 0 0 0\nv 1 0 0\nf 1 2\n") ==

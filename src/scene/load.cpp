@@ -16,6 +16,7 @@
 #include "scene/append_triangle.h"
 #include "scene/json_positions.h"
 #include "scene/json_reader.h"
+#include "scene/load_fast.h"
 #include "scene/load_mesh.h"
 #include "scene/name_suggestions.h"
 
@@ -267,6 +268,7 @@ void read_objects(const JsonReader& r, const JsonNode& node, Scene& scene) {
 }  // namespace
 
 Scene parse_scene(const std::string& text, const std::string& path) {
+    if (std::optional<Scene> fast = parse_scene_fast(text, path)) return std::move(*fast);  // big scenes; load_fast.h
     const JsonDocument doc(text, path);
     const JsonReader r(doc, path);
     const JsonNode root = r.root();
