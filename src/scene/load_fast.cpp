@@ -25,65 +25,68 @@ bool is_digit(char c) { return c >= '0' && c <= '9'; }
 /// Thrown inside the fast path when it must leave the text to parse_scene.
 struct Decline {};
 
-/// A cursor over the text; every method declines on anything it does not expect.
+/// Powers of ten that are exact in double.
+constexpr double exact_powers[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                   1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+/// A cursor over NUL-terminated text (a std::string's); every method declines on anything it
+/// does not expect. The terminating NUL is never accepted, so nothing reads past it.
 class Cursor {
 public:
-    explicit Cursor(std::string_view text) : text_(text) {}
+    explicit Cursor(const std::string& text) : begin_(text.c_str()), p_(begin_), end_(begin_ + text.size()) {}
 
-    [[nodiscard]] std::size_t offset() const { return i_; }
-    [[nodiscard]] bool at_end() const { return i_ >= text_.size(); }
-    [[nodiscard]] char peek() const { return i_ < text_.size() ? text_[i_] : '\0'; }
+    [[nodiscard]] std::size_t offset() const { return static_cast<std::size_t>(p_ - begin_); }
+    [[nodiscard]] bool at_end() const { return p_ == end_; }
+    [[nodiscard]] char peek() const { return *p_; }
 
     /// Skips JSON whitespace only.
     void skip_space() {
-        while (i_ < text_.size() && is_space(text_[i_])) ++i_;
+        while (is_space(*p_)) ++p_;
     }
     /// Skips whitespace and comments (`//` to a \n with no \r before it, `/* */`).
     void skip_space_and_comments() {
         for (;;) {
             skip_space();
-            if (peek() != '/') return;
-            if (i_ + 1 >= text_.size()) throw Decline{};
-            if (text_[i_ + 1] == '/') {
-                const std::size_t end = text_.find('\n', i_);
-                if (end == std::string_view::npos || text_.substr(i_, end - i_).find('\r') != std::string_view::npos)
+            if (*p_ != '/') return;
+            const std::string_view rest(p_, static_cast<std::size_t>(end_ - p_));
+            if (p_[1] == '/') {
+                const std::size_t end = rest.find('\n');
+                if (end == std::string_view::npos || rest.substr(0, end).find('\r') != std::string_view::npos)
                     throw Decline{};
-                i_ = end + 1;
-            } else if (text_[i_ + 1] == '*') {
-                const std::size_t end = text_.find("*/", i_ + 2);
+                p_ += end + 1;
+            } else if (p_[1] == '*') {
+                const std::size_t end = rest.find("*/", 2);
                 if (end == std::string_view::npos) throw Decline{};
-                i_ = end + 2;
+                p_ += end + 2;
             } else {
                 throw Decline{};
             }
         }
     }
     void expect(char c) {
-        if (peek() != c) throw Decline{};
-        ++i_;
+        if (*p_ != c) throw Decline{};
+        ++p_;
     }
     /// A string of printable ASCII without escapes; returns its contents.
     std::string_view plain_string() {
         expect('"');
-        const std::size_t start = i_;
-        for (;;) {
-            if (i_ >= text_.size()) throw Decline{};
-            const char c = text_[i_];
-            if (c == '"') break;
+        const char* start = p_;
+        for (char c = *p_; c != '"'; c = *++p_)
             if (c < 0x20 || c > 0x7e || c == '\\') throw Decline{};
-            ++i_;
-        }
-        return text_.substr(start, i_++ - start);
+        return {start, static_cast<std::size_t>(p_++ - start)};
     }
     /// Skips a string of ASCII (escapes allowed: parse_scene checks them).
     void skip_string() {
         expect('"');
         for (;;) {
-            if (i_ >= text_.size()) throw Decline{};
-            const char c = text_[i_++];
-            if (c == '"') return;
+            const char c = *p_;
             if (c < 0x20 || c > 0x7e) throw Decline{};
-            if (c == '\\') ++i_;
+            ++p_;
+            if (c == '"') return;
+            if (c == '\\') {
+                if (*p_ < 0x20) throw Decline{};
+                ++p_;
+            }
         }
     }
     /// Skips one value of any kind; its well-formedness is parse_scene's to judge.
@@ -91,61 +94,73 @@ public:
         int depth = 0;
         do {
             skip_space_and_comments();
-            const char c = peek();
+            const char c = *p_;
             if (c == '"') {
                 skip_string();
             } else if (c == '{' || c == '[') {
                 ++depth;
-                ++i_;
+                ++p_;
             } else if (c == '}' || c == ']') {
                 if (--depth < 0) throw Decline{};
-                ++i_;
+                ++p_;
             } else if (c == ',' || c == ':') {
                 if (depth == 0) throw Decline{};
-                ++i_;
+                ++p_;
             } else {
-                const std::size_t start = i_;
-                while (i_ < text_.size()) {
-                    const char d = text_[i_];
-                    if (is_space(d) || d == ',' || d == ':' || d == '[' || d == ']' || d == '{' || d == '}' ||
-                        d == '"' || d == '/')
-                        break;
+                const char* start = p_;
+                for (char d = *p_; !(is_space(d) || d == ',' || d == ':' || d == '[' || d == ']' || d == '{' ||
+                                     d == '}' || d == '"' || d == '/');
+                     d = *++p_)
                     if (d < 0x20 || d > 0x7e) throw Decline{};
-                    ++i_;
-                }
-                if (i_ == start) throw Decline{};
+                if (p_ == start) throw Decline{};
             }
         } while (depth > 0);
     }
-    /// A JSON number, as nlohmann reads it and JsonReader::number() takes it: finite as a
-    /// 32-bit float, rounded to float.
+    /// A JSON number, as nlohmann reads it (correctly rounded to double) and JsonReader::number()
+    /// takes it: finite as a 32-bit float, rounded to float.
     float number() {
-        const std::size_t start = i_;
+        const char* start = p_;
+        const bool negative = *p_ == '-';
+        p_ += negative;
+        std::uint64_t mantissa = 0;
+        int digits = 0, exponent = 0;
         bool integer = true;
-        if (peek() == '-') ++i_;
-        if (peek() == '0') {
-            ++i_;
-        } else if (is_digit(peek())) {
-            while (is_digit(peek())) ++i_;
+        if (*p_ == '0') {
+            ++p_;
+        } else if (is_digit(*p_)) {
+            for (; is_digit(*p_); ++p_, ++digits) mantissa = 10 * mantissa + static_cast<unsigned>(*p_ - '0');
         } else {
             throw Decline{};
         }
-        if (peek() == '.') {
+        if (*p_ == '.') {
             integer = false;
-            ++i_;
-            if (!is_digit(peek())) throw Decline{};
-            while (is_digit(peek())) ++i_;
+            ++p_;
+            if (!is_digit(*p_)) throw Decline{};
+            for (; is_digit(*p_); ++p_, ++digits, --exponent) mantissa = 10 * mantissa + static_cast<unsigned>(*p_ - '0');
         }
-        if (peek() == 'e' || peek() == 'E') {
+        bool short_exponent = true;
+        if (*p_ == 'e' || *p_ == 'E') {
             integer = false;
-            ++i_;
-            if (peek() == '+' || peek() == '-') ++i_;
-            if (!is_digit(peek())) throw Decline{};
-            while (is_digit(peek())) ++i_;
+            ++p_;
+            const bool negative_exponent = *p_ == '-';
+            if (*p_ == '+' || *p_ == '-') ++p_;
+            if (!is_digit(*p_)) throw Decline{};
+            int e = 0, e_digits = 0;
+            for (; is_digit(*p_); ++p_, ++e_digits)
+                if (e_digits < 6) e = 10 * e + (*p_ - '0');
+            short_exponent = e_digits < 6;
+            exponent += negative_exponent ? -e : e;
         }
         double value = 0.0;
-        const auto [end, ec] = std::from_chars(text_.data() + start, text_.data() + i_, value);
-        if (ec != std::errc() || end != text_.data() + i_) throw Decline{};
+        if (digits <= 15 && short_exponent && exponent >= -22 && exponent <= 22) {
+            // Clinger's fast path: an exact mantissa and an exact power of ten, one rounding.
+            const auto m = static_cast<double>(mantissa);
+            value = exponent < 0 ? m / exact_powers[-exponent] : m * exact_powers[exponent];
+            if (negative) value = -value;
+        } else {
+            const auto [end, ec] = std::from_chars(start, p_, value);
+            if (ec != std::errc() || end != p_) throw Decline{};
+        }
         // nlohmann stores an integer as an integer: -0 is 0, not negative zero.
         if (integer && value == 0.0) value = 0.0;
         if (!(std::fabs(value) < float_overflow)) throw Decline{};
@@ -169,8 +184,9 @@ public:
     }
 
 private:
-    std::string_view text_;
-    std::size_t i_ = 0;
+    const char* begin_;
+    const char* p_;
+    const char* end_;
 };
 
 /// The objects read, with their materials by name until the materials are known.
@@ -283,7 +299,7 @@ void resolve(const std::vector<std::string_view>& names, const std::unordered_ma
 
 }  // namespace
 
-std::optional<Scene> parse_scene_fast(std::string_view text, const std::string& path) try {
+std::optional<Scene> parse_scene_fast(const std::string& text, const std::string& path) try {
     Cursor in(text);
     in.skip_space_and_comments();
     in.expect('{');
@@ -315,9 +331,10 @@ std::optional<Scene> parse_scene_fast(std::string_view text, const std::string& 
     if (!in.at_end() || objects_end == 0) throw Decline{};
 
     // Everything but the objects, read and checked by parse_scene.
+    const std::string_view all(text);
     std::string rest;
     rest.reserve(text.size() - (objects_end - objects_begin) + 2);
-    rest.append(text.substr(0, objects_begin)).append("[]").append(text.substr(objects_end));
+    rest.append(all.substr(0, objects_begin)).append("[]").append(all.substr(objects_end));
     Scene scene;
     try {
         scene = parse_scene(rest, path);

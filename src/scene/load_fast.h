@@ -2,7 +2,6 @@
 #pragma once
 
 #include <optional>
-#include <string_view>
 #include <string>
 
 #include "scene/scene.h"
@@ -21,6 +20,6 @@ namespace rt {
 /// material, a triangle with a normal), and parse_scene accepts the rest. Anything else, any
 /// error at all, or an empty or absent `objects` array: std::nullopt. So the result is always
 /// the Scene parse_scene would return, and every message comes from parse_scene.
-[[nodiscard]] std::optional<Scene> parse_scene_fast(std::string_view text, const std::string& path);
+[[nodiscard]] std::optional<Scene> parse_scene_fast(const std::string& text, const std::string& path);
 
 }  // namespace rt
