@@ -121,7 +121,7 @@ TEST_CASE("OBJ numbers are strict: non-finite, malformed or trailing garbage is 
     CHECK(data_error("trailing_garbage.obj") == "line 3: v: \"0.5x\" is not a decimal number");
     CHECK(data_error("extra_token.obj") == "line 2: v: \"extra\" is not a decimal number");
     CHECK(data_error("infinity.obj") == "line 4: v: \"inf\" is not a decimal number");
-    CHECK(data_error("overflow.obj") == "line 3: v: 1e400 is out of range (not finite)");
+    CHECK(data_error("overflow.obj") == "line 3: v: \"1e400\" is out of range (not finite)");
     CHECK(data_error("two_coordinates.obj") == "line 2: v needs x y z (then w, or r g b), got 2 numbers");
     CHECK(data_error("normal_nan.obj") == "line 4: vn: \"nan\" is not a decimal number");
     CHECK(data_error("texcoord_hex.obj") == "line 4: vt: \"0x5\" is not a decimal number");

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "scene/append_triangle.h"
+#include "scene/exact_decimal.h"
 #include "scene/load.h"
 
 namespace rt {
@@ -24,10 +25,6 @@ bool is_digit(char c) { return c >= '0' && c <= '9'; }
 
 /// Thrown inside the fast path when it must leave the text to parse_scene.
 struct Decline {};
-
-/// Powers of ten that are exact in double.
-constexpr double exact_powers[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
-                                   1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
 /// A cursor over NUL-terminated text (a std::string's); every method declines on anything it
 /// does not expect. The terminating NUL is never accepted, so nothing reads past it.
@@ -152,12 +149,7 @@ public:
             exponent += negative_exponent ? -e : e;
         }
         double value = 0.0;
-        if (digits <= 15 && short_exponent && exponent >= -22 && exponent <= 22) {
-            // Clinger's fast path: an exact mantissa and an exact power of ten, one rounding.
-            const auto m = static_cast<double>(mantissa);
-            value = exponent < 0 ? m / exact_powers[-exponent] : m * exact_powers[exponent];
-            if (negative) value = -value;
-        } else {
+        if (!short_exponent || !exact_decimal(mantissa, digits, exponent, negative, value)) {
             const auto [end, ec] = std::from_chars(start, p_, value);
             if (ec != std::errc() || end != p_) throw Decline{};
         }

@@ -8,6 +8,7 @@
 #include <limits>
 #include <span>
 
+#include "scene/exact_decimal.h"
 #include "scene/obj_triangulate.h"
 
 namespace rt {
@@ -41,44 +42,59 @@ std::string shown(std::string_view token) {
     return out + "\"";
 }
 
-/// Whether `token` is a decimal number: [+-] (digits [. digits*] | . digits) [(e|E) [+-] digits].
-bool is_decimal(std::string_view token) {
+/// The value of `token` if it is a finite decimal number, [+-] (digits [. digits*] | . digits)
+/// [(e|E) [+-] digits], correctly rounded to double; "" or what is wrong with it.
+const char* decimal_value(std::string_view token, double& value) {
     std::size_t i = 0;
     const std::size_t n = token.size();
+    const bool negative = i < n && token[i] == '-';
     if (i < n && (token[i] == '+' || token[i] == '-')) ++i;
-    std::size_t digits = 0;
-    while (i < n && is_digit(token[i])) ++i, ++digits;
+    std::uint64_t mantissa = 0;
+    int digits = 0, exponent = 0;
+    for (; i < n && is_digit(token[i]); ++i, ++digits) mantissa = 10 * mantissa + static_cast<unsigned>(token[i] - '0');
     if (i < n && token[i] == '.') {
-        ++i;
-        while (i < n && is_digit(token[i])) ++i, ++digits;
+        for (++i; i < n && is_digit(token[i]); ++i, ++digits, --exponent)
+            mantissa = 10 * mantissa + static_cast<unsigned>(token[i] - '0');
     }
-    if (digits == 0) return false;
+    if (digits == 0) return "is not a decimal number";
+    bool short_exponent = true;
     if (i < n && (token[i] == 'e' || token[i] == 'E')) {
         ++i;
+        const bool negative_exponent = i < n && token[i] == '-';
         if (i < n && (token[i] == '+' || token[i] == '-')) ++i;
-        std::size_t exponent_digits = 0;
-        while (i < n && is_digit(token[i])) ++i, ++exponent_digits;
-        if (exponent_digits == 0) return false;
+        int e = 0, e_digits = 0;
+        for (; i < n && is_digit(token[i]); ++i, ++e_digits)
+            if (e_digits < 6) e = 10 * e + (token[i] - '0');
+        if (e_digits == 0) return "is not a decimal number";
+        short_exponent = e_digits < 6;
+        exponent += negative_exponent ? -e : e;
     }
-    return i == n;
-}
-
-/// The value of a decimal number (is_decimal), correctly rounded to double; false when it overflows.
-bool decimal_value(std::string_view token, double& value) {
-    const char* begin = token.data();
-    const char* end = begin + token.size();
-    if (*begin == '+') ++begin;
+    if (i != n) return "is not a decimal number";
+    if (short_exponent && exact_decimal(mantissa, digits, exponent, negative, value)) return "";
+    const char* begin = token.data() + (token[0] == '+' ? 1 : 0);
+    const char* end = token.data() + n;
     const auto [ptr, ec] = std::from_chars(begin, end, value, std::chars_format::general);
-    if (ec == std::errc() && ptr == end) return std::isfinite(value);
+    if (ec == std::errc() && ptr == end) return std::isfinite(value) ? "" : "is out of range (not finite)";
     // Out of range: strtod tells overflow (infinity) from underflow (zero or a subnormal).
     const std::string copy(begin, end);
     value = std::strtod(copy.c_str(), nullptr);
-    return std::isfinite(value);
+    return std::isfinite(value) ? "" : "is out of range (not finite)";
 }
 
 /// A face corner `i`, `i/j`, `i//k` or `i/j/k` with non-zero integers: its vertex index i, as
 /// written in `vertex_text`; false when the corner is malformed.
 bool parse_corner(std::string_view token, std::int64_t& vertex, std::string_view& vertex_text) {
+    // The common case first: digits only, short enough not to overflow.
+    if (token.size() <= 18 && token[0] != '0') {
+        std::int64_t v = 0;
+        std::size_t k = 0;
+        while (k < token.size() && is_digit(token[k])) v = 10 * v + (token[k++] - '0');
+        if (k == token.size()) {
+            vertex = v;
+            vertex_text = token;
+            return true;
+        }
+    }
     std::size_t parts = 0, i = 0;
     const std::size_t n = token.size();
     for (;;) {
@@ -174,9 +190,8 @@ std::string read_numbers(Lines& lines, std::string_view command, double* values,
     for (std::string_view token = lines.token(); !token.empty(); token = lines.token()) {
         if (lines.nul) break;
         if (count == 7) return std::string(command) + " has more than 7 numbers";
-        if (!is_decimal(token)) return std::string(command) + ": " + shown(token) + " is not a decimal number";
-        if (!decimal_value(token, values[count]))
-            return std::string(command) + ": " + std::string(token) + " is out of range (not finite)";
+        const std::string_view wrong = decimal_value(token, values[count]);
+        if (!wrong.empty()) return std::string(command) + ": " + shown(token) + " " + std::string(wrong);
         ++count;
     }
     if (lines.nul || !lines.at_line_end()) {
