@@ -4,7 +4,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -181,11 +180,35 @@ private:
     const char* end_;
 };
 
-/// The objects read, with their materials by name until the materials are known.
+/// The objects read, with their materials by name until the materials are known: each object
+/// holds an index into `names`, the distinct names in order of first use.
 struct FastObjects {
     Spheres spheres;
     Triangles triangles;
-    std::vector<std::string_view> sphere_materials, triangle_materials;
+    std::vector<std::string_view> names;
+    std::uint32_t last = 0;  ///< the index of the name used last (objects run in materials)
+
+    /// Room for every object that `bytes` of text can hold, so the arrays never move while they
+    /// grow (the pages beyond what is used are never touched).
+    void reserve(std::size_t bytes) {
+        const std::size_t spheres_max = bytes / 59 + 1;    // {"type":"sphere","center":[0,0,0],"radius":1,"material":""}
+        const std::size_t triangles_max = bytes / 70 + 1;  // the same for a triangle
+        for (auto* v : {&spheres.cx, &spheres.cy, &spheres.cz, &spheres.radius}) v->reserve(spheres_max);
+        spheres.material.reserve(spheres_max);
+        for (auto* v : {&triangles.ax, &triangles.ay, &triangles.az, &triangles.bx, &triangles.by, &triangles.bz,
+                        &triangles.cx, &triangles.cy, &triangles.cz, &triangles.nx, &triangles.ny, &triangles.nz})
+            v->reserve(triangles_max);
+        triangles.material.reserve(triangles_max);
+    }
+    /// The index in `names` of `name`, added if new.
+    std::uint32_t name_index(std::string_view name) {
+        if (!names.empty() && names[last] == name) return last;
+        for (std::uint32_t i = 0; i < names.size(); ++i)
+            if (names[i] == name) return last = i;
+        if (names.size() >= 4096) throw Decline{};  // a linear search is no longer cheap
+        names.push_back(name);
+        return last = static_cast<std::uint32_t>(names.size() - 1);
+    }
 };
 
 /// One object of the array: a sphere or a triangle with exactly its keys.
@@ -249,11 +272,11 @@ void read_object(Cursor& in, FastObjects& out) {
         out.spheres.cy.push_back(c.y);
         out.spheres.cz.push_back(c.z);
         out.spheres.radius.push_back(r);
-        out.sphere_materials.push_back(material_name);
+        out.spheres.material.push_back(out.name_index(material_name));
     } else {
         if (seen != (type | vertices | material)) throw Decline{};
-        if (append_triangle(out.triangles, v[0], v[1], v[2], 0) != TriangleShape::ok) throw Decline{};
-        out.triangle_materials.push_back(material_name);
+        if (append_triangle(out.triangles, v[0], v[1], v[2], out.name_index(material_name)) != TriangleShape::ok)
+            throw Decline{};
     }
 }
 
@@ -272,21 +295,18 @@ void read_objects(Cursor& in, FastObjects& out) {
     in.expect(']');
 }
 
-/// Material names to indices, as parse_scene's MaterialNames; declines on an undefined name.
-void resolve(const std::vector<std::string_view>& names, const std::unordered_map<std::string_view, std::uint32_t>& index,
-             std::vector<std::uint32_t>& materials) {
-    materials.resize(names.size());
-    std::string_view last;
-    std::uint32_t last_index = 0;
-    for (std::size_t i = 0; i < names.size(); ++i) {
-        if (i == 0 || names[i] != last) {
-            const auto it = index.find(names[i]);
-            if (it == index.end()) throw Decline{};
-            last = names[i];
-            last_index = it->second;
-        }
-        materials[i] = last_index;
+/// Each object's index into `names` replaced by its material's index in `materials`, as
+/// parse_scene's MaterialNames finds it; declines on an undefined name.
+void resolve(const std::vector<std::string_view>& names, const std::vector<Material>& materials,
+             std::vector<std::uint32_t>& indices) {
+    std::vector<std::uint32_t> to_material(names.size());
+    for (std::size_t n = 0; n < names.size(); ++n) {
+        std::size_t m = 0;
+        while (m < materials.size() && materials[m].name != names[n]) ++m;
+        if (m == materials.size()) throw Decline{};
+        to_material[n] = static_cast<std::uint32_t>(m);
     }
+    for (std::uint32_t& index : indices) index = to_material[index];
 }
 
 }  // namespace
@@ -307,6 +327,7 @@ std::optional<Scene> parse_scene_fast(const std::string& text, const std::string
             if (key == "objects") {
                 if (objects_end != 0) throw Decline{};  // given twice
                 objects_begin = in.offset();
+                objects.reserve(text.size() - objects_begin);
                 read_objects(in, objects);
                 objects_end = in.offset();
             } else {
@@ -335,11 +356,8 @@ std::optional<Scene> parse_scene_fast(const std::string& text, const std::string
     }
     if (!scene.spheres.material.empty() || !scene.triangles.material.empty()) return std::nullopt;
 
-    std::unordered_map<std::string_view, std::uint32_t> index;
-    for (std::size_t i = 0; i < scene.materials.size(); ++i)
-        index.emplace(scene.materials[i].name, static_cast<std::uint32_t>(i));
-    resolve(objects.sphere_materials, index, objects.spheres.material);
-    resolve(objects.triangle_materials, index, objects.triangles.material);
+    resolve(objects.names, scene.materials, objects.spheres.material);
+    resolve(objects.names, scene.materials, objects.triangles.material);
     scene.spheres = std::move(objects.spheres);
     scene.triangles = std::move(objects.triangles);
     return scene;
