@@ -144,7 +144,7 @@ TEST_CASE("OBJ face corners are strict", "[obj]") {
     }
     std::string big = "v 0 0 0\nf";
     for (std::size_t i = 0; i <= rt::max_face_vertices; ++i) big += " 1";
-    CHECK(rt::parse_obj(big + "\n", mesh) == "line 2: a face of more than 256 vertices");
+    CHECK(rt::parse_obj(big + "\n", mesh) == "line 2: a face of more than 65536 vertices");
 }
 
 TEST_CASE("OBJ number forms, blanks, comments, ignored commands and all three line ends are read", "[obj]") {
@@ -201,7 +201,7 @@ TEST_CASE("vertex indices out of range are reported at the first line that has o
 TEST_CASE("polygons become tinyobjloader's triangles: quads by the shorter diagonal, larger ones by its ear clipping", "[obj]") {
     SECTION("the Stanford bunny and the assimp OBJ models") {
         check_same_as_tinyobj(read_text(fs::path(RT_SOURCE_DIR) / "scenes" / "meshes" / "bunny.obj"));
-        for (const char* model : {"concave_polygon.obj", "box.obj", "spider.obj", "WusonOBJ.obj", "regr01.obj"}) {
+        for (const char* model : {"concave_polygon.obj", "box.obj", "spider.obj", "WusonOBJ.obj", "regr01.obj", "box_longline.obj"}) {
             const fs::path path = fs::path("/usr/share/assimp/models/OBJ") / model;
             if (!fs::exists(path)) continue;  // assimp-testmodels not installed
             INFO(path.string());
@@ -236,6 +236,16 @@ TEST_CASE("polygons become tinyobjloader's triangles: quads by the shorter diago
         }
         CHECK(faces == 400);
         check_same_as_tinyobj(text);
+    }
+    SECTION("ear clipping has a work bound: a convex 20000-gon is an error, not minutes of work") {
+        std::ostringstream obj;
+        for (int k = 0; k < 20000; ++k) obj << "v " << std::cos(k * 6.283185307 / 20000) << ' ' << std::sin(k * 6.283185307 / 20000) << " 0\n";
+        obj << "# the polygon\nf";
+        for (int k = 1; k <= 20000; ++k) obj << ' ' << k;
+        rt::ObjMesh mesh;
+        const auto start = std::chrono::steady_clock::now();
+        CHECK(rt::parse_obj(obj.str() + "\n", mesh) == "line 20002: too many polygon vertices to triangulate in bounded time");
+        CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() < 30);
     }
     SECTION("a convex 256-gon gives 254 triangles") {
         std::ostringstream obj;

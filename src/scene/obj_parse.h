@@ -31,10 +31,11 @@ struct ObjMesh {
 /// range is reported, at the first line that has one, once the whole file is read.
 /// Faces of 4 vertices are split along their shorter diagonal, larger polygons by
 /// tinyobjloader 2.0's ear clipping (see obj_triangulate.h), so the triangles are the ones
-/// tinyobjloader gave; faces of more than max_face_vertices vertices are errors.
+/// tinyobjloader gave; faces of more than max_face_vertices vertices are errors, and so is
+/// ear clipping that would take more than 2^26 steps plus 8 per face corner of the file.
 [[nodiscard]] std::string parse_obj(std::string_view text, ObjMesh& mesh);
 
 /// The largest face parse_obj accepts.
-inline constexpr std::size_t max_face_vertices = 256;
+inline constexpr std::size_t max_face_vertices = 65536;
 
 }  // namespace rt
