@@ -1,6 +1,7 @@
 // Wavefront OBJ text -> vertex positions and triangles, read strictly (docs/scene-format.md, mesh).
 #include "scene/obj_parse.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -266,8 +267,12 @@ std::string parse_obj(std::string_view text, ObjMesh& mesh) {
                 if (lines.nul) return at_line(line, nul_message);
                 return at_line(line, "face corner " + shown(lines.token()) + " is not i, i/j, i//k or i/j/k");
             }
+            // 32-bit indices: more than 4 billion corners or vertices needs a file of many GiB.
+            if (face_corners.size() >= std::numeric_limits<std::uint32_t>::max() ||
+                mesh.vertex_count() >= std::numeric_limits<std::uint32_t>::max())
+                return at_line(line, "more than 4294967295 face corners or vertices");
             face_end.push_back(static_cast<std::uint32_t>(face_corners.size()));
-            face_line.push_back(static_cast<std::uint32_t>(line));
+            face_line.push_back(static_cast<std::uint32_t>(std::min<std::size_t>(line, std::numeric_limits<std::uint32_t>::max())));
         }
         lines.finish();  // any other command, a comment or an empty line
         if (lines.nul) return at_line(line, nul_message);
