@@ -4,10 +4,11 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <thread>
@@ -15,6 +16,7 @@
 #include "app/stats_json.h"
 #include "bvh/bvh.h"
 #include "core/error.h"
+#include "image/atomic_file.h"
 #include "image/image.h"
 #include "render/renderer.h"
 #include "render/scene_data.h"
@@ -36,6 +38,19 @@ constexpr const char* usage_text =
     "  raylanes --help | --version\n";
 
 using Clock = std::chrono::steady_clock;
+
+/// Flushes standard output; throws rt::Error(1) when anything written to it was lost
+/// (a full disk, a closed descriptor), so `raylanes info > /dev/full` does not exit 0.
+void check_stdout() {
+    errno = 0;
+    std::cout.flush();  // synced with stdio: a failing flush sets stdout's error flag and errno
+    int err = errno;
+    if (std::fflush(stdout) != 0) err = errno;
+    if (std::ferror(stdout) || !std::cout)
+        throw Error(std::string("standard output: cannot write") + (err != 0 ? std::string(": ") + std::strerror(err) : ""),
+                    1);
+}
+
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 /// Splits "--flag=value" and "--flag value" forms; `i` advances past what was consumed.
@@ -94,6 +109,7 @@ RenderArgs parse_render(Args& args) {
         }
         if (a == "-o" || a == "--output") {
             r.output = args.value(a, inline_value);
+            if (r.output.empty()) throw Error(a + ": expected an image file name, got ''");
         } else if (a == "--width") {
             r.width = int(parse_integer(a, args.value(a, inline_value), 1, 65536));
         } else if (a == "--height") {
@@ -116,6 +132,7 @@ RenderArgs parse_render(Args& args) {
             r.isa = args.value(a, inline_value);
         } else if (a == "--stats") {
             r.stats = args.value(a, inline_value);
+            if (r.stats.empty()) throw Error("--stats: expected a file name or '-', got ''");
         } else if (a == "--progress") {
             r.progress = args.value(a, inline_value);
             if (r.progress != "auto" && r.progress != "always" && r.progress != "never")
@@ -166,36 +183,19 @@ void apply_overrides(const RenderArgs& r, Scene& scene) {
     }
 }
 
-/// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
-void write_text_atomic(const std::string& path, const std::string& text) {
-    namespace fs = std::filesystem;
-    const fs::path target(path);
-    const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp");
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        out << text;
-        out.flush();
-        if (!out) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            throw Error(path + ": cannot write stats", 1);
-        }
-    }
-    std::error_code ec;
-    fs::rename(tmp, target, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw Error(path + ": cannot write stats: " + ec.message(), 1);
-    }
+/// Checks every output destination before any work is spent (image/atomic_file.h).
+void check_outputs(const RenderArgs& r) {
+    check_output_path(r.output);
+    if (r.stats.empty() || r.stats == "-") return;
+    check_destination(r.stats);
+    if (same_destination(r.output, r.stats))
+        throw Error("--stats " + r.stats + ": is also the image (-o " + r.output + ")");
 }
 
-void check_stats_path(const std::string& path) {
-    if (path.empty() || path == "-") return;
-    namespace fs = std::filesystem;
-    const fs::path dir = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec) || access(dir.c_str(), W_OK) != 0)
-        throw Error(path + ": cannot write stats: folder '" + dir.string() + "' does not exist or is not writable");
+/// Writes `text` to standard output and flushes it; throws rt::Error(1) when that fails.
+void write_stdout(const std::string& text) {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    check_stdout();
 }
 
 /// A one-line progress bar on stderr.
@@ -222,18 +222,17 @@ private:
 };
 
 int cmd_render(RenderArgs r) {
+    if (r.output.empty()) {
+        r.output = r.use_default_scene ? "raylanes.png"
+                                       : std::filesystem::path(r.scene_path).stem().string() + ".png";
+    }
+    check_outputs(r);
+
     const auto t_load = Clock::now();
     Scene scene = r.use_default_scene ? parse_scene(default_scene_json(), "<default scene>")
                                       : load_scene_file(r.scene_path);
     const double load_s = seconds_since(t_load);
     apply_overrides(r, scene);
-
-    if (r.output.empty()) {
-        r.output = r.use_default_scene ? "raylanes.png"
-                                       : std::filesystem::path(r.scene_path).stem().string() + ".png";
-    }
-    check_output_path(r.output);
-    check_stats_path(r.stats);
 
     RenderOptions options;
     options.mode = r.mode;
@@ -247,8 +246,10 @@ int cmd_render(RenderArgs r) {
     RenderResult result = render(scene, options);
     bar.finish();
 
+    // Every output is staged first and renamed only when all were written (docs/security.md).
+    OutputSet outputs;
     const auto t_write = Clock::now();
-    write_image(r.output, result.image, scene.render.tonemap);
+    outputs.stage(r.output, encode_image(r.output, result.image, scene.render.tonemap));
     const double write_s = seconds_since(t_write);
 
     if (!r.stats.empty()) {
@@ -264,11 +265,12 @@ int cmd_render(RenderArgs r) {
                             write_s};
         const std::string text = stats_json(in, result);
         if (r.stats == "-") {
-            std::fwrite(text.data(), 1, text.size(), stdout);
+            write_stdout(text);
         } else {
-            write_text_atomic(r.stats, text);
+            outputs.stage(r.stats, text);
         }
     }
+    outputs.commit();
     if (!r.quiet) {
         std::uint64_t rays = 0;
         for (const BounceStats& b : result.counters.bounces) rays += b.rays + b.shadow_rays;
@@ -333,21 +335,27 @@ int run(const std::vector<std::string>& argv) {
         if (args.done()) {
             RenderArgs r;
             r.use_default_scene = true;
-            return cmd_render(r);
+            const int code = cmd_render(r);
+            check_stdout();
+            return code;
         }
         const std::string command = args.next();
-        if (command == "render") return cmd_render(parse_render(args));
-        if (command == "info") return cmd_info(args);
-        if (command == "diff") return cmd_diff(args);
-        if (command == "--help" || command == "-h" || command == "help") {
+        int code = 0;
+        if (command == "render") {
+            code = cmd_render(parse_render(args));
+        } else if (command == "info") {
+            code = cmd_info(args);
+        } else if (command == "diff") {
+            code = cmd_diff(args);
+        } else if (command == "--help" || command == "-h" || command == "help") {
             std::fputs(usage_text, stdout);
-            return 0;
-        }
-        if (command == "--version") {
+        } else if (command == "--version") {
             std::printf("raylanes 0.1.0\nisa: %s\n", simd::isa_report().c_str());
-            return 0;
+        } else {
+            throw Error("unknown command '" + command + "'\n" + usage_text);
         }
-        throw Error("unknown command '" + command + "'\n" + usage_text);
+        check_stdout();
+        return code;
     } catch (const Error& e) {
         std::fprintf(stderr, "raylanes: error: %s\n", e.what());
         return e.exit_code();

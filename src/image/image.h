@@ -18,14 +18,20 @@ struct Image {
 /// 8-bit RGB: round(255 * clamp(c, 0, 1)) per channel, after the sRGB curve when `tonemap` is srgb.
 [[nodiscard]] std::vector<std::uint8_t> to_8bit(const Image& image, Tonemap tonemap);
 
-/// Writes `image` as PNG, PPM (P6) or Radiance HDR (linear float), chosen by the extension of
-/// `path` (.png, .ppm, .hdr; case-insensitive). The file is written to a temporary file in the
-/// same folder and renamed over `path`, so on failure no file appears and an existing one is
-/// untouched. Throws rt::Error(exit code 1) when writing fails, (exit code 2) for an unknown extension.
+/// `image` encoded as PNG, PPM (P6) or Radiance HDR (linear float), chosen by the extension of
+/// `path` (.png, .ppm, .hdr; case-insensitive), ready to stage in an OutputSet
+/// (image/atomic_file.h). Throws rt::Error(exit code 2) for an unknown extension, (1) for an
+/// empty or inconsistent image.
+[[nodiscard]] std::vector<std::uint8_t> encode_image(const std::string& path, const Image& image, Tonemap tonemap);
+
+/// Writes `image` alone to `path` (encode_image, then write_file_atomically): on failure no file
+/// appears and an existing one is untouched. Throws rt::Error(1) when writing fails, (2) for an
+/// unknown extension.
 void write_image(const std::string& path, const Image& image, Tonemap tonemap);
 
-/// Checks that `path` has a known extension and that its folder exists and is writable,
-/// before any render time is spent. Throws rt::Error like write_image.
+/// Checks, before any render time is spent, that `path` has a known extension (else
+/// rt::Error(2)) and can be written (check_destination: rt::Error(2) for a destination that is
+/// not a regular file, (1) for a missing or unwritable folder).
 void check_output_path(const std::string& path);
 
 /// Reads a PNG, PPM (P6) or HDR file. 8-bit formats come back as c/255; HDR as stored.

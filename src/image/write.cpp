@@ -1,13 +1,8 @@
-// Image writers: PNG (stb_image_write), binary PPM (P6) and Radiance HDR (RGBE), all written atomically.
-#include <sys/stat.h>
-#include <unistd.h>
-
+// Image writers: PNG (stb_image_write), binary PPM (P6) and Radiance HDR (RGBE), written through an OutputSet (image/atomic_file.h).
 #include <stb_image_write.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 
 #include "core/error.h"
 #include "image/atomic_file.h"
@@ -72,7 +67,7 @@ void check_image(const std::string& path, const Image& image) {
 
 }  // namespace
 
-void write_image(const std::string& path, const Image& image, Tonemap tonemap) {
+std::vector<std::uint8_t> encode_image(const std::string& path, const Image& image, Tonemap tonemap) {
     const ImageFormat format = image_format(path);
     check_image(path, image);
     Bytes bytes;
@@ -82,19 +77,16 @@ void write_image(const std::string& path, const Image& image, Tonemap tonemap) {
         case ImageFormat::hdr: bytes = encode_hdr(image); break;
     }
     if (bytes.empty()) throw Error(path + ": cannot write: encoding failed", 1);
-    write_file_atomically(path, bytes);
+    return bytes;
+}
+
+void write_image(const std::string& path, const Image& image, Tonemap tonemap) {
+    write_file_atomically(path, encode_image(path, image, tonemap));
 }
 
 void check_output_path(const std::string& path) {
     (void)image_format(path);
-    const auto failure = [&path](int err) { return Error(path + ": cannot write: " + std::strerror(err), 1); };
-    const std::string folder = folder_of(path);
-    struct stat info {};
-    if (::stat(folder.c_str(), &info) != 0) throw failure(errno);
-    if (!S_ISDIR(info.st_mode)) throw failure(ENOTDIR);
-    // Creating the temporary file needs write and search permission on the folder.
-    if (::access(folder.c_str(), W_OK | X_OK) != 0) throw failure(errno);
-    if (::stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode)) throw failure(EISDIR);
+    check_destination(path);
 }
 
 }  // namespace rt
