@@ -450,9 +450,9 @@ TEST_CASE("a SIGTERM or SIGINT while writing removes the temp files and still ki
 TEST_CASE("a file-size limit hit while writing (SIGXFSZ) removes the temp files and still kills", "[output][cli]") {
     const fs::path dir = scene_folder("cli_signal_xfsz");
     // ulimit -f 1: the 64x64 PPM (12 KiB) crosses 1 KiB midway; SIGXFSZ is not ignored here.
-    const std::string cmd = "cd '" + dir.string() + "' || exit 1; (ulimit -f 1; exec '" + exe() +
-                            "' render s.json -o big.ppm --width 64 --height 64 --quiet --stats big.json 2>/dev/null);"
-                            " echo $? > '" + dir.string() + ".rc'";
+    const std::string cmd = "cd '" + dir.string() + "' || exit 1; { (ulimit -f 1; exec '" + exe() +
+                            "' render s.json -o big.ppm --width 64 --height 64 --quiet --stats big.json);"
+                            " echo $? > '" + dir.string() + ".rc'; } 2>/dev/null";
     REQUIRE(std::system(cmd.c_str()) == 0);
     CHECK(file_text(dir.string() + ".rc") == std::to_string(128 + SIGXFSZ) + "\n");
     CHECK(entries(dir) == untouched);
