@@ -1,8 +1,7 @@
-// Safe outputs: every file of a run is staged in an exclusive temporary file beside its destination, then all are renamed over (docs/security.md, Outputs).
+// Safe outputs: each file staged in an exclusive temp file beside it, all renamed together (docs/security.md, Outputs).
 #include "image/atomic_file.h"
 
 #include <fcntl.h>
-#include <signal.h>
 #include <sys/random.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -14,10 +13,10 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
-#include <mutex>
 #include <utility>
 
 #include "core/error.h"
+#include "image/temp_cleanup.h"
 
 namespace rt {
 
@@ -38,87 +37,6 @@ Error not_regular(const std::string& path, mode_t mode, int exit_code) {
                        : S_ISSOCK(mode)               ? "a socket"
                                                       : "something else";
     return Error(path + ": cannot write: it is " + kind + ", not a regular file", exit_code);
-}
-
-// ---- Signal cleanup: a fixed-size registry the handler can walk without locks or allocation.
-
-/// One temporary file the handler must remove: unlinkat(dir_fd, name). `state` is 0 (free),
-/// 1 (being filled) or 2 (live); the handler only reads slots in state 2.
-struct TempSlot {
-    std::atomic<int> state{0};
-    int dir_fd = -1;
-    char name[256] = {};
-};
-
-constexpr std::size_t max_staged_files = 64;
-std::array<TempSlot, max_staged_files> temp_slots;
-static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs lock-free atomics");
-
-constexpr std::array<int, 6> cleanup_signals = {SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGPIPE, SIGXFSZ};
-
-/// Async-signal-safe: unlinks every live temporary file, then dies of `sig` with its default
-/// action, so the exit status still says "killed by signal".
-void remove_temps_and_reraise(int sig) {
-    for (TempSlot& slot : temp_slots)
-        if (slot.state.load(std::memory_order_acquire) == 2) ::unlinkat(slot.dir_fd, slot.name, 0);
-    ::signal(sig, SIG_DFL);
-    ::raise(sig);  // blocked until this handler returns, then delivered with the default action
-}
-
-/// Installs the handler once for each cleanup signal that is not ignored: a signal the parent
-/// set to SIG_IGN (nohup, a background job's SIGINT) stays ignored.
-void install_cleanup_handler() {
-    static std::once_flag once;
-    std::call_once(once, [] {
-        struct sigaction action {};
-        action.sa_handler = remove_temps_and_reraise;
-        sigemptyset(&action.sa_mask);
-        for (int sig : cleanup_signals) sigaddset(&action.sa_mask, sig);
-        for (int sig : cleanup_signals) {
-            struct sigaction old {};
-            if (::sigaction(sig, nullptr, &old) != 0) continue;
-            if (old.sa_handler == SIG_IGN) continue;
-            ::sigaction(sig, &action, nullptr);
-        }
-    });
-}
-
-/// Blocks the cleanup signals in this thread for its lifetime (the writing thread is the only
-/// one left once a render has finished).
-class SignalsHeld {
-public:
-    SignalsHeld() {
-        sigset_t set;
-        sigemptyset(&set);
-        for (int sig : cleanup_signals) sigaddset(&set, sig);
-        ::pthread_sigmask(SIG_BLOCK, &set, &old_);
-    }
-    ~SignalsHeld() { ::pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
-    SignalsHeld(const SignalsHeld&) = delete;
-    SignalsHeld& operator=(const SignalsHeld&) = delete;
-
-private:
-    sigset_t old_;
-};
-
-/// Claims a registry slot for (dir_fd, name); -1 when all are taken.
-int register_temp(int dir_fd, const std::string& name) {
-    install_cleanup_handler();
-    for (std::size_t i = 0; i < temp_slots.size(); ++i) {
-        int expected = 0;
-        if (!temp_slots[i].state.compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) continue;
-        temp_slots[i].dir_fd = dir_fd;
-        const std::size_t n = std::min(name.size(), sizeof temp_slots[i].name - 1);
-        std::memcpy(temp_slots[i].name, name.data(), n);
-        temp_slots[i].name[n] = '\0';
-        temp_slots[i].state.store(2, std::memory_order_release);
-        return int(i);
-    }
-    return -1;
-}
-
-void release_temp(int slot) {
-    if (slot >= 0) temp_slots[std::size_t(slot)].state.store(0, std::memory_order_release);
 }
 
 // ---- Temporary names.
@@ -211,7 +129,7 @@ StagedFile::StagedFile(std::string destination) : destination_(std::move(destina
         if (fd_ < 0) throw cannot_write(destination_, err);
         slot_ = register_temp(dir_fd_, temp_name_);
         if (slot_ < 0)
-            throw Error(destination_ + ": cannot write: more than " + std::to_string(max_staged_files) +
+            throw Error(destination_ + ": cannot write: more than " + std::to_string(max_registered_temps) +
                             " outputs staged at once",
                         1);
     } catch (...) {

@@ -1,4 +1,4 @@
-// Safe outputs: every file of a run is staged in an exclusive temporary file beside its destination, then all are renamed over (docs/security.md, Outputs).
+// Safe outputs: each file staged in an exclusive temp file beside it, all renamed together (docs/security.md, Outputs).
 #pragma once
 
 #include <cstdint>
