@@ -4,11 +4,12 @@
 #include <unistd.h>
 
 #include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <optional>
 #include <thread>
@@ -19,6 +20,7 @@
 #include "bvh/bvh.h"
 #include "core/error.h"
 #include "core/input_file.h"
+#include "image/atomic_file.h"
 #include "image/image.h"
 #include "render/aov.h"
 #include "render/renderer.h"
@@ -43,6 +45,19 @@ constexpr const char* usage_text =
     "  any command: --max-input-size BYTES[K|M|G]  largest scene, mesh or image file read (default 1G)\n";
 
 using Clock = std::chrono::steady_clock;
+
+/// Flushes standard output; throws rt::Error(1) when anything written to it was lost
+/// (a full disk, a closed descriptor), so `raylanes info > /dev/full` does not exit 0.
+void check_stdout() {
+    errno = 0;
+    std::cout.flush();  // synced with stdio: a failing flush sets stdout's error flag and errno
+    int err = errno;
+    if (std::fflush(stdout) != 0) err = errno;
+    if (std::ferror(stdout) || !std::cout)
+        throw Error(std::string("standard output: cannot write") + (err != 0 ? std::string(": ") + std::strerror(err) : ""),
+                    1);
+}
+
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 /// Splits "--flag=value" and "--flag value" forms; `i` advances past what was consumed.
@@ -104,6 +119,7 @@ RenderArgs parse_render(Args& args) {
         }
         if (a == "-o" || a == "--output") {
             r.output = args.value(a, inline_value);
+            if (r.output.empty()) throw Error(a + ": expected an image file name, got ''");
         } else if (a == "--width") {
             r.width = int(parse_integer(a, args.value(a, inline_value), 1, 65536));
         } else if (a == "--height") {
@@ -126,6 +142,7 @@ RenderArgs parse_render(Args& args) {
             r.isa = args.value(a, inline_value);
         } else if (a == "--stats") {
             r.stats = args.value(a, inline_value);
+            if (r.stats.empty()) throw Error("--stats: expected a file name or '-', got ''");
         } else if (a == "--progress") {
             r.progress = args.value(a, inline_value);
             if (r.progress != "auto" && r.progress != "always" && r.progress != "never")
@@ -183,36 +200,29 @@ void apply_overrides(const RenderArgs& r, Scene& scene) {
     }
 }
 
-/// Writes `text` to `path` atomically (temporary file in the same folder, then rename).
-void write_text_atomic(const std::string& path, const std::string& text) {
-    namespace fs = std::filesystem;
-    const fs::path target(path);
-    const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp");
-    {
-        std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        out << text;
-        out.flush();
-        if (!out) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            throw Error(path + ": cannot write stats", 1);
-        }
-    }
-    std::error_code ec;
-    fs::rename(tmp, target, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw Error(path + ": cannot write stats: " + ec.message(), 1);
+/// Checks every output destination before any work is spent (image/atomic_file.h).
+void check_outputs(const RenderArgs& r) {
+    check_output_path(r.output);
+    // Every other output of the run, named by the option that asked for it.
+    std::vector<std::pair<std::string, std::string>> others;
+    if (!r.stats.empty() && r.stats != "-") others.emplace_back("--stats", r.stats);
+    if (!r.report.empty()) others.emplace_back("--report", r.report);
+    for (const AovKind kind : r.aovs)
+        for (const char* ext : {".png", ".pfm"}) others.emplace_back("--aov", aov_path(r.output, kind, ext));
+    for (std::size_t i = 0; i < others.size(); ++i) {
+        const auto& [option, path] = others[i];
+        check_destination(path);
+        if (same_destination(r.output, path)) throw Error(option + " " + path + ": is also the image (-o " + r.output + ")");
+        for (std::size_t j = 0; j < i; ++j)
+            if (same_destination(others[j].second, path))
+                throw Error(option + " " + path + ": is also the output of " + others[j].first);
     }
 }
 
-void check_stats_path(const std::string& path) {
-    if (path.empty() || path == "-") return;
-    namespace fs = std::filesystem;
-    const fs::path dir = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
-    std::error_code ec;
-    if (!fs::is_directory(dir, ec) || access(dir.c_str(), W_OK) != 0)
-        throw Error(path + ": cannot write stats: folder '" + dir.string() + "' does not exist or is not writable");
+/// Writes `text` to standard output and flushes it; throws rt::Error(1) when that fails.
+void write_stdout(const std::string& text) {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    check_stdout();
 }
 
 /// A one-line progress bar on stderr.
@@ -239,20 +249,17 @@ private:
 };
 
 int cmd_render(RenderArgs r) {
+    if (r.output.empty()) {
+        r.output = r.use_default_scene ? "raylanes.png"
+                                       : std::filesystem::path(r.scene_path).stem().string() + ".png";
+    }
+    if (is_root()) check_outputs(r);  // only rank 0 of an MPI job writes (docs/distributed.md)
+
     const auto t_load = Clock::now();
     Scene scene = r.use_default_scene ? parse_scene(default_scene_json(), "<default scene>")
                                       : load_scene_file(r.scene_path);
     const double load_s = seconds_since(t_load);
     apply_overrides(r, scene);
-
-    if (r.output.empty()) {
-        r.output = r.use_default_scene ? "raylanes.png"
-                                       : std::filesystem::path(r.scene_path).stem().string() + ".png";
-    }
-    if (is_root()) {  // only rank 0 of an MPI job writes (docs/distributed.md)
-        check_output_path(r.output);
-        check_stats_path(r.stats);
-    }
 
     RenderOptions options;
     options.mode = r.mode;
@@ -268,14 +275,16 @@ int cmd_render(RenderArgs r) {
     if (!is_root()) return 0;
     const RenderResult& result = frame.result;
 
+    // Every output is staged first and renamed only when all were written (docs/security.md).
+    OutputSet outputs;
     const auto t_write = Clock::now();
-    write_image(r.output, result.image, scene.render.tonemap);
+    outputs.stage(r.output, encode_image(r.output, result.image, scene.render.tonemap));
     const double write_s = seconds_since(t_write);
 
     std::vector<AovImage> aovs;
     if (!r.aovs.empty()) {
         aovs = render_aovs(scene, options, r.aovs);
-        write_aov_files(r.output, aovs);
+        stage_aov_files(r.output, aovs, outputs);
     }
 
     if (!r.stats.empty() || r.summary || !r.report.empty()) {
@@ -291,13 +300,14 @@ int cmd_render(RenderArgs r) {
                             write_s};
         const std::string text = stats_json(in, result, frame.distributed);
         if (r.stats == "-") {
-            std::fwrite(text.data(), 1, text.size(), stdout);
-        } else if (!r.stats.empty()) {
-            write_text_atomic(r.stats, text);
+            write_stdout(text);
+        } else {
+            outputs.stage(r.stats, text);
         }
         if (r.summary) std::fputs(summary_text(in, result).c_str(), stderr);
-        if (!r.report.empty()) write_report(r.report, in.scene, text, result.image, scene.render.tonemap, aovs);
+        if (!r.report.empty()) stage_report(r.report, in.scene, text, result.image, scene.render.tonemap, aovs, outputs);
     }
+    outputs.commit();
     if (!r.quiet) {
         std::uint64_t rays = 0;
         for (const BounceStats& b : result.counters.bounces) rays += b.rays + b.shadow_rays;
@@ -402,21 +412,27 @@ int run(const std::vector<std::string>& all_argv) {
         if (args.done()) {
             RenderArgs r;
             r.use_default_scene = true;
-            return cmd_render(r);
+            const int code = cmd_render(r);
+            check_stdout();
+            return code;
         }
         const std::string command = args.next();
-        if (command == "render") return cmd_render(parse_render(args));
-        if (command == "info") return cmd_info(args);
-        if (command == "diff") return cmd_diff(args);
-        if (command == "--help" || command == "-h" || command == "help") {
+        int code = 0;
+        if (command == "render") {
+            code = cmd_render(parse_render(args));
+        } else if (command == "info") {
+            code = cmd_info(args);
+        } else if (command == "diff") {
+            code = cmd_diff(args);
+        } else if (command == "--help" || command == "-h" || command == "help") {
             std::fputs(usage_text, stdout);
-            return 0;
-        }
-        if (command == "--version") {
+        } else if (command == "--version") {
             std::printf("raylanes 0.1.0\nisa: %s\n", simd::isa_report().c_str());
-            return 0;
+        } else {
+            throw Error("unknown command '" + command + "'\n" + usage_text);
         }
-        throw Error("unknown command '" + command + "'\n" + usage_text);
+        check_stdout();
+        return code;
     } catch (const Error& e) {
         return report_error(e.exit_code(), e.what());
     } catch (const std::bad_alloc&) {

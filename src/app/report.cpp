@@ -184,8 +184,8 @@ void check_report_path(const std::string& path) {
         throw Error(path + ": cannot write report: folder '" + folder + "' does not exist or is not writable");
 }
 
-void write_report(const std::string& path, const std::string& title, const std::string& stats_json,
-                  const Image& image, Tonemap tonemap, const std::vector<AovImage>& aovs) {
+void stage_report(const std::string& path, const std::string& title, const std::string& stats_json,
+                  const Image& image, Tonemap tonemap, const std::vector<AovImage>& aovs, OutputSet& outputs) {
     std::vector<ReportImage> images;
     images.push_back({"image", encode_png(Rgb8Image{image.width, image.height, to_8bit(image, tonemap)})});
     for (const AovImage& aov : aovs)
@@ -193,7 +193,7 @@ void write_report(const std::string& path, const std::string& title, const std::
     for (const ReportImage& i : images)
         if (i.png.empty()) throw Error(path + ": cannot write: encoding failed", 1);
     const std::string page = report_html(title, stats_json, images);
-    write_file_atomically(path, std::vector<std::uint8_t>(page.begin(), page.end()));
+    outputs.stage(path, page);
 }
 
 }  // namespace rt::app

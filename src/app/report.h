@@ -29,9 +29,9 @@ struct ReportImage {
 /// Throws rt::Error(2) otherwise.
 void check_report_path(const std::string& path);
 
-/// Writes the page of a finished render to `path` (image/atomic_file.h): the image tonemapped
-/// as its PNG is, then each AOV as its false-colour PNG. Throws rt::Error(1) on failure.
-void write_report(const std::string& path, const std::string& title, const std::string& stats_json,
-                  const Image& image, Tonemap tonemap, const std::vector<AovImage>& aovs);
+/// Stages the page of a finished render for `path` in `outputs` (image/atomic_file.h): the image
+/// tonemapped as its PNG is, then each AOV as its false-colour PNG. Throws rt::Error(1) on failure.
+void stage_report(const std::string& path, const std::string& title, const std::string& stats_json,
+                  const Image& image, Tonemap tonemap, const std::vector<AovImage>& aovs, OutputSet& outputs);
 
 }  // namespace rt::app

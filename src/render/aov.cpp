@@ -166,17 +166,14 @@ std::string aov_path(const std::string& image_path, AovKind kind, const std::str
     return (p.parent_path() / name).string();
 }
 
-void write_aov_files(const std::string& image_path, const std::vector<AovImage>& aovs) {
-    std::vector<std::pair<std::string, std::vector<std::uint8_t>>> files;
+void stage_aov_files(const std::string& image_path, const std::vector<AovImage>& aovs, OutputSet& outputs) {
     for (const AovImage& aov : aovs) {
         const std::string png = aov_path(image_path, aov.kind, ".png");
-        std::vector<std::uint8_t> bytes = encode_png(false_colour(aov.values, aov_caption(aov.kind)));
+        const std::vector<std::uint8_t> bytes = encode_png(false_colour(aov.values, aov_caption(aov.kind)));
         if (bytes.empty()) throw Error(png + ": cannot write: encoding failed", 1);
-        files.emplace_back(png, std::move(bytes));
-        files.emplace_back(aov_path(image_path, aov.kind, ".pfm"), encode_pfm(aov.values));
+        outputs.stage(png, bytes);
+        outputs.stage(aov_path(image_path, aov.kind, ".pfm"), encode_pfm(aov.values));
     }
-    // The one place AOV files reach the disk (image/atomic_file.h).
-    for (const auto& [path, bytes] : files) write_file_atomically(path, bytes);
 }
 
 }  // namespace rt

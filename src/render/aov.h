@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "image/atomic_file.h"
 #include "image/pfm.h"
 #include "render/renderer.h"
 
@@ -52,8 +53,9 @@ struct AovImage {
 /// The AOV file beside `image_path`: "out.png" -> "out.aov-nodes.png" (`ext` ".png" or ".pfm").
 [[nodiscard]] std::string aov_path(const std::string& image_path, AovKind kind, const std::string& ext);
 
-/// Writes each AOV beside `image_path` as a false-colour PNG with a legend and as a PFM of its
-/// raw values. Every file is encoded before the first is written. Throws rt::Error(1) on failure.
-void write_aov_files(const std::string& image_path, const std::vector<AovImage>& aovs);
+/// Stages each AOV beside `image_path` in `outputs` as a false-colour PNG with a legend and as a
+/// PFM of its raw values; they reach the disk with the run's other outputs, all or nothing
+/// (image/atomic_file.h). Throws rt::Error(1) on failure.
+void stage_aov_files(const std::string& image_path, const std::vector<AovImage>& aovs, OutputSet& outputs);
 
 }  // namespace rt
