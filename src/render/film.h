@@ -31,6 +31,11 @@ RT_ISA_BEGIN
     return std::int64_t(d * 4294967296.0 + 0.5);
 }
 
+/// A pixel channel's value on the image: its fixed-point sum over all samples, averaged.
+[[nodiscard]] inline float film_value(std::int64_t sum, double inv_samples) {
+    return float(double(sum) * (1.0 / 4294967296.0) * inv_samples);
+}
+
 /// Adds `color` of each lane in `active` to that lane's pixel (an index into `film`).
 template <class Float>
 inline void deposit(FilmTile& film, const simd::Int<Float>& pixel, const Vec3<Float>& color,

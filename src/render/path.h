@@ -4,6 +4,7 @@
 
 #include "render/film.h"
 #include "render/intersect.h"
+#include "render/observer.h"
 #include "shading/blinn_phong.h"
 #include "shading/dielectric.h"
 #include "shading/mirror.h"
@@ -71,6 +72,14 @@ private:
     bool uniform_ = true;
 };
 
+/// Adds `color` to the pixels of the lanes in `active` and tells the observer it is a `term`.
+template <class Observer, class Float>
+RT_INLINE void add_term(FilmTile& film, Term term, const simd::Int<Float>& pixel, const Vec3<Float>& color,
+                        const simd::Mask<Float>& active) {
+    Observer::deposit(term, color, active);
+    deposit(film, pixel, color, active);
+}
+
 /// Offset of a new ray's origin from the surface, relative to the point's magnitude, so that
 /// it does not hit the surface it leaves.
 template <class Float>
@@ -81,8 +90,9 @@ template <class Float>
 /// Shades the rays in `active` after their closest-hit query returned `hit`: escaped rays add
 /// the background; hits add ambient and flat terms directly and hand one shadow ray per light
 /// to `cast_shadow(ShadowRay, lanes)`; returns the reflect/refract rays of this bounce
-/// (none at depth == max_depth, none below min_weight).
-template <class Float, class CastShadow>
+/// (none at depth == max_depth, none below min_weight). `Observer` hears what it computes
+/// (render/observer.h); the default hears nothing.
+template <class Observer = NullObserver, class Float, class CastShadow>
 [[nodiscard]] inline Spawned<Float> shade(const SceneData& scene, const PathRay<Float>& in, const Hit<Float>& hit,
                                           int depth, FilmTile& film, CastShadow&& cast_shadow,
                                           simd::Mask<Float> active) {
@@ -97,7 +107,8 @@ template <class Float, class CastShadow>
 
     const simd::Mask<Float> escaped = active && simd::float_mask<Float>(hit.prim == Int(no_hit));
     // Beer's law over the ray's whole length: an escaped ray inside a medium is absorbed.
-    deposit(film, in.pixel, in.weight * beer(in.medium, Float(__builtin_inff())) * V(rs.background), escaped);
+    add_term<Observer>(film, Term::background, in.pixel,
+                       in.weight * beer(in.medium, Float(__builtin_inff())) * V(rs.background), escaped);
     active = active && !escaped;
     if (simd::none(active)) return out;
 
@@ -132,11 +143,13 @@ template <class Float, class CastShadow>
     const Float d_dot_n = dot(d, n);
     const simd::Mask<Float> entering = d_dot_n < zero;
     const V n_f = select(entering, n, -n);  // faces the incoming ray
+    Observer::surface(p, n, material, entering, weight, active);
 
     if (rs.shading == Shading::flat) {
         const V kd = fetch(mt.kd_r, mt.kd_g, mt.kd_b);
         const V km = fetch(mt.km_r, mt.km_g, mt.km_b);
-        deposit(film, in.pixel, weight * select(phong, kd, select(mirror, km, V(one, one, one))), active);
+        add_term<Observer>(film, Term::flat, in.pixel, weight * select(phong, kd, select(mirror, km, V(one, one, one))),
+                           active);
         return out;
     }
 
@@ -145,7 +158,7 @@ template <class Float, class CastShadow>
     const V km = fetch(mt.km_r, mt.km_g, mt.km_b);
     if (simd::any(phong)) {
         const V ka = fetch(mt.ka_r, mt.ka_g, mt.ka_b);
-        deposit(film, in.pixel, weight * ka * V(rs.ambient), phong);
+        add_term<Observer>(film, Term::ambient, in.pixel, weight * ka * V(rs.ambient), phong);
         const V kd = fetch(mt.kd_r, mt.kd_g, mt.kd_b);
         const V ks = fetch(mt.ks_r, mt.ks_g, mt.ks_b);
         const Float shininess = fetch(mt.shininess);
@@ -165,10 +178,11 @@ template <class Float, class CastShadow>
             const simd::Mask<Float> lit = phong && dot(n_f, sr.ray.dir) > zero;
             if (simd::none(lit)) continue;
             sr.contribution = weight * blinn_phong(n_f, sr.ray.dir, d, kd, ks, shininess, V(light.intensity));
+            Observer::light(light, sr, lit);
             if (rs.shadows) {
                 cast_shadow(sr, lit);
             } else {
-                deposit(film, in.pixel, sr.contribution, lit);
+                add_term<Observer>(film, Term::light, in.pixel, sr.contribution, lit);
             }
         }
     }
@@ -188,6 +202,7 @@ template <class Float, class CastShadow>
                                            fetch(mt.reflectance));
         // Total internal reflection sends everything to the reflected ray.
         const Float r = simd::select(refracts, fresnel, one);
+        Observer::dielectric(eta, cos_outside, fresnel, r, refracts, dielectric);
         reflect_weight = select(dielectric, weight * r, reflect_weight);
 
         PathRay<Float>& t = out.refract;

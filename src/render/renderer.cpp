@@ -58,7 +58,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
                 for (int x = 0; x < film.width; ++x) {
                     const std::int64_t* s = film.sum.data() + std::size_t(3) * std::size_t(y * film.width + x);
                     float* out = result.image.rgb.data() + std::size_t(3) * (std::size_t(y0 + y) * std::size_t(width) + std::size_t(x0 + x));
-                    for (int c = 0; c < 3; ++c) out[c] = float(double(s[c]) * (1.0 / 4294967296.0) * inv_samples);
+                    for (int c = 0; c < 3; ++c) out[c] = film_value(s[c], inv_samples);
                 }
             }
             const int finished = done.fetch_add(1, std::memory_order_relaxed) + 1;

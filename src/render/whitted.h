@@ -9,8 +9,9 @@ namespace rt {
 RT_ISA_BEGIN
 
 /// Traces the rays in `active` at `depth`, adds everything they see to `film`, then recurses
-/// into the reflected and the refracted branch, each under its own mask.
-template <class Float>
+/// into the reflected and the refracted branch, each under its own mask. `Observer` hears each
+/// ray, hit, term and deposit (render/observer.h); the default hears nothing.
+template <class Observer = NullObserver, class Float>
 void trace_whitted(const SceneData& scene, const PathRay<Float>& rays, int depth, FilmTile& film,
                    RenderCounters& counters, simd::Mask<Float> active) {
     BounceStats& bounce = counters.at(depth);
@@ -20,16 +21,19 @@ void trace_whitted(const SceneData& scene, const PathRay<Float>& rays, int depth
     bounce.lanes_issued += std::uint64_t(simd::lanes<Float>);
 
     const Hit<Float> hit = intersect_closest(scene, rays.ray, active);
+    Observer::ray(rays, hit, depth, active);
     const auto cast_shadow = [&](const ShadowRay<Float>& shadow, simd::Mask<Float> lit) {
         bounce.shadow_rays += std::uint64_t(simd::popcount(lit));
         const simd::Mask<Float> blocked = occluded(scene, shadow.ray, shadow.t_max, lit);
-        deposit(film, shadow.pixel, shadow.contribution, lit && !blocked);
+        Observer::shadow(shadow, blocked, lit);
+        add_term<Observer>(film, Term::light, shadow.pixel, shadow.contribution, lit && !blocked);
     };
-    const Spawned<Float> next = shade(scene, rays, hit, depth, film, cast_shadow, active);
+    const Spawned<Float> next = shade<Observer>(scene, rays, hit, depth, film, cast_shadow, active);
+    Observer::spawned(next);
     if (simd::any(next.reflect_active))
-        trace_whitted(scene, next.reflect, depth + 1, film, counters, next.reflect_active);
+        trace_whitted<Observer>(scene, next.reflect, depth + 1, film, counters, next.reflect_active);
     if (simd::any(next.refract_active))
-        trace_whitted(scene, next.refract, depth + 1, film, counters, next.refract_active);
+        trace_whitted<Observer>(scene, next.refract, depth + 1, film, counters, next.refract_active);
 }
 
 RT_ISA_END
