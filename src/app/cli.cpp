@@ -13,6 +13,7 @@
 #include <optional>
 #include <thread>
 
+#include "app/explain.h"
 #include "app/stats_json.h"
 #include "bvh/bvh.h"
 #include "core/error.h"
@@ -34,6 +35,7 @@ constexpr const char* usage_text =
     "                  [--threads T] [--seed S] [--stats FILE.json|-] [--progress auto|always|never] [--quiet]\n"
     "  raylanes info SCENE.json        counts, bounds, materials, ISAs\n"
     "  raylanes diff A B [--max-diff K] pixels that differ, max channel difference, PSNR; exit 1 over K\n"
+    "  raylanes explain SCENE.json --pixel X,Y [--sample K] [--json]   the ray tree of one pixel\n"
     "  raylanes                        renders the built-in default scene to raylanes.png\n"
     "  raylanes --help | --version\n"
     "  any command: --max-input-size BYTES[K|M|G]  largest scene, mesh or image file read (default 1G)\n";
@@ -374,6 +376,7 @@ int run(const std::vector<std::string>& all_argv) {
         if (command == "render") return cmd_render(parse_render(args));
         if (command == "info") return cmd_info(args);
         if (command == "diff") return cmd_diff(args);
+        if (command == "explain") return cmd_explain(std::vector<std::string>(argv.begin() + 1, argv.end()));
         if (command == "--help" || command == "-h" || command == "help") {
             std::fputs(usage_text, stdout);
             return 0;

@@ -1,0 +1,353 @@
+// `raylanes explain`: argument parsing, and the recorded ray tree (render/explain.h) printed as text or JSON.
+#include "app/explain.h"
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "core/error.h"
+#include "render/explain.h"
+#include "render/scene_data.h"
+#include "scene/load.h"
+
+namespace rt::app {
+namespace {
+
+constexpr const char* explain_usage =
+    "usage: raylanes explain SCENE.json --pixel X,Y [--sample K] [--json]\n"
+    "                        [--width W] [--height H] [--samples N] [--max-depth D] [--seed S]\n"
+    "Prints the ray tree of pixel (X, Y) (0,0 top-left) as the scalar renderer traces it: one line per\n"
+    "ray and hit, indented by depth, with each light's Blinn-Phong terms and shadow ray, each\n"
+    "dielectric's Fresnel split and Beer factor, what each node adds to the pixel, and the pixel's\n"
+    "value: the average of all samples (the rendered pixel) or, with --sample K, sample K's own.\n"
+    "--json prints the same tree as one JSON document.\n";
+
+long long integer(const std::string& flag, const std::string& text, long long lo, long long hi) {
+    std::size_t used = 0;
+    long long v = 0;
+    try {
+        v = std::stoll(text, &used, 10);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    if (text.empty() || used != text.size() || v < lo || v > hi)
+        throw Error(flag + ": expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got '" +
+                    text + "'");
+    return v;
+}
+
+struct ExplainArgs {
+    std::string scene_path;
+    std::optional<int> x, y, sample, width, height, samples, max_depth;
+    std::optional<std::uint32_t> seed;
+    bool json = false, help = false;
+};
+
+ExplainArgs parse(const std::vector<std::string>& argv) {
+    ExplainArgs e;
+    for (std::size_t i = 0; i < argv.size(); ++i) {
+        std::string a = argv[i];
+        std::optional<std::string> inline_value;
+        if (a.rfind("--", 0) == 0 && a.find('=') != std::string::npos) {
+            inline_value = a.substr(a.find('=') + 1);
+            a = a.substr(0, a.find('='));
+        }
+        const auto value = [&]() -> std::string {
+            if (inline_value) return *inline_value;
+            if (i + 1 >= argv.size()) throw Error(a + ": missing value");
+            return argv[++i];
+        };
+        if (a == "--help" || a == "-h") {
+            e.help = true;
+        } else if (a == "--json") {
+            e.json = true;
+        } else if (a == "--pixel") {
+            const std::string v = value();
+            const std::size_t comma = v.find(',');
+            if (comma == std::string::npos)
+                throw Error("--pixel: expected X,Y (two integers, 0,0 top-left), got '" + v + "'");
+            e.x = int(integer("--pixel", v.substr(0, comma), 0, 65535));
+            e.y = int(integer("--pixel", v.substr(comma + 1), 0, 65535));
+        } else if (a == "--sample") {
+            e.sample = int(integer(a, value(), 0, (1 << 20) - 1));
+        } else if (a == "--width") {
+            e.width = int(integer(a, value(), 1, 65536));
+        } else if (a == "--height") {
+            e.height = int(integer(a, value(), 1, 65536));
+        } else if (a == "--samples") {
+            e.samples = int(integer(a, value(), 1, 1 << 20));
+        } else if (a == "--max-depth") {
+            e.max_depth = int(integer(a, value(), 0, 1000));
+        } else if (a == "--seed") {
+            e.seed = std::uint32_t(integer(a, value(), 0, 4294967295LL));
+        } else if (!a.empty() && a[0] == '-') {
+            throw Error("explain: unknown option '" + a + "' (see raylanes explain --help)");
+        } else if (e.scene_path.empty()) {
+            e.scene_path = a;
+        } else {
+            throw Error("explain: more than one scene file given ('" + e.scene_path + "', '" + a + "')");
+        }
+    }
+    return e;
+}
+
+/// The overrides `render` takes, with its checks (app/cli.cpp, apply_overrides).
+void apply(const ExplainArgs& e, Scene& scene) {
+    if (e.width) scene.camera.width = *e.width;
+    if (e.height) scene.camera.height = *e.height;
+    if (e.samples) scene.render.samples = *e.samples;
+    if (e.max_depth) scene.render.max_depth = *e.max_depth;
+    if (e.seed) scene.render.seed = *e.seed;
+    if (std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height) > (std::uint64_t(1) << 28))
+        throw Error("--width/--height: " + std::to_string(scene.camera.width) + "x" +
+                    std::to_string(scene.camera.height) + " is more than 2^28 pixels");
+    if (scene.render.sampler == Sampler::jittered) {
+        const int n = int(std::lround(std::sqrt(double(scene.render.samples))));
+        if (n * n != scene.render.samples)
+            throw Error("--samples: the jittered sampler needs a perfect square (n x n strata), got " +
+                        std::to_string(scene.render.samples));
+    }
+}
+
+// ---- text ---------------------------------------------------------------------------------
+
+std::string num(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v);
+    return buf;
+}
+std::string vec(const Float3& v) { return "(" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + ")"; }
+std::string fixed_value(const std::array<std::int64_t, 3>& f) {
+    return "(" + num(double(f[0]) / 4294967296.0) + ", " + num(double(f[1]) / 4294967296.0) + ", " +
+           num(double(f[2]) / 4294967296.0) + ")";
+}
+bool is_zero(const Float3& v) { return v.x == 0.f && v.y == 0.f && v.z == 0.f; }
+
+const char* material_type(MaterialType t) {
+    switch (t) {
+        case MaterialType::phong: return "phong";
+        case MaterialType::mirror: return "mirror";
+        case MaterialType::dielectric: return "dielectric";
+    }
+    return "?";
+}
+
+std::string primitive(const Scene& scene, std::int32_t prim) {
+    const auto spheres = std::int32_t(scene.spheres.size());
+    return prim < spheres ? "sphere " + std::to_string(prim) : "triangle " + std::to_string(prim - spheres);
+}
+
+void print_node(const Scene& scene, const PixelTrace& tr, int index, std::ostream& out) {
+    const RayNode& n = tr.nodes[std::size_t(index)];
+    const std::string pad(std::size_t(2 + 4 * n.depth), ' ');
+    out << pad << ray_kind_name(n.kind) << " ray (depth " << n.depth << "): origin " << vec(n.origin) << "  dir "
+        << vec(n.dir) << "  weight " << vec(n.weight) << "  medium "
+        << (is_zero(n.medium) ? std::string("vacuum") : "attenuation " + vec(n.medium)) << "\n";
+    const std::string in = pad + "  ";
+    if (!n.hit) {
+        out << in << "miss: background";
+        if (!is_zero(n.medium)) out << " (escaped inside a medium: Beer's factor 0 where a > 0)";
+        out << "\n";
+    } else {
+        const Material& m = scene.materials.at(std::size_t(n.material));
+        out << in << "hit t " << num(n.t) << "  " << primitive(scene, n.prim) << "  material \"" << m.name << "\" ("
+            << material_type(m.type) << ")  point " << vec(n.point) << "  normal " << vec(n.normal) << "  "
+            << (n.entering ? "entering" : "leaving") << "\n";
+        if (!is_zero(n.medium))
+            out << in << "Beer's factor exp(-a t) " << vec(n.beer) << "  weight at the hit " << vec(n.weight_at_hit)
+                << "\n";
+        for (const LightTerm& l : n.lights) {
+            out << in << "light " << l.light << ": n.l " << num(l.n_dot_l) << "  diffuse kd*I*max(0,n.l) "
+                << vec(l.diffuse) << "  n.h " << num(l.n_dot_h) << "  specular ks*I*max(0,n.h)^p " << vec(l.specular)
+                << "  x weight = " << vec(l.contribution);
+            if (!l.shadow_tested) {
+                out << "  (shadows off)";
+            } else if (l.blocked) {
+                out << "  shadow ray blocked"
+                    << (l.blocker >= 0 ? " by " + primitive(scene, l.blocker) : std::string()) << ": adds nothing";
+            } else {
+                out << "  shadow ray clear";
+            }
+            out << "\n";
+        }
+        if (n.dielectric) {
+            const DielectricSplit& d = *n.dielectric;
+            out << in << "dielectric ior " << num(d.ior) << ": eta " << num(d.eta) << "  cos " << num(d.cos_outside)
+                << "  ";
+            if (d.total_internal_reflection) {
+                out << "total internal reflection: R 1";
+            } else {
+                out << (d.schlick ? "Schlick R " : "constant R ") << num(d.r) << "  (refract 1-R)";
+            }
+            out << "\n";
+        }
+    }
+    for (const Deposit& d : n.deposits) {
+        out << in << "+ " << term_name(d.term);
+        if (d.term == Term::light) out << " " << d.light;
+        out << " " << vec(d.color) << "\n";
+    }
+    out << in << "node adds " << fixed_value(n.adds) << " to the pixel\n";
+    const auto spawn = [&](const char* what, const SpawnNote& s) {
+        if (!s.exists || s.traced) return;
+        out << in << what << " ray not traced: "
+            << (n.depth >= scene.render.max_depth ? "max depth " + std::to_string(scene.render.max_depth) + " reached"
+                                                  : "weight " + vec(s.weight) + " below min_weight " +
+                                                        num(scene.render.min_weight))
+            << "\n";
+    };
+    spawn("reflect", n.reflect);
+    spawn("refract", n.refract);
+    for (int c : n.children) print_node(scene, tr, c, out);
+}
+
+void print_text(const Scene& scene, const std::string& path, const PixelTrace& tr, std::ostream& out) {
+    out << "pixel (" << tr.x << ", " << tr.y << ") of " << path << " (" << scene.camera.width << "x"
+        << scene.camera.height << ", " << tr.samples << " samples, max depth " << scene.render.max_depth
+        << "), traced by the scalar renderer\n";
+    for (std::size_t i = 0; i < tr.roots.size(); ++i) {
+        const RayNode& root = tr.nodes[std::size_t(tr.roots[i])];
+        out << "sample " << root.sample << " of " << tr.samples << ", offset (" << num(tr.offsets[i][0]) << ", "
+            << num(tr.offsets[i][1]) << ")\n";
+        print_node(scene, tr, tr.roots[i], out);
+    }
+    const std::string tonemap = scene.render.tonemap == Tonemap::srgb ? "srgb" : "clamp";
+    if (tr.only_sample) {
+        out << "sample " << *tr.only_sample << " alone: " << vec(tr.linear) << " linear RGB, 8-bit ("
+            << int(tr.rgb8[0]) << ", " << int(tr.rgb8[1]) << ", " << int(tr.rgb8[2]) << ") after tonemap " << tonemap
+            << "\n";
+        if (tr.samples > 1)
+            out << "note: the rendered pixel is the average of all " << tr.samples
+                << " samples; run without --sample for it\n";
+    } else {
+        out << "pixel: average of " << tr.samples << " samples " << vec(tr.linear) << " linear RGB, 8-bit ("
+            << int(tr.rgb8[0]) << ", " << int(tr.rgb8[1]) << ", " << int(tr.rgb8[2]) << ") after tonemap " << tonemap
+            << " (the rendered image's pixel)\n";
+    }
+}
+
+// ---- JSON ---------------------------------------------------------------------------------
+
+nlohmann::json jvec(const Float3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+nlohmann::json jfixed(const std::array<std::int64_t, 3>& f) {
+    return nlohmann::json::array({double(f[0]) / 4294967296.0, double(f[1]) / 4294967296.0, double(f[2]) / 4294967296.0});
+}
+
+nlohmann::json json_node(const Scene& scene, const PixelTrace& tr, int index) {
+    const RayNode& n = tr.nodes[std::size_t(index)];
+    nlohmann::json j = {{"kind", ray_kind_name(n.kind)}, {"depth", n.depth}, {"origin", jvec(n.origin)},
+                        {"direction", jvec(n.dir)}, {"weight", jvec(n.weight)}, {"medium", jvec(n.medium)}};
+    if (n.hit) {
+        const Material& m = scene.materials.at(std::size_t(n.material));
+        nlohmann::json h = {{"t", n.t},
+                            {"primitive", {{"kind", n.on_sphere ? "sphere" : "triangle"}, {"index", n.index}}},
+                            {"material", m.name},
+                            {"material_type", material_type(m.type)},
+                            {"point", jvec(n.point)},
+                            {"normal", jvec(n.normal)},
+                            {"entering", n.entering},
+                            {"beer", jvec(n.beer)},
+                            {"weight_at_hit", jvec(n.weight_at_hit)}};
+        nlohmann::json lights = nlohmann::json::array();
+        for (const LightTerm& l : n.lights) {
+            nlohmann::json lj = {{"light", l.light},         {"to_light", jvec(l.to_light)},
+                                 {"n_dot_l", l.n_dot_l},     {"n_dot_h", l.n_dot_h},
+                                 {"diffuse", jvec(l.diffuse)}, {"specular", jvec(l.specular)},
+                                 {"contribution", jvec(l.contribution)}, {"shadow_tested", l.shadow_tested},
+                                 {"blocked", l.blocked}};
+            lj["distance"] = std::isinf(l.distance) ? nlohmann::json(nullptr) : nlohmann::json(l.distance);
+            if (l.blocker >= 0) {
+                const auto spheres = std::int32_t(scene.spheres.size());
+                lj["blocked_by"] = {{"kind", l.blocker < spheres ? "sphere" : "triangle"},
+                                    {"index", l.blocker < spheres ? l.blocker : l.blocker - spheres}};
+            }
+            lights.push_back(lj);
+        }
+        h["lights"] = lights;
+        if (n.dielectric) {
+            const DielectricSplit& d = *n.dielectric;
+            h["dielectric"] = {{"ior", d.ior}, {"eta", d.eta}, {"cos", d.cos_outside},
+                               {"fresnel", d.schlick ? "schlick" : "constant"}, {"R", d.r},
+                               {"total_internal_reflection", d.total_internal_reflection}};
+        }
+        j["hit"] = h;
+    } else {
+        j["hit"] = nullptr;
+    }
+    nlohmann::json deps = nlohmann::json::array();
+    for (const Deposit& d : n.deposits) {
+        nlohmann::json dj = {{"term", term_name(d.term)}, {"color", jvec(d.color)}, {"fixed", d.fixed}};
+        if (d.term == Term::light) dj["light"] = d.light;
+        deps.push_back(dj);
+    }
+    j["deposits"] = deps;
+    j["adds"] = jfixed(n.adds);
+    j["adds_fixed"] = n.adds;
+    const auto spawn = [](const SpawnNote& s) {
+        return nlohmann::json{{"exists", s.exists}, {"traced", s.traced}, {"weight", jvec(s.weight)}};
+    };
+    j["reflect"] = spawn(n.reflect);
+    j["refract"] = spawn(n.refract);
+    nlohmann::json children = nlohmann::json::array();
+    for (int c : n.children) children.push_back(json_node(scene, tr, c));
+    j["children"] = children;
+    return j;
+}
+
+nlohmann::json json_trace(const Scene& scene, const std::string& path, const PixelTrace& tr) {
+    nlohmann::json samples = nlohmann::json::array();
+    for (std::size_t i = 0; i < tr.roots.size(); ++i) {
+        samples.push_back({{"sample", tr.nodes[std::size_t(tr.roots[i])].sample},
+                           {"offset", {tr.offsets[i][0], tr.offsets[i][1]}},
+                           {"ray", json_node(scene, tr, tr.roots[i])}});
+    }
+    nlohmann::json j = {{"scene", path},
+                        {"pixel", {tr.x, tr.y}},
+                        {"width", scene.camera.width},
+                        {"height", scene.camera.height},
+                        {"samples", tr.samples},
+                        {"max_depth", scene.render.max_depth},
+                        {"tonemap", scene.render.tonemap == Tonemap::srgb ? "srgb" : "clamp"},
+                        {"trees", samples},
+                        {"film_sum_fixed", tr.sum},
+                        {"linear", jvec(tr.linear)},
+                        {"rgb8", {int(tr.rgb8[0]), int(tr.rgb8[1]), int(tr.rgb8[2])}}};
+    j["only_sample"] = tr.only_sample ? nlohmann::json(*tr.only_sample) : nlohmann::json(nullptr);
+    return j;
+}
+
+}  // namespace
+
+int cmd_explain(const std::vector<std::string>& args) {
+    const ExplainArgs e = parse(args);
+    if (e.help) {
+        std::fputs(explain_usage, stdout);
+        return 0;
+    }
+    if (e.scene_path.empty()) throw Error("explain: missing SCENE.json (see raylanes explain --help)");
+    if (!e.x) throw Error("explain: missing --pixel X,Y (see raylanes explain --help)");
+    Scene scene = load_scene_file(e.scene_path);
+    apply(e, scene);
+    if (*e.x >= scene.camera.width || *e.y >= scene.camera.height)
+        throw Error("--pixel " + std::to_string(*e.x) + "," + std::to_string(*e.y) + ": outside the " +
+                    std::to_string(scene.camera.width) + "x" + std::to_string(scene.camera.height) + " image");
+    if (e.sample && *e.sample >= scene.render.samples)
+        throw Error("--sample " + std::to_string(*e.sample) + ": the scene has " +
+                    std::to_string(scene.render.samples) + " samples per pixel (0.." +
+                    std::to_string(scene.render.samples - 1) + ")");
+    const SceneData data = make_scene_data(scene, int(std::max(1u, std::thread::hardware_concurrency())));
+    const PixelTrace trace = explain_pixel(scene, data, *e.x, *e.y, e.sample);
+    if (!trace.deposits_match_film) throw Error("explain: the recorded deposits do not add up to the film", 1);
+    if (e.json) {
+        std::cout << json_trace(scene, e.scene_path, trace).dump(1) << "\n";
+    } else {
+        print_text(scene, e.scene_path, trace, std::cout);
+    }
+    return 0;
+}
+
+}  // namespace rt::app
