@@ -48,7 +48,7 @@ std::string source(const std::string& relative) { return std::string(RT_SOURCE_D
 
 /// What kinds of node a set of traces went through, to show the comparison covered them.
 struct Seen {
-    int miss = 0, dielectric = 0, mirror = 0, blocked = 0, tir = 0;
+    int miss = 0, dielectric = 0, mirror = 0, blocked = 0;
 };
 
 void count(const rt::Scene& scene, const rt::PixelTrace& trace, Seen& seen) {
@@ -60,7 +60,6 @@ void count(const rt::Scene& scene, const rt::PixelTrace& trace, Seen& seen) {
         const rt::MaterialType type = scene.materials[std::size_t(n.material)].type;
         if (type == rt::MaterialType::dielectric) ++seen.dielectric;
         if (type == rt::MaterialType::mirror) ++seen.mirror;
-        if (n.dielectric && n.dielectric->total_internal_reflection) ++seen.tir;
         for (const rt::LightTerm& l : n.lights) seen.blocked += l.blocked ? 1 : 0;
     }
 }
@@ -105,10 +104,11 @@ TEST_CASE("explain's 8-bit value is the rendered pixel, for every pixel of every
         CHECK(mismatches == 0);
     }
     CHECK(scenes == 10);
-    // The comparison went through misses, glass (with total internal reflection), mirrors and shadows.
+    // The comparison went through misses, glass, mirrors and shadows. (No total internal
+    // reflection: these scenes' glass is spheres, where every chord meets the surface at the
+    // angle it entered at.)
     CHECK(seen.miss > 0);
     CHECK(seen.dielectric > 0);
-    CHECK(seen.tir > 0);
     CHECK(seen.mirror > 0);
     CHECK(seen.blocked > 0);
 }

@@ -1,4 +1,8 @@
 // Recording the ray tree of one pixel: the scalar tracer (render/tile.h, whitted.h) run with an observer.
+// The tracer's templates are instantiated here at width 1 in a namespace of their own (as each ISA's
+// kernels are, simd/isa_namespace.h): the linker keeps one copy of an inline function, and must not
+// hand the renderer this file's copies (same code, other inlining).
+#define RT_ISA_NAME explain_scalar
 #include "render/explain.h"
 
 #include <cmath>
@@ -212,6 +216,9 @@ PixelTrace explain_pixel(const Scene& scene, const SceneData& data, int x, int y
     rec.data = &data;
     rec.trace = &trace;
     Recorder::rec = &rec;
+    struct Detach {
+        ~Detach() { Recorder::rec = nullptr; }
+    } detach;
 
     // A 1x1 tile at the pixel, filled as render_tile_whitted<float> fills a tile (render/tile.h).
     FilmTile film;
@@ -227,7 +234,6 @@ PixelTrace explain_pixel(const Scene& scene, const SceneData& data, int x, int y
         trace.offsets.push_back({u, v});
         trace_whitted<Recorder>(data, rays, 0, film, counters, true);
     }
-    Recorder::rec = nullptr;
 
     std::array<std::int64_t, 3> recorded{};
     for (const RayNode& n : trace.nodes)
