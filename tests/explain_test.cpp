@@ -171,6 +171,45 @@ TEST_CASE("explain: known answers for a sphere hit head-on and a miss", "[explai
     CHECK(int(miss.rgb8[2]) == 77);
 }
 
+TEST_CASE("explain: total internal reflection at a glass triangle seen from inside", "[explain]") {
+    const rt::Scene scene = rt::load_scene_file(source("tests/data/explain/tir.json"));
+    const rt::SceneData data = rt::make_scene_data(scene, 1);
+    // The centre ray d = (0, 0, -1) meets the triangle at the origin; its geometric normal
+    // (b-a) x (c-a) normalized is (0, sin 60, -cos 60) = (0, 0.866, -0.5), so d.n = 0.5 > 0: the
+    // ray leaves the glass, eta = ior = 1.5, and 1 - eta^2 (1 - (d.n)^2) = 1 - 2.25 * 0.75 < 0:
+    // total internal reflection, R = 1, no refracted ray. The reflected ray
+    // d - 2 (d.n) n = (0, -0.866, -0.5) escapes: the pixel is the background (26, 51, 77).
+    const rt::PixelTrace tr = rt::explain_pixel(scene, data, 1, 1);
+    REQUIRE(tr.nodes.size() == 2);
+    const rt::RayNode& n = tr.nodes[0];
+    REQUIRE(n.hit);
+    CHECK_FALSE(n.entering);
+    REQUIRE(n.dielectric);
+    CHECK(n.dielectric->eta == 1.5f);
+    CHECK(n.dielectric->total_internal_reflection);
+    CHECK(n.dielectric->r == 1.f);
+    CHECK_FALSE(n.refract.exists);
+    CHECK(n.reflect.traced);
+    CHECK(tr.nodes[1].kind == rt::RayKind::reflect);
+    CHECK(tr.nodes[1].dir.y == Approx(-0.8660254).epsilon(1e-5));
+    CHECK_FALSE(tr.nodes[1].hit);
+    CHECK(int(tr.rgb8[0]) == 26);
+    CHECK(int(tr.rgb8[1]) == 51);
+    CHECK(int(tr.rgb8[2]) == 77);
+    // And the render agrees on every pixel of the little image.
+    rt::RenderOptions options;
+    options.mode = rt::Mode::scalar;
+    options.prebuilt = &data;
+    const std::vector<std::uint8_t> bytes = rt::to_8bit(rt::render(scene, options).image, scene.render.tonemap);
+    for (int y = 0; y < 3; ++y) {
+        for (int x = 0; x < 3; ++x) {
+            const rt::PixelTrace p = rt::explain_pixel(scene, data, x, y);
+            const std::size_t i = 3 * std::size_t(y * 3 + x);
+            CHECK((p.rgb8[0] == bytes[i] && p.rgb8[1] == bytes[i + 1] && p.rgb8[2] == bytes[i + 2]));
+        }
+    }
+}
+
 TEST_CASE("explain: a glass pixel's tree, its split and Beer's factor, and one sample alone", "[explain]") {
     rt::Scene scene = rt::load_scene_file(source("scenes/assignment/08_schlick_beer.json"));
     scene.camera.width = 48;

@@ -176,12 +176,12 @@ void print_node(const Scene& scene, const PixelTrace& tr, int index, std::ostrea
         }
         if (n.dielectric) {
             const DielectricSplit& d = *n.dielectric;
-            out << in << "dielectric ior " << num(d.ior) << ": eta " << num(d.eta) << "  cos " << num(d.cos_outside)
-                << "  ";
+            out << in << "dielectric ior " << num(d.ior) << ": eta " << num(d.eta) << "  ";
             if (d.total_internal_reflection) {
-                out << "total internal reflection: R 1";
+                out << "total internal reflection: R 1";  // no refracted ray, so no outside cosine
             } else {
-                out << (d.schlick ? "Schlick R " : "constant R ") << num(d.r) << "  (refract 1-R)";
+                out << "cos " << num(d.cos_outside) << "  " << (d.schlick ? "Schlick R " : "constant R ") << num(d.r)
+                    << "  (refract 1-R)";
             }
             out << "\n";
         }
@@ -270,7 +270,8 @@ nlohmann::json json_node(const Scene& scene, const PixelTrace& tr, int index) {
         h["lights"] = lights;
         if (n.dielectric) {
             const DielectricSplit& d = *n.dielectric;
-            h["dielectric"] = {{"ior", d.ior}, {"eta", d.eta}, {"cos", d.cos_outside},
+            h["dielectric"] = {{"ior", d.ior}, {"eta", d.eta},
+                               {"cos", d.total_internal_reflection ? nlohmann::json(nullptr) : nlohmann::json(d.cos_outside)},
                                {"fresnel", d.schlick ? "schlick" : "constant"}, {"R", d.r},
                                {"total_internal_reflection", d.total_internal_reflection}};
         }
