@@ -1,4 +1,4 @@
-// raylanes explain: the recorded ray tree against the render (every assignment scene), known answers, JSON, usage errors.
+// raylanes explain: the ray tree against the render (all assignment scenes), known answers, JSON, usage errors.
 #include <catch2/catch.hpp>
 
 #include <sys/wait.h>
@@ -317,7 +317,8 @@ TEST_CASE("explain CLI: help and usage errors", "[explain][cli]") {
         {scene, "raylanes: error: explain: missing --pixel X,Y (see raylanes explain --help)\n"},
         {"--pixel 1,1", "raylanes: error: explain: missing SCENE.json (see raylanes explain --help)\n"},
         {scene + " --pixel 1,1 --sample 1", "raylanes: error: --sample 1: the scene has 1 samples per pixel (0..0)\n"},
-        {scene + " --pixel 1,1 --mode packet", "raylanes: error: explain: unknown option '--mode' (see raylanes explain --help)\n"},
+        {scene + " --pixel 1,1 --mode packet",
+         "raylanes: error: explain: unknown option '--mode' (see raylanes explain --help)\n"},
         {scene + " --pixel 5,5 --width 4", "raylanes: error: --pixel 5,5: outside the 4x3 image\n"},
     };
     for (const auto& [args, message] : cases) {

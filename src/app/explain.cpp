@@ -234,7 +234,8 @@ void print_text(const Scene& scene, const std::string& path, const PixelTrace& t
 
 nlohmann::json jvec(const Float3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
 nlohmann::json jfixed(const std::array<std::int64_t, 3>& f) {
-    return nlohmann::json::array({double(f[0]) / 4294967296.0, double(f[1]) / 4294967296.0, double(f[2]) / 4294967296.0});
+    const auto value = [](std::int64_t v) { return double(v) / 4294967296.0; };
+    return nlohmann::json::array({value(f[0]), value(f[1]), value(f[2])});
 }
 
 nlohmann::json json_node(const Scene& scene, const PixelTrace& tr, int index) {
@@ -270,8 +271,9 @@ nlohmann::json json_node(const Scene& scene, const PixelTrace& tr, int index) {
         h["lights"] = lights;
         if (n.dielectric) {
             const DielectricSplit& d = *n.dielectric;
-            h["dielectric"] = {{"ior", d.ior}, {"eta", d.eta},
-                               {"cos", d.total_internal_reflection ? nlohmann::json(nullptr) : nlohmann::json(d.cos_outside)},
+            const nlohmann::json cos =
+                d.total_internal_reflection ? nlohmann::json(nullptr) : nlohmann::json(d.cos_outside);
+            h["dielectric"] = {{"ior", d.ior}, {"eta", d.eta}, {"cos", cos},
                                {"fresnel", d.schlick ? "schlick" : "constant"}, {"R", d.r},
                                {"total_internal_reflection", d.total_internal_reflection}};
         }

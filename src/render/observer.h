@@ -1,4 +1,4 @@
-// The observer hook of the Whitted tracer: what shade() and trace_whitted() report as they go (docs/vectorization.md, 6).
+// The Whitted tracer's observer hook: what shade() and trace_whitted() report as they go (docs/vectorization.md, 6).
 #pragma once
 
 #include <cstdint>
