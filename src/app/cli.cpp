@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "app/distributed.h"
+#include "app/explain.h"
 #include "app/report.h"
 #include "app/stats_json.h"
 #include "bvh/bvh.h"
@@ -40,6 +41,7 @@ constexpr const char* usage_text =
     "                  [--aov lanes,nodes,tests,depth,rays] [--summary] [--report FILE.html]\n"
     "  raylanes info SCENE.json        counts, bounds, materials, ISAs\n"
     "  raylanes diff A B [--max-diff K] pixels that differ, max channel difference, PSNR; exit 1 over K\n"
+    "  raylanes explain SCENE.json --pixel X,Y [--sample K] [--json]   the ray tree of one pixel\n"
     "  raylanes                        renders the built-in default scene to raylanes.png\n"
     "  raylanes --help | --version\n"
     "  any command: --max-input-size BYTES[K|M|G]  largest scene, mesh or image file read (default 1G)\n";
@@ -424,6 +426,8 @@ int run(const std::vector<std::string>& all_argv) {
             code = cmd_info(args);
         } else if (command == "diff") {
             code = cmd_diff(args);
+        } else if (command == "explain") {
+            code = cmd_explain(std::vector<std::string>(argv.begin() + 1, argv.end()));
         } else if (command == "--help" || command == "-h" || command == "help") {
             std::fputs(usage_text, stdout);
         } else if (command == "--version") {

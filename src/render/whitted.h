@@ -10,8 +10,9 @@ RT_ISA_BEGIN
 
 /// Traces the rays in `active` at `depth`, adds everything they see to `film`, then recurses
 /// into the reflected and the refracted branch, each under its own mask. `Counters` count per
-/// pixel (render/aov_counters.h) or, as NoCounters, not at all.
-template <class Float, class Counters = NoCounters>
+/// pixel (render/aov_counters.h) or, as NoCounters, not at all. `Observer` hears each ray, hit,
+/// term and deposit (render/observer.h); the default hears nothing.
+template <class Float, class Counters = NoCounters, class Observer = NullObserver>
 void trace_whitted(const SceneData& scene, const PathRay<Float>& rays, int depth, FilmTile& film,
                    RenderCounters& counters, simd::Mask<Float> active) {
     BounceStats& bounce = counters.at(depth);
@@ -22,17 +23,20 @@ void trace_whitted(const SceneData& scene, const PathRay<Float>& rays, int depth
 
     if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, active, depth);
     const Hit<Float> hit = intersect_closest<Float, Counters>(scene, rays.ray, active);
+    Observer::ray(rays, hit, depth, active);
     const auto cast_shadow = [&](const ShadowRay<Float>& shadow, simd::Mask<Float> lit) {
         bounce.shadow_rays += std::uint64_t(simd::popcount(lit));
         if constexpr (counting<Counters>) Counters::template shadow<Float>(shadow.pixel, lit);
         const simd::Mask<Float> blocked = occluded<Float, Counters>(scene, shadow.ray, shadow.t_max, lit);
-        deposit(film, shadow.pixel, shadow.contribution, lit && !blocked);
+        Observer::shadow(shadow, blocked, lit);
+        add_term<Observer>(film, Term::light, shadow.pixel, shadow.contribution, lit && !blocked);
     };
-    const Spawned<Float> next = shade(scene, rays, hit, depth, film, cast_shadow, active);
+    const Spawned<Float> next = shade<Observer>(scene, rays, hit, depth, film, cast_shadow, active);
+    Observer::spawned(next);
     if (simd::any(next.reflect_active))
-        trace_whitted<Float, Counters>(scene, next.reflect, depth + 1, film, counters, next.reflect_active);
+        trace_whitted<Float, Counters, Observer>(scene, next.reflect, depth + 1, film, counters, next.reflect_active);
     if (simd::any(next.refract_active))
-        trace_whitted<Float, Counters>(scene, next.refract, depth + 1, film, counters, next.refract_active);
+        trace_whitted<Float, Counters, Observer>(scene, next.refract, depth + 1, film, counters, next.refract_active);
 }
 
 RT_ISA_END
