@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "app/stats_json.h"
+#include "app/usage.h"
 #include "bvh/bvh.h"
 #include "core/error.h"
 #include "core/input_file.h"
@@ -26,17 +27,6 @@
 
 namespace rt::app {
 namespace {
-
-constexpr const char* usage_text =
-    "usage:\n"
-    "  raylanes render SCENE.json [-o OUT.png|.ppm|.hdr] [--width W] [--height H] [--samples N]\n"
-    "                  [--max-depth D] [--mode scalar|packet|wavefront] [--isa auto|scalar|sse4.2|avx2|avx512]\n"
-    "                  [--threads T] [--seed S] [--stats FILE.json|-] [--progress auto|always|never] [--quiet]\n"
-    "  raylanes info SCENE.json        counts, bounds, materials, ISAs\n"
-    "  raylanes diff A B [--max-diff K] pixels that differ, max channel difference, PSNR; exit 1 over K\n"
-    "  raylanes                        renders the built-in default scene to raylanes.png\n"
-    "  raylanes --help | --version\n"
-    "  any command: --max-input-size BYTES[K|M|G]  largest scene, mesh or image file read (default 1G)\n";
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -78,12 +68,14 @@ struct RenderArgs {
     std::string output;
     std::optional<int> width, height, samples, max_depth;
     std::optional<std::uint32_t> seed;
+    std::optional<Sampler> sampler;
     Mode mode = Mode::wavefront;
     std::string isa = "auto";
     int threads = 0;
     std::string stats;
     std::string progress = "auto";
     bool quiet = false;
+    bool help = false;
 };
 
 RenderArgs parse_render(Args& args) {
@@ -108,7 +100,13 @@ RenderArgs parse_render(Args& args) {
         } else if (a == "--seed") {
             r.seed = std::uint32_t(parse_integer(a, args.value(a, inline_value), 0, 4294967295LL));
         } else if (a == "--threads") {
-            r.threads = int(parse_integer(a, args.value(a, inline_value), 1, 1024));
+            r.threads = int(parse_integer(a, args.value(a, inline_value), 0, 1024));
+        } else if (a == "--sampler") {
+            const std::string m = args.value(a, inline_value);
+            if (m == "center") r.sampler = Sampler::center;
+            else if (m == "jittered") r.sampler = Sampler::jittered;
+            else if (m == "random") r.sampler = Sampler::random;
+            else throw Error("--sampler: expected center, jittered or random, got '" + m + "'");
         } else if (a == "--mode") {
             const std::string m = args.value(a, inline_value);
             if (m == "scalar") r.mode = Mode::scalar;
@@ -125,15 +123,18 @@ RenderArgs parse_render(Args& args) {
                 throw Error("--progress: expected auto, always or never, got '" + r.progress + "'");
         } else if (a == "--quiet" || a == "-q") {
             r.quiet = true;
+        } else if (a == "--help" || a == "-h") {
+            r.help = true;
         } else if (!a.empty() && a[0] == '-') {
-            throw Error("render: unknown option '" + a + "' (see raylanes --help)");
+            throw unknown_option("render", a);
         } else if (r.scene_path.empty()) {
             r.scene_path = a;
         } else {
             throw Error("render: more than one scene file given ('" + r.scene_path + "', '" + a + "')");
         }
     }
-    if (r.scene_path.empty() && !r.use_default_scene) throw Error("render: missing SCENE.json (see raylanes --help)");
+    if (r.scene_path.empty() && !r.use_default_scene && !r.help)
+        throw Error("render: missing SCENE.json (see raylanes render --help)");
     return r;
 }
 
@@ -158,13 +159,15 @@ void apply_overrides(const RenderArgs& r, Scene& scene) {
     if (r.samples) scene.render.samples = *r.samples;
     if (r.max_depth) scene.render.max_depth = *r.max_depth;
     if (r.seed) scene.render.seed = *r.seed;
+    if (r.sampler) scene.render.sampler = *r.sampler;
     if (std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height) > (std::uint64_t(1) << 28))
         throw Error("--width/--height: " + std::to_string(scene.camera.width) + "x" +
                     std::to_string(scene.camera.height) + " is more than 2^28 pixels");
     if (scene.render.sampler == Sampler::jittered) {
         const int n = int(std::lround(std::sqrt(double(scene.render.samples))));
         if (n * n != scene.render.samples)
-            throw Error("--samples: the jittered sampler needs a perfect square (n x n strata), got " +
+            throw Error(std::string(r.sampler ? "--sampler jittered" : "--samples") +
+                        ": the jittered sampler needs a perfect square (n x n strata) of samples, got " +
                         std::to_string(scene.render.samples));
     }
 }
@@ -225,6 +228,10 @@ private:
 };
 
 int cmd_render(RenderArgs r) {
+    if (r.help) {
+        std::fputs(command_usage("render").c_str(), stdout);
+        return 0;
+    }
     const auto t_load = Clock::now();
     Scene scene = r.use_default_scene ? parse_scene(default_scene_json(), "<default scene>")
                                       : load_scene_file(r.scene_path);
@@ -284,9 +291,18 @@ int cmd_render(RenderArgs r) {
 }
 
 int cmd_info(Args& args) {
-    if (args.done()) throw Error("info: missing SCENE.json");
-    const std::string path = args.next();
-    if (!args.done()) throw Error("info: unexpected argument '" + args.next() + "'");
+    std::string path;
+    while (!args.done()) {
+        const std::string a = args.next();
+        if (a == "--help" || a == "-h") {
+            std::fputs(command_usage("info").c_str(), stdout);
+            return 0;
+        }
+        if (!a.empty() && a[0] == '-') throw unknown_option("info", a);
+        if (!path.empty()) throw Error("info: unexpected argument '" + a + "'");
+        path = a;
+    }
+    if (path.empty()) throw Error("info: missing SCENE.json (see raylanes info --help)");
     const Scene scene = load_scene_file(path);
     describe_scene(scene, std::cout);
     const SceneData data = make_scene_data(scene, int(std::max(1u, std::thread::hardware_concurrency())));
@@ -311,8 +327,11 @@ int cmd_diff(Args& args) {
             max_diff = std::strtod(v.c_str(), &end);
             if (v.empty() || *end != '\0' || !(max_diff >= 0))
                 throw Error("--max-diff: expected a number >= 0, got '" + v + "'");
+        } else if (a == "--help" || a == "-h") {
+            std::fputs(command_usage("diff").c_str(), stdout);
+            return 0;
         } else if (!a.empty() && a[0] == '-') {
-            throw Error("diff: unknown option '" + a + "'");
+            throw unknown_option("diff", a);
         } else {
             files.push_back(a);
         }
@@ -326,6 +345,14 @@ int cmd_diff(Args& args) {
                 (long long)a.width * a.height, d.max_diff,
                 std::isinf(d.psnr_db) ? "inf" : std::to_string(d.psnr_db).c_str());
     return d.max_diff > max_diff ? 1 : 0;
+}
+
+/// True for a first argument that names a scene rather than a command: a .json name, or a file.
+bool looks_like_scene(const std::string& arg) {
+    if (arg.empty() || arg[0] == '-') return false;
+    if (arg.size() > 5 && arg.compare(arg.size() - 5, 5, ".json") == 0) return true;
+    std::error_code ec;
+    return std::filesystem::is_regular_file(arg, ec);
 }
 
 /// Takes `--max-input-size N[K|M|G]` (a global option, valid with every command) out of `argv`
@@ -375,14 +402,19 @@ int run(const std::vector<std::string>& all_argv) {
         if (command == "info") return cmd_info(args);
         if (command == "diff") return cmd_diff(args);
         if (command == "--help" || command == "-h" || command == "help") {
-            std::fputs(usage_text, stdout);
+            std::fputs(command_usage(args.done() ? "" : args.next()).c_str(), stdout);
             return 0;
         }
         if (command == "--version") {
             std::printf("raylanes 0.1.0\nisa: %s\n", simd::isa_report().c_str());
             return 0;
         }
-        throw Error("unknown command '" + command + "'\n" + usage_text);
+        if (looks_like_scene(command)) {
+            // `raylanes SCENE.json ...` is `raylanes render SCENE.json ...`.
+            Args render_args(argv);
+            return cmd_render(parse_render(render_args));
+        }
+        throw unknown_command(command);
     } catch (const Error& e) {
         std::fprintf(stderr, "raylanes: error: %s\n", e.what());
         return e.exit_code();

@@ -1,0 +1,131 @@
+// The CLI's own usage: per-command help, "did you mean" for options and commands, the scene-first
+// shorthand, --sampler and --threads 0 (README.md, "The CLI").
+#include <catch2/catch.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Run {
+    int exit_code;
+    std::string out, err;
+};
+
+fs::path scratch(const std::string& name) {
+    const fs::path dir = fs::path(RT_TEST_TMP) / ("usage_" + name);
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    return dir;
+}
+
+Run raylanes(const std::string& args, const fs::path& dir) {
+    const std::string cmd = "cd '" + dir.string() + "' && '" RT_RAYLANES_EXE "' " + args + " >out.txt 2>err.txt";
+    const int status = std::system(cmd.c_str());
+    const auto slurp = [&](const char* name) {
+        std::ifstream f(dir / name);
+        std::stringstream s;
+        s << f.rdbuf();
+        return s.str();
+    };
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp("out.txt"), slurp("err.txt")};
+}
+
+const char* small_scene = R"({
+  "camera": { "eye": [0, 0, 3], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_y": 40, "width": 12, "height": 8 },
+  "render": { "samples": 4, "sampler": "jittered", "max_depth": 2, "background": [0.1, 0.2, 0.3],
+              "ambient": [0.1, 0.1, 0.1], "shading": "blinn-phong" },
+  "materials": { "m": { "type": "phong", "ka": [0.2, 0.2, 0.2], "kd": [0.7, 0.3, 0.2], "ks": [0.3, 0.3, 0.3], "shininess": 16 } },
+  "lights": [ { "type": "point", "position": [2, 3, 3], "intensity": [1, 1, 1] } ],
+  "objects": [ { "type": "sphere", "center": [0, 0, 0], "radius": 0.9, "material": "m" } ]
+})";
+
+}  // namespace
+
+TEST_CASE("each command prints its own usage with --help and exits 0", "[cli][usage]") {
+    const fs::path dir = scratch("help");
+    for (const std::string command : {"render", "info", "diff"}) {
+        const Run r = raylanes(command + " --help", dir);
+        INFO(command);
+        CHECK(r.exit_code == 0);
+        CHECK(r.err.empty());
+        CHECK(r.out.rfind("usage: raylanes " + command, 0) == 0);
+        CHECK(r.out.find("Exit codes: 0 done") != std::string::npos);
+    }
+    // render's help says where the image goes when -o is not given.
+    const Run render = raylanes("render -h", dir);
+    CHECK(render.out.find("Default: the scene file's name with .png, in the current") != std::string::npos);
+    CHECK(render.out.find("--sampler S") != std::string::npos);
+    const Run overview = raylanes("--help", dir);
+    CHECK(overview.exit_code == 0);
+    CHECK(overview.out.find("raylanes COMMAND --help") != std::string::npos);
+    CHECK(raylanes("help diff", dir).out.rfind("usage: raylanes diff", 0) == 0);
+}
+
+TEST_CASE("unknown options and commands get the nearest valid name", "[cli][usage]") {
+    const fs::path dir = scratch("typos");
+    std::ofstream(dir / "s.json") << small_scene;
+    const auto check = [&](const std::string& args, const std::string& message) {
+        const Run r = raylanes(args, dir);
+        INFO(args);
+        CHECK(r.exit_code == 2);
+        CHECK(r.err == "raylanes: error: " + message + "\n");
+        CHECK_FALSE(fs::exists(dir / "s.png"));
+    };
+    check("render s.json --spp 4", "render: unknown option '--spp'; did you mean '--samples'? (see raylanes render --help)");
+    check("render s.json --sampels=4",
+          "render: unknown option '--sampels'; did you mean '--samples'? (see raylanes render --help)");
+    check("render s.json -threads 2",
+          "render: unknown option '-threads'; did you mean '--threads'? (see raylanes render --help)");
+    check("render s.json --frobnicate", "render: unknown option '--frobnicate' (see raylanes render --help)");
+    check("info s.json --stats -", "info: unknown option '--stats' (see raylanes info --help)");
+    check("diff a.png b.png --max-dif 3",
+          "diff: unknown option '--max-dif'; did you mean '--max-diff'? (see raylanes diff --help)");
+    check("rendr s.json", "unknown command 'rendr'; did you mean 'render'? (see raylanes --help)");
+    check("frobnicate", "unknown command 'frobnicate' (see raylanes --help)");
+}
+
+TEST_CASE("raylanes SCENE.json renders like raylanes render SCENE.json", "[cli][usage]") {
+    const fs::path dir = scratch("shorthand");
+    std::ofstream(dir / "s.json") << small_scene;
+    REQUIRE(raylanes("render s.json -o long.ppm --quiet", dir).exit_code == 0);
+    REQUIRE(raylanes("s.json -o short.ppm --quiet", dir).exit_code == 0);
+    const Run plain = raylanes("s.json --quiet", dir);
+    CHECK(plain.exit_code == 0);
+    CHECK(fs::exists(dir / "s.png"));
+    std::ifstream a(dir / "long.ppm", std::ios::binary), b(dir / "short.ppm", std::ios::binary);
+    CHECK(std::string(std::istreambuf_iterator<char>(a), {}) == std::string(std::istreambuf_iterator<char>(b), {}));
+    const Run missing = raylanes("nothere.json", dir);
+    CHECK(missing.exit_code == 2);
+    CHECK(missing.err == "raylanes: error: nothere.json: cannot read scene file: No such file or directory\n");
+}
+
+TEST_CASE("--sampler overrides the scene's sampler, and --threads 0 means all cores", "[cli][usage]") {
+    const fs::path dir = scratch("sampler");
+    std::ofstream(dir / "s.json") << small_scene;
+    REQUIRE(raylanes("render s.json -o jittered.ppm --quiet", dir).exit_code == 0);
+    REQUIRE(raylanes("render s.json --sampler center -o center.ppm --quiet", dir).exit_code == 0);
+    REQUIRE(raylanes("render s.json --sampler center --samples 1 -o center1.ppm --quiet --threads 0", dir).exit_code == 0);
+    const auto bytes = [&](const char* name) {
+        std::ifstream f(dir / name, std::ios::binary);
+        return std::string(std::istreambuf_iterator<char>(f), {});
+    };
+    // The center sampler puts every sample at the pixel centre: 4 samples give the 1-sample image.
+    CHECK(bytes("center.ppm") == bytes("center1.ppm"));
+    CHECK(bytes("center.ppm") != bytes("jittered.ppm"));
+    const Run bad = raylanes("render s.json --sampler stratified", dir);
+    CHECK(bad.exit_code == 2);
+    CHECK(bad.err == "raylanes: error: --sampler: expected center, jittered or random, got 'stratified'\n");
+    const Run square = raylanes("render s.json --sampler jittered --samples 3", dir);
+    CHECK(square.exit_code == 2);
+    CHECK(square.err.find("perfect square") != std::string::npos);
+    const Run stats = raylanes("render s.json --threads 0 --quiet --stats -", dir);
+    CHECK(stats.exit_code == 0);
+    CHECK(stats.out.find("\"threads\": 0") == std::string::npos);
+}
