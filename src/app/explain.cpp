@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "app/usage.h"
 #include "core/error.h"
 #include "render/explain.h"
 #include "render/scene_data.h"
@@ -16,15 +17,6 @@
 
 namespace rt::app {
 namespace {
-
-constexpr const char* explain_usage =
-    "usage: raylanes explain SCENE.json --pixel X,Y [--sample K] [--json]\n"
-    "                        [--width W] [--height H] [--samples N] [--max-depth D] [--seed S]\n"
-    "Prints the ray tree of pixel (X, Y) (0,0 top-left) as the scalar renderer traces it: one line per\n"
-    "ray and hit, indented by depth, with each light's Blinn-Phong terms and shadow ray, each\n"
-    "dielectric's Fresnel split and Beer factor, what each node adds to the pixel, and the pixel's\n"
-    "value: the average of all samples (the rendered pixel) or, with --sample K, sample K's own.\n"
-    "--json prints the same tree as one JSON document.\n";
 
 long long integer(const std::string& flag, const std::string& text, long long lo, long long hi) {
     std::size_t used = 0;
@@ -85,7 +77,7 @@ ExplainArgs parse(const std::vector<std::string>& argv) {
         } else if (a == "--seed") {
             e.seed = std::uint32_t(integer(a, value(), 0, 4294967295LL));
         } else if (!a.empty() && a[0] == '-') {
-            throw Error("explain: unknown option '" + a + "' (see raylanes explain --help)");
+            throw unknown_option("explain", a);
         } else if (e.scene_path.empty()) {
             e.scene_path = a;
         } else {
@@ -328,7 +320,7 @@ nlohmann::json json_trace(const Scene& scene, const std::string& path, const Pix
 int cmd_explain(const std::vector<std::string>& args) {
     const ExplainArgs e = parse(args);
     if (e.help) {
-        std::fputs(explain_usage, stdout);
+        std::fputs(command_usage("explain").c_str(), stdout);
         return 0;
     }
     if (e.scene_path.empty()) throw Error("explain: missing SCENE.json (see raylanes explain --help)");
