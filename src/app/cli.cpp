@@ -30,6 +30,7 @@ constexpr const char* usage_text =
     "  raylanes render SCENE.json [-o OUT.png|.ppm|.hdr] [--width W] [--height H] [--samples N]\n"
     "                  [--max-depth D] [--mode scalar|packet|wavefront] [--isa auto|scalar|sse4.2|avx2|avx512]\n"
     "                  [--threads T] [--seed S] [--stats FILE.json|-] [--progress auto|always|never] [--quiet]\n"
+    "                  [--max-rays-per-sample N]\n"
     "  raylanes info SCENE.json        counts, bounds, materials, ISAs\n"
     "  raylanes diff A B [--max-diff K] pixels that differ, max channel difference, PSNR; exit 1 over K\n"
     "  raylanes                        renders the built-in default scene to raylanes.png\n"
@@ -75,6 +76,7 @@ struct RenderArgs {
     std::string output;
     std::optional<int> width, height, samples, max_depth;
     std::optional<std::uint32_t> seed;
+    std::optional<std::uint64_t> max_rays_per_sample;
     Mode mode = Mode::wavefront;
     std::string isa = "auto";
     int threads = 0;
@@ -104,6 +106,8 @@ RenderArgs parse_render(Args& args) {
             r.max_depth = int(parse_integer(a, args.value(a, inline_value), 0, 1000));
         } else if (a == "--seed") {
             r.seed = std::uint32_t(parse_integer(a, args.value(a, inline_value), 0, 4294967295LL));
+        } else if (a == "--max-rays-per-sample") {
+            r.max_rays_per_sample = std::uint64_t(parse_integer(a, args.value(a, inline_value), 1, 1LL << 53));
         } else if (a == "--threads") {
             r.threads = int(parse_integer(a, args.value(a, inline_value), 1, 1024));
         } else if (a == "--mode") {
@@ -155,6 +159,7 @@ void apply_overrides(const RenderArgs& r, Scene& scene) {
     if (r.samples) scene.render.samples = *r.samples;
     if (r.max_depth) scene.render.max_depth = *r.max_depth;
     if (r.seed) scene.render.seed = *r.seed;
+    if (r.max_rays_per_sample) scene.render.max_rays_per_sample = *r.max_rays_per_sample;
     if (std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height) > (std::uint64_t(1) << 28))
         throw Error("--width/--height: " + std::to_string(scene.camera.width) + "x" +
                     std::to_string(scene.camera.height) + " is more than 2^28 pixels");
@@ -198,33 +203,41 @@ void check_stats_path(const std::string& path) {
         throw Error(path + ": cannot write stats: folder '" + dir.string() + "' does not exist or is not writable");
 }
 
-/// A one-line progress bar on stderr.
+/// A one-line progress bar on stderr, with the elapsed time; the renderer calls update() at
+/// least four times a second, and the bar is redrawn whenever its text changes.
 class ProgressBar {
 public:
     explicit ProgressBar(bool enabled) : enabled_(enabled) {}
     void update(double fraction) {
         if (!enabled_) return;
-        const int percent = int(fraction * 100.0);
-        if (percent == last_) return;
-        last_ = percent;
-        const int filled = percent * 40 / 100;
-        std::fprintf(stderr, "\r[%.*s%*s] %3d%%", filled, "########################################", 40 - filled, "",
-                     percent);
+        const int permille = int(std::min(fraction, 1.0) * 1000.0);
+        const int seconds = int(seconds_since(start_));
+        if (permille == last_ && seconds == last_seconds_) return;
+        last_ = permille;
+        last_seconds_ = seconds;
+        const int filled = permille * 40 / 1000;
+        std::fprintf(stderr, "\r[%.*s%*s] %5.1f%% %4d s", filled, "########################################",
+                     40 - filled, "", permille / 10.0, seconds);
         std::fflush(stderr);
     }
     void finish() {
-        if (enabled_ && last_ >= 0) std::fprintf(stderr, "\r%*s\r", 48, "");
+        if (enabled_ && last_ >= 0) std::fprintf(stderr, "\r%*s\r", 56, "");
     }
 
 private:
     bool enabled_;
-    int last_ = -1;
+    int last_ = -1, last_seconds_ = -1;
+    Clock::time_point start_ = Clock::now();
 };
 
 int cmd_render(RenderArgs r) {
     const auto t_load = Clock::now();
-    Scene scene = r.use_default_scene ? parse_scene(default_scene_json(), "<default scene>")
-                                      : load_scene_file(r.scene_path);
+    Scene scene;
+    try {
+        scene = r.use_default_scene ? parse_scene(default_scene_json(), "<default scene>") : load_scene_file(r.scene_path);
+    } catch (const std::bad_alloc&) {
+        throw Error(r.scene_path + ": out of memory while loading the scene");
+    }
     const double load_s = seconds_since(t_load);
     apply_overrides(r, scene);
 

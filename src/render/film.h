@@ -2,6 +2,7 @@
 // same whatever order rays finish in (the wavefront, packet and scalar renderers all differ there).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <vector>
 
@@ -11,10 +12,14 @@ namespace rt {
 
 /// A tile of the image being accumulated. Each contribution (a weight times a colour, always
 /// >= 0) is rounded once to a multiple of 2^-32 and added as an integer: integer addition is
-/// associative, float addition is not. Values are clamped to [0, 2^30] per contribution.
+/// associative, float addition is not. Values are clamped to [0, 2^30] per contribution, and a
+/// pixel's sum saturates at INT64_MAX instead of overflowing (still the same in any order: every
+/// term is >= 0, so the result is min(exact sum, INT64_MAX)).
 struct FilmTile {
     int x0 = 0, y0 = 0, width = 0, height = 0;
     std::vector<std::int64_t> sum;  ///< 3 per pixel, row-major within the tile
+    /// When set, pixel-samples started are added here as the tile is rendered (progress).
+    std::atomic<std::uint64_t>* progress = nullptr;
 
     void reset(int x, int y, int w, int h) {
         x0 = x; y0 = y; width = w; height = h;
@@ -31,6 +36,11 @@ RT_ISA_BEGIN
     return std::int64_t(d * 4294967296.0 + 0.5);
 }
 
+/// sum += v for v >= 0, stopping at INT64_MAX.
+inline void add_saturated(std::int64_t& sum, std::int64_t v) {
+    if (__builtin_add_overflow(sum, v, &sum)) sum = INT64_MAX;
+}
+
 /// Adds `color` of each lane in `active` to that lane's pixel (an index into `film`).
 template <class Float>
 inline void deposit(FilmTile& film, const simd::Int<Float>& pixel, const Vec3<Float>& color,
@@ -45,9 +55,9 @@ inline void deposit(FilmTile& film, const simd::Int<Float>& pixel, const Vec3<Fl
     simd::store<Float>(p, pixel);
     simd::for_each_lane(active, [&](int k) {
         std::int64_t* s = film.sum.data() + std::size_t(3) * std::size_t(p[k]);
-        s[0] += to_fixed(r[k]);
-        s[1] += to_fixed(g[k]);
-        s[2] += to_fixed(b[k]);
+        add_saturated(s[0], to_fixed(r[k]));
+        add_saturated(s[1], to_fixed(g[k]));
+        add_saturated(s[2], to_fixed(b[k]));
     });
 }
 

@@ -1,6 +1,8 @@
 // Primary rays of a tile: pixel blocks for packets, camera rays with their sample offsets.
 #pragma once
 
+#include <algorithm>
+
 #include "core/camera.h"
 #include "render/whitted.h"
 
@@ -51,7 +53,8 @@ inline void block_lanes(const FilmTile& film, int bx, int by, simd::Int<Float>& 
 }
 
 /// Calls emit(rays, inside) for the primary rays of every sample of every pixel block of the
-/// tile (`inside`: the lanes within the tile), sample by sample.
+/// tile (`inside`: the lanes within the tile), sample by sample; each row of blocks done is
+/// counted in `film.progress` (pixel-samples).
 template <class Float, class Emit>
 inline void for_each_primary_packet(const SceneData& scene, const FilmTile& film, Emit&& emit) {
     using Int = simd::Int<Float>;
@@ -65,6 +68,10 @@ inline void for_each_primary_packet(const SceneData& scene, const FilmTile& film
                                          simd::UInt<Float>(std::uint32_t(s))),
                      inside);
             }
+            if (film.progress != nullptr)
+                film.progress->fetch_add(std::uint64_t(std::min(block_height<Float>, film.height - by)) *
+                                             std::uint64_t(film.width),
+                                         std::memory_order_relaxed);
         }
     }
 }

@@ -105,10 +105,10 @@ CameraSpec read_camera(const JsonReader& r, const JsonNode& node) {
 
 RenderSettings read_render(const JsonReader& r, const JsonNode& node) {
     r.check_keys(node, {"samples", "sampler", "max_depth", "background", "ambient", "shading"},
-                 {"shadows", "tonemap", "seed", "min_weight"});
+                 {"shadows", "tonemap", "seed", "min_weight", "max_rays_per_sample"});
     RenderSettings s;
     const JsonNode samples = r.member(node, "samples");
-    s.samples = static_cast<int>(r.integer(samples, 1, int_max));
+    s.samples = static_cast<int>(r.integer(samples, 1, 1 << 20));  // as --samples
     s.sampler = read_enum(r, r.member(node, "sampler"), samplers);
     if (s.sampler == Sampler::jittered) {
         const auto n = static_cast<int>(std::lround(std::sqrt(static_cast<double>(s.samples))));
@@ -126,6 +126,8 @@ RenderSettings read_render(const JsonReader& r, const JsonNode& node) {
     if (const auto seed = r.find(node, "seed"))
         s.seed = static_cast<std::uint32_t>(r.integer(*seed, 0, std::numeric_limits<std::uint32_t>::max()));
     if (const auto min_weight = r.find(node, "min_weight")) s.min_weight = r.non_negative(*min_weight);
+    if (const auto max_rays = r.find(node, "max_rays_per_sample"))
+        s.max_rays_per_sample = static_cast<std::uint64_t>(r.integer(*max_rays, 1, std::int64_t{1} << 53));
     return s;
 }
 

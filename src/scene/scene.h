@@ -55,6 +55,8 @@ struct RenderSettings {
     Tonemap tonemap = Tonemap::clamp;
     std::uint32_t seed = 0;
     float min_weight = 1.f / 1024.f;
+    /// The most rays per sample the scene's worst case may need (docs/security.md).
+    std::uint64_t max_rays_per_sample = std::uint64_t{1} << 16;
 };
 
 /// Spheres, one array per field (SoA). Index i of every array is sphere i.
