@@ -94,7 +94,8 @@ if(RAYLANES_TESTS)
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/portability.sh $<TARGET_FILE:raylanes>
                    $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(portability_without_avx512 PROPERTIES COMMAND_EXPAND_LISTS TRUE)
+  # Exit 77: skipped (the valgrind part, on objects built with AddressSanitizer).
+  set_tests_properties(portability_without_avx512 PROPERTIES COMMAND_EXPAND_LISTS TRUE SKIP_RETURN_CODE 77)
 endif()
 
 if(RAYLANES_BENCH)
