@@ -236,7 +236,7 @@ int cmd_render(RenderArgs r) {
     try {
         scene = r.use_default_scene ? parse_scene(default_scene_json(), "<default scene>") : load_scene_file(r.scene_path);
     } catch (const std::bad_alloc&) {
-        throw Error(r.scene_path + ": out of memory while loading the scene");
+        throw Error((r.use_default_scene ? "<default scene>" : r.scene_path) + ": out of memory while loading the scene");
     }
     const double load_s = seconds_since(t_load);
     apply_overrides(r, scene);
