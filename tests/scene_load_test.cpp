@@ -322,7 +322,7 @@ TEST_CASE("unknown keys are errors at the key, with the nearest valid key", "[sc
     // Nothing close: list what is valid.
     CHECK(error_of(scene_with(13, R"(    "colour": 5,)")) ==
           "t.json:13:5: render.colour: unknown key; valid keys are \"samples\", \"sampler\", \"max_depth\", \"background\", "
-          "\"ambient\", \"shading\", \"shadows\", \"tonemap\", \"seed\", \"min_weight\"");
+          "\"ambient\", \"shading\", \"shadows\", \"tonemap\", \"seed\", \"min_weight\", \"max_rays_per_sample\"");
 }
 
 TEST_CASE("missing required keys are errors at the enclosing object", "[scene]") {
@@ -398,7 +398,7 @@ TEST_CASE("a camera without a view direction or with up along it is an error", "
 }
 
 TEST_CASE("render values outside their ranges are errors", "[scene]") {
-    CHECK(error_of(scene_with(11, R"(    "samples": 0,)")) == "t.json:11:16: render.samples must be >= 1, got 0");
+    CHECK(error_of(scene_with(11, R"(    "samples": 0,)")) == "t.json:11:16: render.samples must be an integer in 1..1048576, got 0");
     CHECK(error_of(scene_with(11, R"(    "samples": 2.5,)")) == "t.json:11:16: render.samples must be an integer, got 2.5");
     CHECK(error_of(scene_with(11, R"(    "samples": 8,)")) ==
           "t.json:11:16: render.samples must be a perfect square (n x n strata) for sampler \"jittered\", got 8");
