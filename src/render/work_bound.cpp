@@ -160,7 +160,7 @@ void check_memory(const Scene& scene, const WorkBound& bound, Mode mode, int thr
         cause = "render.max_depth = " + std::to_string(scene.render.max_depth) + " with " + std::to_string(threads) +
                 " threads needs " + format_bytes(need.queues) + " of wavefront queues";
     }
-    throw Error(prefix(scene) + cause + " (" + format_bytes(total) + " in all), more than " + limit.what);
+    throw Error(prefix(scene) + cause + ", " + format_bytes(total) + " in all, more than " + limit.what);
 }
 
 std::string format_bytes(std::uint64_t bytes) {
