@@ -15,9 +15,10 @@ exe=$1; shift
 instrumented=0
 for obj in "$@"; do
   sanitizer_ctors=0
-  if nm "$obj" | grep -q ' U __asan_init$'; then
+  symbols=$(nm "$obj")  # whole, not piped into grep -q: with pipefail an early exit would fail nm
+  if grep -q ' U __asan_init$' <<<"$symbols"; then
     instrumented=1
-    sanitizer_ctors=$(nm "$obj" | grep -cE ' t _sub_I_00099_[0-9]+$' || true)
+    sanitizer_ctors=$(grep -cE ' t _sub_I_00099_[0-9]+$' <<<"$symbols" || true)
   fi
   while read -r section size; do
     if [[ $section == .init_array.00099 && $sanitizer_ctors -gt 0 && $((16#$size)) -eq $((8 * sanitizer_ctors)) ]]; then
