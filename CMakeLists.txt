@@ -150,7 +150,8 @@ if(RAYLANES_TESTS)
                    $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>
                    $<TARGET_OBJECTS:rt_isa_sse42_aov> $<TARGET_OBJECTS:rt_isa_avx2_aov> $<TARGET_OBJECTS:rt_isa_avx512_aov>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(portability_without_avx512 PROPERTIES COMMAND_EXPAND_LISTS TRUE)
+  # Exit 77: skipped (the valgrind part, on objects built with AddressSanitizer).
+  set_tests_properties(portability_without_avx512 PROPERTIES COMMAND_EXPAND_LISTS TRUE SKIP_RETURN_CODE 77)
   # Distributed frames: same bytes over 2 and 3 ranks, a bad scene, a killed rank.
   if(MPI_C_FOUND AND MPIEXEC_EXECUTABLE)
     add_test(NAME mpi_distributed_frames
