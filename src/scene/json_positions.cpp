@@ -2,6 +2,8 @@
 #include "scene/json_positions.h"
 
 #include <algorithm>
+#include <cstdint>
+#include <unordered_set>
 #include <vector>
 
 #include "core/error.h"
@@ -13,13 +15,18 @@ using nlohmann::ordered_json;
 
 namespace {
 
+/// Values nested deeper than this are an error: scenes nest 4 deep, and the bound keeps the
+/// DOM and the scanner's recursion small whatever the file holds.
+constexpr std::size_t max_depth = 256;
+
 bool has_bom(std::string_view text) { return text.substr(0, 3) == "\xEF\xBB\xBF"; }
 
 std::string located(const std::string& file, TextPosition at, const std::string& message) {
     return file + ":" + std::to_string(at.line) + ":" + std::to_string(at.column) + ": " + message;
 }
 
-/// Line and column of increasing byte offsets, in time linear in the text.
+/// Line and column of increasing byte offsets, in time linear in the text. A line ends at
+/// "\n", "\r\n" or a lone "\r".
 class PositionTracker {
 public:
     explicit PositionTracker(std::string_view text) : text_(text), offset_(has_bom(text) ? 3 : 0) {}
@@ -29,10 +36,10 @@ public:
         if (target > text_.size()) target = text_.size();
         for (; offset_ < target; ++offset_) {
             const auto byte = static_cast<unsigned char>(text_[offset_]);
-            if (byte == '\n') {
+            if (byte == '\r' || (byte == '\n' && (offset_ == 0 || text_[offset_ - 1] != '\r'))) {
                 ++position_.line;
                 position_.column = 1;
-            } else if ((byte & 0xC0) != 0x80) {  // continuation bytes belong to the code point before
+            } else if (byte != '\n' && (byte & 0xC0) != 0x80) {  // continuation bytes belong to the code point before
                 ++position_.column;
             }
         }
@@ -45,15 +52,17 @@ private:
     TextPosition position_;
 };
 
-/// Skips whitespace and complete comments from `i`; returns false at an unterminated comment.
+/// Skips whitespace and complete comments from `i` exactly as nlohmann's lexer does (a `//`
+/// comment ends at "\n" or "\r"); returns false at an unterminated `/*` comment. The text
+/// holds no NUL byte (JsonDocument rejects those first), so nothing else ends a comment.
 bool skip_space(std::string_view text, std::size_t& i) {
     while (i < text.size()) {
         const char c = text[i];
         if (c == ' ' || c == '\t' || c == '\n' || c == '\r') {
             ++i;
         } else if (c == '/' && i + 1 < text.size() && text[i + 1] == '/') {
-            const std::size_t end = text.find('\n', i);
-            i = end == std::string_view::npos ? text.size() : end + 1;
+            i += 2;
+            while (i < text.size() && text[i] != '\n' && text[i] != '\r') ++i;
         } else if (c == '/' && i + 1 < text.size() && text[i + 1] == '*') {
             const std::size_t end = text.find("*/", i + 2);
             if (end == std::string_view::npos) return false;
@@ -93,8 +102,14 @@ std::size_t token_start(std::string_view text, std::size_t target) {
     return target;
 }
 
-/// Builds an ordered_json from nlohmann's SAX events and keeps the first parse error.
-/// Containers on the stack stay put while their children are filled in, so the pointers hold.
+/// Why the DOM builder stopped the parser before the end of a well-formed text.
+enum class Stop : std::uint8_t { none, duplicate_key, too_deep };
+
+/// Builds an ordered_json from nlohmann's SAX events and keeps the first parse error. Stops
+/// the parser at a key repeated in its object and at a value nested deeper than max_depth:
+/// the DOM built so far then matches the text up to that point, where the PositionScanner
+/// finds and reports it. Containers on the stack stay put while their children are filled
+/// in, so the pointers hold.
 class DomBuilder {
 public:
     explicit DomBuilder(ordered_json& root) : root_(root) {}
@@ -109,6 +124,11 @@ public:
     bool start_object(std::size_t) { return open(ordered_json::object()); }
     bool start_array(std::size_t) { return open(ordered_json::array()); }
     bool key(std::string& k) {
+        if (stack_.back().has_key(k)) {
+            stop = Stop::duplicate_key;
+            duplicate_key = std::move(k);
+            return false;
+        }
         key_ = std::move(k);
         return true;
     }
@@ -121,12 +141,15 @@ public:
         error_id = ex.id;
         error_message = ex.what();
         // nlohmann quotes everything it read of the bad token ("last read: '...'"); an
-        // unclosed comment or string would put the rest of the file into a one-line error.
-        const std::size_t quote = error_message.find("last read: '");
-        if (quote != std::string::npos && error_message.size() > quote + 12 + 40) {
-            const std::size_t end = error_message.find("'", quote + 12);
-            const std::size_t len = end == std::string::npos ? error_message.size() - quote - 12 : end - quote - 12;
-            if (len > 40) error_message.replace(quote + 12, len, error_message.substr(quote + 12, 37) + "...");
+        // unclosed string would put the rest of the file into a one-line error.
+        const std::string marker = "last read: '";
+        const std::size_t quote = error_message.find(marker);
+        if (quote != std::string::npos) {
+            const std::size_t from = quote + marker.size();
+            std::size_t end = error_message.rfind("'; expected ");
+            if (end == std::string::npos || end < from) end = error_message.rfind('\'');
+            if (end != std::string::npos && end >= from)
+                error_message.replace(from, end - from, excerpt(std::string_view(error_message).substr(from, end - from)));
         }
         return false;
     }
@@ -134,30 +157,57 @@ public:
     std::size_t error_position = 0;
     int error_id = 0;
     std::string error_message;
+    Stop stop = Stop::none;
+    std::string duplicate_key;  ///< the key repeated, when stop is duplicate_key
 
 private:
+    /// An open container and, for a large object, its keys (a small one is searched in place).
+    struct Open {
+        ordered_json* value;
+        std::unordered_set<std::string> keys;
+
+        static constexpr std::size_t indexed_from = 8;
+
+        bool has_key(const std::string& k) {
+            const auto& members = value->get_ref<const ordered_json::object_t&>();
+            if (members.size() < indexed_from)
+                return std::any_of(members.begin(), members.end(), [&](const auto& m) { return m.first == k; });
+            if (keys.empty())
+                for (const auto& m : members) keys.insert(m.first);
+            return keys.count(k) != 0;
+        }
+    };
+
+    /// Appends `v` where the parser is; nullptr (and the parser stops) past max_depth.
     template <class T>
     ordered_json* insert(T&& v) {
         if (stack_.empty()) {
             root_ = std::forward<T>(v);
             return &root_;
         }
-        ordered_json& parent = *stack_.back();
-        if (parent.is_array()) {
-            parent.push_back(std::forward<T>(v));
-            return &parent.back();
+        if (stack_.size() > max_depth) {
+            stop = Stop::too_deep;
+            return nullptr;
         }
-        ordered_json& slot = parent[key_];  // a repeated key overwrites; the scanner reports it
-        slot = std::forward<T>(v);
-        return &slot;
+        Open& parent = stack_.back();
+        if (parent.value->is_array()) {
+            parent.value->push_back(std::forward<T>(v));
+            return &parent.value->back();
+        }
+        // Keys are unique (key() checked): append without ordered_map's linear search.
+        if (!parent.keys.empty()) parent.keys.insert(key_);
+        auto& members = parent.value->get_ref<ordered_json::object_t&>();
+        members.emplace_back(std::move(key_), std::forward<T>(v));
+        return &members.back().second;
     }
     template <class T>
     bool put(T&& v) {
-        insert(std::forward<T>(v));
-        return true;
+        return insert(std::forward<T>(v)) != nullptr;
     }
     bool open(ordered_json&& container) {
-        stack_.push_back(insert(std::move(container)));
+        ordered_json* const value = insert(std::move(container));
+        if (value == nullptr) return false;
+        stack_.push_back({value, {}});
         return true;
     }
     bool close() {
@@ -166,7 +216,7 @@ private:
     }
 
     ordered_json& root_;
-    std::vector<ordered_json*> stack_;
+    std::vector<Open> stack_;
     std::string key_;
 };
 
@@ -192,86 +242,145 @@ bool is_identifier(std::string_view key) {
     return true;
 }
 
+/// Where the scanner is in the document: the chain of keys and indices from the root, turned
+/// into a path only for a message.
+struct PathStep {
+    const PathStep* parent;
+    const std::string* key;  ///< nullptr for an array element
+    std::size_t index;
+};
+
+std::string path_of(const PathStep* step) {
+    if (step == nullptr) return "";
+    const std::string parent = path_of(step->parent);
+    return step->key != nullptr ? member_path(parent, *step->key) : element_path(parent, step->index);
+}
+
 }  // namespace
 
-/// Walks text that nlohmann accepted, in step with the DOM it built, recording positions.
+/// Walks the text, in step with the DOM nlohmann built from it, recording positions. Where the
+/// builder stopped the parser (a duplicate key, a value nested too deep) the DOM ends early and
+/// the scanner reports that at its place. Every read is bounds-checked: text and DOM that do not
+/// match (which would be a bug) give an "invalid JSON" error, never a read out of bounds.
 class PositionScanner {
 public:
-    PositionScanner(std::string_view text, const std::string& file, JsonDocument& doc)
-        : text_(text), file_(file), doc_(doc), tracker_(text), i_(has_bom(text) ? 3 : 0) {}
+    PositionScanner(std::string_view text, const std::string& file, JsonDocument& doc, const DomBuilder& builder)
+        : text_(text), file_(file), doc_(doc), builder_(builder), tracker_(text), i_(has_bom(text) ? 3 : 0) {}
 
-    void scan(const ordered_json& value, const std::string& path, int depth = 0) {
+    /// Scans the whole text, whose value is `root`.
+    void scan_document(const ordered_json& root) {
+        scan(&root, nullptr, 0);
+        skip_space(text_, i_);
+        if (i_ != text_.size()) out_of_step();
+    }
+
+private:
+    char peek() const { return i_ < text_.size() ? text_[i_] : '\0'; }
+
+    [[noreturn]] void out_of_step() { throw Error(located(file_, tracker_.at(i_), "invalid JSON")); }
+
+    /// Scans the value starting at the next token; `value` is its DOM node, nullptr where the
+    /// DOM ended early.
+    void scan(const ordered_json* value, const PathStep* step, std::size_t depth) {
         skip_space(text_, i_);
         const TextPosition at = tracker_.at(i_);
         if (depth > max_depth)
             throw Error(located(file_, at, "JSON nested deeper than " + std::to_string(max_depth) + " levels"));
+        if (value == nullptr) out_of_step();
         // The key, if any, was recorded just before: keep it and add the value.
-        auto [it, fresh] = doc_.positions_.try_emplace(&value, JsonDocument::Positions{at, at});
+        auto [it, fresh] = doc_.positions_.try_emplace(value, JsonDocument::Positions{at, at});
         if (!fresh) it->second.value = at;
-        const char c = text_[i_];
-        if (c == '{') {
+        const char c = peek();
+        if (c == '{' && value->is_object()) {
             ++i_;
-            scan_members(value, path, depth);
-        } else if (c == '[') {
+            scan_members(*value, step, depth);
+        } else if (c == '[' && value->is_array()) {
             ++i_;
-            std::size_t index = 0;
-            for (;;) {
-                skip_space(text_, i_);
-                if (text_[i_] == ']') { ++i_; break; }
-                if (text_[i_] == ',') { ++i_; continue; }
-                scan(value[index], element_path(path, index), depth + 1);
-                ++index;
-            }
-        } else if (c == '"') {
+            scan_elements(*value, step, depth);
+        } else if (c == '"' && value->is_string()) {
             skip_string();
-        } else {
+        } else if (c != '\0' && !is_delimiter(c) && !value->is_structured() && !value->is_string()) {
             while (i_ < text_.size() && !is_delimiter(text_[i_])) ++i_;
+        } else {
+            out_of_step();
         }
     }
 
-private:
-    void scan_members(const ordered_json& object, const std::string& path, int depth) {
-        for (;;) {
+    void scan_elements(const ordered_json& array, const PathStep* step, std::size_t depth) {
+        for (std::size_t index = 0;; ++index) {
             skip_space(text_, i_);
-            if (text_[i_] == '}') { ++i_; return; }
-            if (text_[i_] == ',') { ++i_; continue; }
-            const std::size_t key_start = i_;
-            skip_string();
-            const std::string_view raw = text_.substr(key_start, i_ - key_start);
-            // The raw token is valid JSON by itself; let nlohmann decode any escapes.
-            const std::string key = raw.find('\\') == std::string_view::npos
-                                        ? std::string(raw.substr(1, raw.size() - 2))
-                                        : ordered_json::parse(raw).get<std::string>();
-            skip_space(text_, i_);
-            ++i_;  // ':'
-            const ordered_json& member = object.find(key).value();
-            const TextPosition at = tracker_.at(key_start);
-            if (!doc_.positions_.try_emplace(&member, JsonDocument::Positions{at, at}).second)
-                throw Error(located(file_, at, member_path(path, key) + ": duplicate key " + quote_name(key)));
-            scan(member, member_path(path, key), depth + 1);
+            if (peek() == ']') {
+                ++i_;
+                return;
+            }
+            if (index > 0) expect(',');
+            const PathStep element{step, nullptr, index};
+            scan(index < array.size() ? &array[index] : nullptr, &element, depth + 1);
         }
+    }
+
+    void scan_members(const ordered_json& object, const PathStep* step, std::size_t depth) {
+        const auto& members = object.get_ref<const ordered_json::object_t&>();
+        for (std::size_t index = 0;; ++index) {
+            skip_space(text_, i_);
+            if (peek() == '}') {
+                ++i_;
+                return;
+            }
+            if (index > 0) expect(',');
+            skip_space(text_, i_);
+            if (peek() != '"') out_of_step();
+            const TextPosition at = tracker_.at(i_);
+            skip_string();
+            expect(':');
+            if (index == members.size()) {
+                // The builder stopped the parser at this key, or in its value (too deep).
+                if (builder_.stop == Stop::duplicate_key)
+                    throw Error(located(file_, at, member_path(path_of(step), builder_.duplicate_key) +
+                                                       ": duplicate key " + quote_name(builder_.duplicate_key)));
+                scan(nullptr, step, depth + 1);
+            }
+            const auto& [key, member] = *(members.begin() + static_cast<std::ptrdiff_t>(index));
+            doc_.positions_.try_emplace(&member, JsonDocument::Positions{at, at});
+            const PathStep child{step, &key, 0};
+            scan(&member, &child, depth + 1);
+        }
+    }
+
+    /// Skips whitespace and the character `c`, which must come next.
+    void expect(char c) {
+        skip_space(text_, i_);
+        if (peek() != c) out_of_step();
+        ++i_;
     }
 
     void skip_string() {
         ++i_;  // opening quote
-        while (text_[i_] != '"') i_ += text_[i_] == '\\' ? 2 : 1;
+        while (i_ < text_.size() && text_[i_] != '"') i_ += text_[i_] == '\\' ? 2 : 1;
+        if (i_ >= text_.size()) {
+            i_ = text_.size();
+            out_of_step();
+        }
         ++i_;
     }
-
-    static constexpr int max_depth = 256;  // scenes nest 4 deep; this bounds the recursion
 
     std::string_view text_;
     const std::string& file_;
     JsonDocument& doc_;
+    const DomBuilder& builder_;
     PositionTracker tracker_;
     std::size_t i_;
 };
 
 JsonDocument::JsonDocument(std::string_view text, const std::string& file) {
+    // nlohmann's lexer takes a NUL byte for the end of the input, so what follows one would be
+    // ignored; JSON text never holds one (inside a string it must be written \u0000).
+    if (const std::size_t nul = text.find('\0'); nul != std::string_view::npos)
+        throw Error(located(file, position_of_offset(text, nul), "invalid JSON: NUL byte (a scene file is text)"));
     DomBuilder builder(root_);
     const bool ok = ordered_json::sax_parse(text, &builder, ordered_json::input_format_t::json,
                                             /*strict=*/true, /*ignore_comments=*/true);
-    if (!ok) {
+    if (!ok && builder.stop == Stop::none) {
         std::size_t blank_end = 0;
         if (has_bom(text)) blank_end = 3;
         if (skip_space(text, blank_end) && blank_end == text.size())
@@ -285,7 +394,7 @@ JsonDocument::JsonDocument(std::string_view text, const std::string& file) {
             std::size_t end = start;
             while (end < text.size() && !is_delimiter(text[end])) ++end;
             throw Error(located(file, position_of_offset(text, start),
-                                "number " + std::string(text.substr(start, end - start)) +
+                                "number " + excerpt(text.substr(start, end - start)) +
                                     " is out of range; numbers must be finite as 32-bit floats"));
         }
         // A token of the wrong kind is reported where it starts; a malformed one (invalid
@@ -295,7 +404,9 @@ JsonDocument::JsonDocument(std::string_view text, const std::string& file) {
     }
     // About one value per comma, plus the containers: spare the map its rehashing.
     positions_.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), ',')) + 16);
-    PositionScanner(text, file, *this).scan(root_, "");
+    PositionScanner(text, file, *this, builder).scan_document(root_);
+    // The scanner reports where the builder stopped the parser; it cannot have run past that.
+    if (!ok) throw Error(file + ":1:1: invalid JSON");
 }
 
 TextPosition JsonDocument::value_position(const ordered_json& value) const {
@@ -309,7 +420,7 @@ TextPosition JsonDocument::key_position(const ordered_json& member) const {
 }
 
 std::string member_path(const std::string& parent, std::string_view key) {
-    if (!is_identifier(key)) return parent + "[" + quote_name(key) + "]";
+    if (!is_identifier(key) || key.size() > message_excerpt_characters) return parent + "[" + quote_name(key) + "]";
     return parent.empty() ? std::string(key) : parent + "." + std::string(key);
 }
 

@@ -42,11 +42,7 @@ std::string JsonReader::describe(const ordered_json& value) {
     switch (value.type()) {
     case ordered_json::value_t::null: return "null";
     case ordered_json::value_t::boolean: return std::string("boolean ") + (value.get<bool>() ? "true" : "false");
-    case ordered_json::value_t::string: {
-        std::string text = value.dump();
-        if (text.size() > 40) text = text.substr(0, 36) + "...\"";
-        return "string " + text;
-    }
+    case ordered_json::value_t::string: return "string " + quote_name(value.get_ref<const std::string&>());
     case ordered_json::value_t::array:
         return "array of " + std::to_string(value.size()) + (value.size() == 1 ? " element" : " elements");
     case ordered_json::value_t::object: return "object";
@@ -172,7 +168,7 @@ std::size_t JsonReader::choice(const JsonNode& node, const std::vector<std::stri
         if (names[i] == value) return i;
     const std::string nearest = nearest_name(value, names);
     fail(node, node.path + " " + requirement + ", got " +
-                   (node.value->is_string() ? node.value->dump() : describe(*node.value)) +
+                   (node.value->is_string() ? quote_name(value) : describe(*node.value)) +
                    (nearest.empty() ? "" : "; did you mean " + quote_name(nearest) + "?"));
 }
 
