@@ -10,7 +10,8 @@
 
 namespace rt {
 
-/// A place in source text. Both 1-based; a column counts UTF-8 code points (a tab is one).
+/// A place in source text. Both 1-based; a line ends at LF, CRLF or a lone CR; a column
+/// counts UTF-8 code points (a tab is one).
 struct TextPosition {
     int line = 1;
     int column = 1;
@@ -22,8 +23,10 @@ struct TextPosition {
 class JsonDocument {
 public:
     /// Parses `text` (`//` and `/* */` comments allowed). Throws rt::Error (exit code 2)
-    /// "FILE:LINE:COL: ..." for an empty text, malformed JSON (what the parser expected) and
-    /// duplicate keys; `file` names the text in those messages.
+    /// "FILE:LINE:COL: ..." for an empty text, malformed JSON (what the parser expected, text
+    /// after the top-level value included), a NUL byte, duplicate keys at any depth and values
+    /// nested deeper than 256 levels; `file` names the text in those messages. Reads nothing
+    /// outside `text`, whatever it holds.
     JsonDocument(std::string_view text, const std::string& file);
     JsonDocument(const JsonDocument&) = delete;
     JsonDocument& operator=(const JsonDocument&) = delete;
