@@ -14,6 +14,7 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
 endif()
 option(RAYLANES_TESTS "Build the Catch2 tests" ${top_level})
 option(RAYLANES_BENCH "Build the Google Benchmark suite" ${top_level})
+option(RAYLANES_FUZZ "Build the libFuzzer targets and their ctests (clang; the fuzz preset)" OFF)
 
 find_package(Threads REQUIRED)
 find_package(xsimd REQUIRED)            # Debian 12: xsimd 8.1, target `xsimd`
@@ -44,9 +45,10 @@ set(RT_ISA_FLAGS_sse42 -msse4.2 -mpopcnt)
 set(RT_ISA_FLAGS_avx2 -mavx2 -mfma -mbmi -mbmi2 -mpopcnt)
 # -Wno-(maybe-)uninitialized: g++ 12 warns inside its own avx512fintrin.h (the _mm512_undefined
 # operand of the masked intrinsics xsimd uses, e.g. in rt::exp's float/int conversions), not in
-# our code; which of the two it says depends on inlining.
+# our code; which of the two it says depends on inlining. (clang, for the fuzz preset, has no
+# -Wmaybe-uninitialized.)
 set(RT_ISA_FLAGS_avx512 -mavx512f -mavx512cd -mavx512dq -mavx512bw -mavx2 -mfma -mbmi -mbmi2 -mpopcnt
-    -Wno-maybe-uninitialized -Wno-uninitialized)
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> -Wno-uninitialized)
 foreach(isa IN LISTS RT_ISAS)
   add_library(rt_isa_${isa} OBJECT src/render/isa_${isa}.cpp)
   target_include_directories(rt_isa_${isa} PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -116,4 +118,9 @@ if(RAYLANES_BENCH)
     add_test(NAME bench_smoke COMMAND raylanes_bench --benchmark_min_time=0.01 --benchmark_filter=Smoke|sphere|triangle
              WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   endif()
+endif()
+
+if(RAYLANES_FUZZ)
+  # libFuzzer targets and one time-boxed ctest each (docs/security.md, Fuzzing).
+  add_subdirectory(fuzz)
 endif()

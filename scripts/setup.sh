@@ -1,8 +1,15 @@
 #!/usr/bin/env bash
-# Installs raylanes' build dependencies from Debian 12's archive; does nothing when they are present.
+# Installs raylanes' build and test dependencies from Debian 12's archive; does nothing when they are present.
+# `setup.sh fuzz` also installs what the fuzz preset needs: clang-14, its libFuzzer/sanitizer runtimes, llvm-symbolizer.
 set -euo pipefail
 packages=(g++ cmake make pkg-config libxsimd-dev catch2 libbenchmark-dev libstb-dev nlohmann-json3-dev
           libtinyobjloader-dev assimp-testmodels valgrind binutils)
+for group in "$@"; do
+  case $group in
+    fuzz) packages+=(clang-14 libclang-rt-14-dev llvm-14) ;;
+    *) echo "setup: unknown group '$group' (known: fuzz)" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -31,6 +31,8 @@ void check_output_path(const std::string& path);
 /// Reads a PNG, PPM (P6) or HDR file. 8-bit formats come back as c/255; HDR as stored.
 /// `is_hdr` tells which. Throws rt::Error(exit code 2) naming the file when it can't.
 [[nodiscard]] Image read_image(const std::string& path, bool* is_hdr = nullptr);
+/// read_image on the bytes of a file already in memory; `name` stands for the file in messages.
+[[nodiscard]] Image decode_image(const std::string& bytes, const std::string& name, bool* is_hdr = nullptr);
 
 /// What `raylanes diff` prints.
 struct ImageDiff {

@@ -21,11 +21,6 @@ namespace {
 
 using Bytes = std::vector<std::uint8_t>;
 
-Bytes read_file(const std::string& path) {
-    const std::string text = read_input_file(path, "image");
-    return Bytes(text.begin(), text.end());
-}
-
 bool starts_with(const Bytes& bytes, const char* magic) {
     const std::size_t n = std::strlen(magic);
     return bytes.size() >= n && std::memcmp(bytes.data(), magic, n) == 0;
@@ -133,7 +128,11 @@ private:
 }  // namespace
 
 Image read_image(const std::string& path, bool* is_hdr) {
-    const Bytes bytes = read_file(path);
+    return decode_image(read_input_file(path, "image"), path, is_hdr);
+}
+
+Image decode_image(const std::string& text, const std::string& path, bool* is_hdr) {
+    const Bytes bytes(text.begin(), text.end());
     bool hdr = false;
     Image image;
     if (starts_with(bytes, "\x89PNG\r\n\x1a\n")) {
