@@ -122,5 +122,6 @@ endif()
 
 if(RAYLANES_FUZZ)
   # libFuzzer targets and one time-boxed ctest each (docs/security.md, Fuzzing).
+  enable_testing()
   add_subdirectory(fuzz)
 endif()

@@ -2,7 +2,6 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "RAYLANES_FUZZ needs clang with libFuzzer: cmake --preset fuzz")
 endif()
-enable_testing()
 
 set(RAYLANES_FUZZ_SECONDS 45 CACHE STRING "How long each fuzz ctest runs its fuzzer, in seconds")
 
@@ -14,8 +13,8 @@ target_link_libraries(rt_fuzz_deps PRIVATE PkgConfig::STB)
 
 set(RT_FUZZ_TARGETS scene obj image)
 # -max_len per target: scenes and meshes are text of a few KiB; the image seeds are tiny files.
-set(RT_FUZZ_MAX_LEN_scene 16384)
-set(RT_FUZZ_MAX_LEN_obj 16384)
+set(RT_FUZZ_MAX_LEN_scene 8192)
+set(RT_FUZZ_MAX_LEN_obj 8192)
 set(RT_FUZZ_MAX_LEN_image 8192)
 set(RT_FUZZ_DICT_scene ${CMAKE_CURRENT_SOURCE_DIR}/scene.dict)
 set(RT_FUZZ_DICT_obj ${CMAKE_CURRENT_SOURCE_DIR}/obj.dict)

@@ -26,13 +26,30 @@ bool starts_with(const Bytes& bytes, const char* magic) {
     return bytes.size() >= n && std::memcmp(bytes.data(), magic, n) == 0;
 }
 
+/// The most pixels one byte of a file can encode. PNG: deflate expands at most 1032:1 (RFC 1951:
+/// a 258-byte match per 2 bits at best) and a 1-bit greyscale pixel is 1/8 of a byte. Radiance
+/// HDR as stb_image reads it: flat 4-byte pixels, or run-length scanlines whose 2-byte runs
+/// repeat one of a pixel's 4 components at most 127 times.
+constexpr double max_png_pixels_per_byte = 1032.0 * 8.0;
+constexpr double max_hdr_pixels_per_byte = 127.0 / 8.0;
+
 /// A PNG or HDR decoded by stb_image into 3 channels, each divided by `divisor`;
-/// `what` names the format in errors.
+/// `what` names the format in errors. `max_pixels_per_byte` bounds the size the header may
+/// claim by what the file's bytes can encode, checked before stb_image allocates the image:
+/// otherwise a 40-byte header claiming 13000x13000 makes it allocate 2 GB and spend minutes
+/// filling it (found by fuzzing, docs/security.md).
 template <class T, class Load>
-Image load_with_stb(const std::string& path, const Bytes& bytes, const char* what, Load load, float divisor) {
+Image load_with_stb(const std::string& path, const Bytes& bytes, const char* what, Load load, float divisor,
+                    double max_pixels_per_byte) {
     if (bytes.size() > static_cast<std::size_t>(INT_MAX))
         throw Error(path + ": cannot read: " + what + " file larger than 2 GiB", 2);
     int width = 0, height = 0, channels = 0;
+    if (stbi_info_from_memory(bytes.data(), static_cast<int>(bytes.size()), &width, &height, &channels) &&
+        double(width) * double(height) > max_pixels_per_byte * double(bytes.size()))
+        throw Error(path + ": malformed " + what + ": its header claims " + std::to_string(width) + "x" +
+                        std::to_string(height) + " pixels, more than its " + std::to_string(bytes.size()) +
+                        " bytes can hold",
+                    2);
     const std::unique_ptr<T, void (*)(void*)> data(
         load(bytes.data(), static_cast<int>(bytes.size()), &width, &height, &channels, 3), stbi_image_free);
     if (!data) throw Error(path + ": malformed " + what + ": " + stbi_failure_reason(), 2);
@@ -136,7 +153,7 @@ Image decode_image(const std::string& text, const std::string& path, bool* is_hd
     bool hdr = false;
     Image image;
     if (starts_with(bytes, "\x89PNG\r\n\x1a\n")) {
-        image = load_with_stb<stbi_uc>(path, bytes, "PNG", stbi_load_from_memory, 255.f);
+        image = load_with_stb<stbi_uc>(path, bytes, "PNG", stbi_load_from_memory, 255.f, max_png_pixels_per_byte);
     } else if (starts_with(bytes, "P6")) {
         image = PpmReader(path, bytes).read();
     } else if (bytes.size() >= 2 && bytes[0] == 'P' && bytes[1] >= '1' && bytes[1] <= '7') {
@@ -145,7 +162,7 @@ Image decode_image(const std::string& text, const std::string& path, bool* is_hd
                     2);
     } else if (bytes.size() <= static_cast<std::size_t>(INT_MAX) &&
                stbi_is_hdr_from_memory(bytes.data(), static_cast<int>(bytes.size()))) {
-        image = load_with_stb<float>(path, bytes, "HDR", stbi_loadf_from_memory, 1.f);
+        image = load_with_stb<float>(path, bytes, "HDR", stbi_loadf_from_memory, 1.f, max_hdr_pixels_per_byte);
         hdr = true;
     } else {
         throw Error(path + ": not a PNG, PPM (P6) or Radiance HDR image", 2);
