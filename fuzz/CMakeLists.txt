@@ -10,6 +10,9 @@ set(RAYLANES_FUZZ_SECONDS 45 CACHE STRING "How long each fuzz ctest runs its fuz
 # fuzzers get coverage feedback and sanitizer checks inside the decoders too.
 add_library(rt_fuzz_deps OBJECT instrumented_deps.cpp)
 target_link_libraries(rt_fuzz_deps PRIVATE PkgConfig::STB)
+# stb_image calls memcpy(NULL, src, 0) for empty PNG chunks (UB by the letter, harmless; found by
+# the image fuzzer, docs/security.md): not a finding of ours, so that one check is off in stb.
+target_compile_options(rt_fuzz_deps PRIVATE -fno-sanitize=nonnull-attribute)
 
 set(RT_FUZZ_TARGETS scene obj image)
 # -max_len per target: scenes and meshes are text of a few KiB; the image seeds are tiny files.
@@ -37,4 +40,12 @@ foreach(target IN LISTS RT_FUZZ_TARGETS)
   # The fuzzer's own time box plus start-up, corpus loading and the final merge of its report.
   math(EXPR timeout "${RAYLANES_FUZZ_SECONDS} + 120")
   set_tests_properties(fuzz_${target} PROPERTIES TIMEOUT ${timeout} LABELS fuzz)
+  # Every reproducer saved under findings/ must stop failing once its bug is fixed, and stay so.
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/findings/${target})
+    add_test(NAME fuzz_${target}_findings
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/replay_findings.sh $<TARGET_FILE:fuzz_${target}>
+                     ${CMAKE_CURRENT_SOURCE_DIR}/findings/${target}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(fuzz_${target}_findings PROPERTIES TIMEOUT 300 LABELS fuzz)
+  endif()
 endforeach()

@@ -7,7 +7,10 @@ fuzzer=$1 work=$2 seconds=$3 max_len=$4 dict=$5
 shift 5
 
 rm -rf "$work"
-mkdir -p "$work/corpus" "$work/artifacts" "$work/tmp"
+mkdir -p "$work/corpus" "$work/artifacts"
+# Files the targets write per input (the OBJ target's mesh) go to memory when /dev/shm is there.
+scratch=$(mktemp -d /dev/shm/raylanes-fuzz.XXXXXX 2>/dev/null || mktemp -d "$work/tmp.XXXXXX")
+trap 'rm -rf "$scratch"' EXIT
 for seed in "$@"; do
   dir=${seed%%=*} pattern=${seed#*=}
   if [ ! -d "$dir" ]; then
@@ -28,7 +31,7 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 [ -z "$symbolizer" ] || export ASAN_SYMBOLIZER_PATH=$symbolizer
 status=0
-TMPDIR="$work/tmp" "$fuzzer" "${args[@]}" "$work/corpus" >"$work/log" 2>&1 || status=$?
+TMPDIR=$scratch "$fuzzer" "${args[@]}" "$work/corpus" >"$work/log" 2>&1 || status=$?
 
 findings=$(find "$work/artifacts" -type f | sort)
 if [ "$status" -ne 0 ] || [ -n "$findings" ]; then

@@ -106,3 +106,16 @@ TEST_CASE("The pixel-count bound still reads well-compressed uniform PNG and HDR
         CHECK(back.rgb.back() == back.rgb[0]);
     }
 }
+
+// Found by fuzzing: stb_image loops forever on a run-length HDR scanline cut short (it reads zeros
+// past the end, and a zero count makes no progress); 49 bytes hung `raylanes diff`.
+TEST_CASE("An HDR whose run-length scanlines end early is refused instead of hanging", "[image][fuzz]") {
+    const std::string path = std::string(RT_SOURCE_DIR) + "/tests/data/fuzz_findings/hdr_truncated_rle_scanline.hdr";
+    try {
+        (void)rt::read_image(path);
+        FAIL("no error");
+    } catch (const rt::Error& e) {
+        CHECK(e.exit_code() == 2);
+        CHECK(std::string(e.what()) == path + ": truncated HDR: its run-length scanlines end early");
+    }
+}

@@ -10,6 +10,7 @@
 #include <climits>
 #include <cstring>
 #include <memory>
+#include <string_view>
 
 #include "core/error.h"
 #include "core/input_file.h"
@@ -32,6 +33,48 @@ bool starts_with(const Bytes& bytes, const char* magic) {
 /// repeat one of a pixel's 4 components at most 127 times.
 constexpr double max_png_pixels_per_byte = 1032.0 * 8.0;
 constexpr double max_hdr_pixels_per_byte = 127.0 / 8.0;
+
+/// Whether the run-length scanlines of a Radiance HDR file are all there. stb_image (Debian 12's)
+/// reads zeros past the end of its input and loops forever on a truncated run-length scanline
+/// (a zero count there makes no progress; found by fuzzing). This walks the scanlines as its
+/// decoder does, bounds-checked; values stb_image refuses itself (bad lengths, runs too long)
+/// are left to it, and so are headers it does not accept.
+bool hdr_scanlines_complete(const Bytes& bytes) {
+    int width = 0, height = 0, channels = 0;
+    if (!stbi_info_from_memory(bytes.data(), static_cast<int>(bytes.size()), &width, &height, &channels))
+        return true;
+    if (width < 8 || width >= 32768) return true;  // stb_image reads those flat, never looping
+    const char* data = reinterpret_cast<const char*>(bytes.data());
+    const std::string_view text(data, bytes.size());
+    std::size_t pos = text.find("\n\n");  // the empty line ending the header
+    if (pos == std::string_view::npos) return true;
+    pos = text.find('\n', pos + 2);  // the resolution line, "-Y H +X W"
+    if (pos == std::string_view::npos) return true;
+    ++pos;
+    const std::size_t n = bytes.size();
+    for (long long row = 0; row < height; ++row) {
+        if (pos + 4 > n) return false;
+        if (bytes[pos] != 2 || bytes[pos + 1] != 2 || (bytes[pos + 2] & 0x80)) return true;  // flat from here
+        if (((bytes[pos + 2] << 8) | bytes[pos + 3]) != width) return true;  // stb_image refuses it
+        pos += 4;
+        for (int k = 0; k < 4; ++k) {
+            for (int i = 0; i < width;) {
+                if (pos >= n) return false;
+                int count = bytes[pos++];
+                if (count > 128) {
+                    count -= 128;
+                    ++pos;  // the run's value
+                } else {
+                    pos += static_cast<std::size_t>(count);
+                }
+                if (count > width - i) return true;  // stb_image refuses it
+                if (pos > n) return false;
+                i += count;
+            }
+        }
+    }
+    return true;
+}
 
 /// A PNG or HDR decoded by stb_image into 3 channels, each divided by `divisor`;
 /// `what` names the format in errors. `max_pixels_per_byte` bounds the size the header may
@@ -162,6 +205,8 @@ Image decode_image(const std::string& text, const std::string& path, bool* is_hd
                     2);
     } else if (bytes.size() <= static_cast<std::size_t>(INT_MAX) &&
                stbi_is_hdr_from_memory(bytes.data(), static_cast<int>(bytes.size()))) {
+        if (!hdr_scanlines_complete(bytes))
+            throw Error(path + ": truncated HDR: its run-length scanlines end early", 2);
         image = load_with_stb<float>(path, bytes, "HDR", stbi_loadf_from_memory, 1.f, max_hdr_pixels_per_byte);
         hdr = true;
     } else {
