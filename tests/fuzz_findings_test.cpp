@@ -119,3 +119,16 @@ TEST_CASE("An HDR whose run-length scanlines end early is refused instead of han
         CHECK(std::string(e.what()) == path + ": truncated HDR: its run-length scanlines end early");
     }
 }
+
+// Found by fuzzing: stb_image sized its compressed-data buffer from a chunk length the 75-byte
+// file did not hold, allocating about 2 GB before it noticed.
+TEST_CASE("A PNG with a chunk running past the end of the file is refused before decoding", "[image][fuzz]") {
+    const std::string path = std::string(RT_SOURCE_DIR) + "/tests/data/fuzz_findings/png_chunk_past_end.png";
+    try {
+        (void)rt::read_image(path);
+        FAIL("no error");
+    } catch (const rt::Error& e) {
+        CHECK(e.exit_code() == 2);
+        CHECK(std::string(e.what()) == path + ": truncated PNG: a chunk runs past the end of the file");
+    }
+}

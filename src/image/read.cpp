@@ -76,6 +76,21 @@ bool hdr_scanlines_complete(const Bytes& bytes) {
     return true;
 }
 
+/// Whether every chunk of a PNG lies within the file, up to IEND. stb_image sizes its buffer
+/// for the compressed data from the chunk lengths before it reads them, so a 75-byte file
+/// whose chunk claims 2 GB made it allocate that much (found by fuzzing).
+bool png_chunks_within_file(const Bytes& bytes) {
+    std::size_t pos = 8;  // past the signature
+    while (pos + 12 <= bytes.size()) {
+        const std::uint64_t length = (std::uint64_t{bytes[pos]} << 24) | (std::uint64_t{bytes[pos + 1]} << 16) |
+                                     (std::uint64_t{bytes[pos + 2]} << 8) | bytes[pos + 3];
+        if (length > bytes.size() - pos - 12) return false;
+        if (std::memcmp(&bytes[pos + 4], "IEND", 4) == 0) return true;
+        pos += 12 + static_cast<std::size_t>(length);
+    }
+    return false;
+}
+
 /// A PNG or HDR decoded by stb_image into 3 channels, each divided by `divisor`;
 /// `what` names the format in errors. `max_pixels_per_byte` bounds the size the header may
 /// claim by what the file's bytes can encode, checked before stb_image allocates the image:
@@ -196,6 +211,8 @@ Image decode_image(const std::string& text, const std::string& path, bool* is_hd
     bool hdr = false;
     Image image;
     if (starts_with(bytes, "\x89PNG\r\n\x1a\n")) {
+        if (!png_chunks_within_file(bytes))
+            throw Error(path + ": truncated PNG: a chunk runs past the end of the file", 2);
         image = load_with_stb<stbi_uc>(path, bytes, "PNG", stbi_load_from_memory, 255.f, max_png_pixels_per_byte);
     } else if (starts_with(bytes, "P6")) {
         image = PpmReader(path, bytes).read();
