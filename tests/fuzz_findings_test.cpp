@@ -116,7 +116,7 @@ TEST_CASE("An HDR whose run-length scanlines end early is refused instead of han
         FAIL("no error");
     } catch (const rt::Error& e) {
         CHECK(e.exit_code() == 2);
-        CHECK(std::string(e.what()) == path + ": truncated HDR: its run-length scanlines end early");
+        CHECK(std::string(e.what()) == path + ": malformed HDR: its run-length scanlines end early");
     }
 }
 
@@ -129,6 +129,6 @@ TEST_CASE("A PNG with a chunk running past the end of the file is refused before
         FAIL("no error");
     } catch (const rt::Error& e) {
         CHECK(e.exit_code() == 2);
-        CHECK(std::string(e.what()) == path + ": truncated PNG: a chunk runs past the end of the file");
+        CHECK(std::string(e.what()) == path + ": malformed PNG: a chunk runs past the end of the file");
     }
 }

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <memory>
 #include <string_view>
+#include <type_traits>
 
 #include "core/error.h"
 #include "core/input_file.h"
@@ -108,6 +109,10 @@ Image load_with_stb(const std::string& path, const Bytes& bytes, const char* wha
                         std::to_string(height) + " pixels, more than its " + std::to_string(bytes.size()) +
                         " bytes can hold",
                     2);
+    if constexpr (std::is_same_v<T, float>) {  // HDR
+        if (!hdr_scanlines_complete(bytes))
+            throw Error(path + ": malformed HDR: its run-length scanlines end early", 2);
+    }
     const std::unique_ptr<T, void (*)(void*)> data(
         load(bytes.data(), static_cast<int>(bytes.size()), &width, &height, &channels, 3), stbi_image_free);
     if (!data) throw Error(path + ": malformed " + what + ": " + stbi_failure_reason(), 2);
@@ -212,7 +217,7 @@ Image decode_image(const std::string& text, const std::string& path, bool* is_hd
     Image image;
     if (starts_with(bytes, "\x89PNG\r\n\x1a\n")) {
         if (!png_chunks_within_file(bytes))
-            throw Error(path + ": truncated PNG: a chunk runs past the end of the file", 2);
+            throw Error(path + ": malformed PNG: a chunk runs past the end of the file", 2);
         image = load_with_stb<stbi_uc>(path, bytes, "PNG", stbi_load_from_memory, 255.f, max_png_pixels_per_byte);
     } else if (starts_with(bytes, "P6")) {
         image = PpmReader(path, bytes).read();
@@ -222,8 +227,6 @@ Image decode_image(const std::string& text, const std::string& path, bool* is_hd
                     2);
     } else if (bytes.size() <= static_cast<std::size_t>(INT_MAX) &&
                stbi_is_hdr_from_memory(bytes.data(), static_cast<int>(bytes.size()))) {
-        if (!hdr_scanlines_complete(bytes))
-            throw Error(path + ": truncated HDR: its run-length scanlines end early", 2);
         image = load_with_stb<float>(path, bytes, "HDR", stbi_loadf_from_memory, 1.f, max_hdr_pixels_per_byte);
         hdr = true;
     } else {
