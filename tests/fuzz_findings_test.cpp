@@ -110,13 +110,16 @@ TEST_CASE("The pixel-count bound still reads well-compressed uniform PNG and HDR
 // Found by fuzzing: stb_image loops forever on a run-length HDR scanline cut short (it reads zeros
 // past the end, and a zero count makes no progress); 49 bytes hung `raylanes diff`.
 TEST_CASE("An HDR whose run-length scanlines end early is refused instead of hanging", "[image][fuzz]") {
-    const std::string path = std::string(RT_SOURCE_DIR) + "/tests/data/fuzz_findings/hdr_truncated_rle_scanline.hdr";
-    try {
-        (void)rt::read_image(path);
-        FAIL("no error");
-    } catch (const rt::Error& e) {
-        CHECK(e.exit_code() == 2);
-        CHECK(std::string(e.what()) == path + ": malformed HDR: its run-length scanlines end early");
+    // The second file's header ends, as stb_image reads it, at a line of NUL bytes, not an empty line.
+    for (const char* name : {"hdr_truncated_rle_scanline.hdr", "hdr_nul_header_line_truncated.hdr"}) {
+        const std::string path = std::string(RT_SOURCE_DIR) + "/tests/data/fuzz_findings/" + name;
+        try {
+            (void)rt::read_image(path);
+            FAIL("no error");
+        } catch (const rt::Error& e) {
+            CHECK(e.exit_code() == 2);
+            CHECK(std::string(e.what()) == path + ": malformed HDR: its run-length scanlines end early");
+        }
     }
 }
 

@@ -47,9 +47,15 @@ bool hdr_scanlines_complete(const Bytes& bytes) {
     if (width < 8 || width >= 32768) return true;  // stb_image reads those flat, never looping
     const char* data = reinterpret_cast<const char*>(bytes.data());
     const std::string_view text(data, bytes.size());
-    std::size_t pos = text.find("\n\n");  // the empty line ending the header
+    // The header's lines follow the magic line; stb_image ends it at the first line that is
+    // empty or starts with a NUL byte. Then the resolution line, "-Y H +X W".
+    std::size_t pos = text.find('\n');
+    while (pos != std::string_view::npos && pos + 1 < text.size() && text[pos + 1] != '\n' && text[pos + 1] != '\0')
+        pos = text.find('\n', pos + 1);
+    if (pos == std::string_view::npos || pos + 1 >= text.size()) return true;
+    pos = text.find('\n', pos + 1);  // the end of the empty line
     if (pos == std::string_view::npos) return true;
-    pos = text.find('\n', pos + 2);  // the resolution line, "-Y H +X W"
+    pos = text.find('\n', pos + 1);  // the end of the resolution line
     if (pos == std::string_view::npos) return true;
     ++pos;
     const std::size_t n = bytes.size();
