@@ -101,7 +101,7 @@ bool png_chunks_within_file(const Bytes& bytes) {
 /// A PNG or HDR decoded by stb_image into 3 channels, each divided by `divisor`;
 /// `what` names the format in errors. `max_pixels_per_byte` bounds the size the header may
 /// claim by what the file's bytes can encode, checked before stb_image allocates the image:
-/// otherwise a 40-byte header claiming 13000x13000 makes it allocate 2 GB and spend minutes
+/// otherwise a 57-byte HDR claiming 13000x13000 makes it allocate 2 GB and spend minutes
 /// filling it (found by fuzzing, docs/security.md).
 template <class T, class Load>
 Image load_with_stb(const std::string& path, const Bytes& bytes, const char* what, Load load, float divisor,
