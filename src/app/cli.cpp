@@ -320,7 +320,7 @@ int cmd_render(RenderArgs r) {
         const std::string text = stats_json(in, result, frame.distributed);
         if (r.stats == "-") {
             write_stdout(text);
-        } else {
+        } else if (!r.stats.empty()) {
             outputs.stage(r.stats, text);
         }
         if (r.summary) std::fputs(summary_text(in, result).c_str(), stderr);
