@@ -106,7 +106,7 @@ TEST_CASE("raylanes SCENE.json renders like raylanes render SCENE.json", "[cli][
     CHECK(missing.err == "raylanes: error: nothere.json: cannot read scene file: No such file or directory\n");
 }
 
-TEST_CASE("--sampler overrides the scene's sampler, and --threads 0 means all cores", "[cli][usage]") {
+TEST_CASE("the --sampler flag overrides the scene's sampler, and --threads 0 means all cores", "[cli][usage]") {
     const fs::path dir = scratch("sampler");
     std::ofstream(dir / "s.json") << small_scene;
     REQUIRE(raylanes("render s.json -o jittered.ppm --quiet", dir).exit_code == 0);

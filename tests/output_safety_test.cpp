@@ -272,7 +272,7 @@ TEST_CASE("written files get 0666 minus the umask, or keep the replaced file's m
 
 // ---- The CLI.
 
-TEST_CASE("--stats does not follow a symlink planted at its old temp name", "[output][cli]") {
+TEST_CASE("the --stats file does not follow a symlink planted at its old temp name", "[output][cli]") {
     const fs::path dir = scene_folder("cli_planted");
     write_text(dir / "victim.txt", "precious");
     fs::create_symlink("victim.txt", dir / ".stats.json.tmp");  // the fixed name raylanes once used
