@@ -129,3 +129,52 @@ TEST_CASE("the --sampler flag overrides the scene's sampler, and --threads 0 mea
     CHECK(stats.exit_code == 0);
     CHECK(stats.out.find("\"threads\": 0") == std::string::npos);
 }
+
+TEST_CASE("the --crop flag renders a window with the same pixels as the full render", "[cli][usage][crop]") {
+    const fs::path dir = scratch("crop");
+    std::ofstream(dir / "s.json") << small_scene;
+    // 40x30 in tiles of 16: the window 5..27 x 3..20 cuts tiles on every side.
+    REQUIRE(raylanes("render s.json --width 40 --height 30 -o full.ppm --quiet", dir).exit_code == 0);
+    for (const std::string mode : {"scalar", "packet", "wavefront"}) {
+        const Run r = raylanes("render s.json --width 40 --height 30 --crop 5,3,27,20 --mode " + mode +
+                                   " -o crop.ppm --aov depth --quiet --stats s.stats.json",
+                               dir);
+        INFO(mode << ": " << r.err);
+        REQUIRE(r.exit_code == 0);
+        const auto read_ppm = [&](const char* name, int& w, int& h) {
+            std::ifstream f(dir / name, std::ios::binary);
+            std::string magic;
+            int max = 0;
+            f >> magic >> w >> h >> max;
+            f.get();
+            return std::string(std::istreambuf_iterator<char>(f), {});
+        };
+        int fw = 0, fh = 0, cw = 0, ch = 0;
+        const std::string full = read_ppm("full.ppm", fw, fh), crop = read_ppm("crop.ppm", cw, ch);
+        REQUIRE(cw == 22);
+        REQUIRE(ch == 17);
+        for (int y = 0; y < ch; ++y)
+            CHECK(crop.substr(std::size_t(y * cw * 3), std::size_t(cw * 3)) ==
+                  full.substr(std::size_t(((y + 3) * fw + 5) * 3), std::size_t(cw * 3)));
+        // The AOVs are cut to the same window; the stats say which window was written.
+        std::ifstream pfm(dir / "crop.aov-depth.pfm", std::ios::binary);
+        std::string magic;
+        int w = 0, h = 0;
+        pfm >> magic >> w >> h;
+        CHECK(w == 22);
+        CHECK(h == 17);
+        std::ifstream stats(dir / "s.stats.json");
+        const std::string text(std::istreambuf_iterator<char>(stats), {});
+        CHECK(text.find("\"crop\": [\n    5,\n    3,\n    27,\n    20\n  ]") != std::string::npos);
+    }
+    const Run outside = raylanes("render s.json --crop 0,0,13,4", dir);
+    CHECK(outside.exit_code == 2);
+    CHECK(outside.err == "raylanes: error: --crop: 0,0,13,4 is not a window of the 12x8 image "
+                         "(0 <= X0 < X1 <= width, 0 <= Y0 < Y1 <= height)\n");
+    const Run empty = raylanes("render s.json --crop 3,3,3,5", dir);
+    CHECK(empty.exit_code == 2);
+    const Run malformed = raylanes("render s.json --crop 1,2,3", dir);
+    CHECK(malformed.exit_code == 2);
+    CHECK(malformed.err == "raylanes: error: --crop: expected X0,Y0,X1,Y1 (four integers), got '1,2,3'\n");
+    CHECK_FALSE(fs::exists(dir / "s.png"));
+}

@@ -81,6 +81,41 @@ long long parse_integer(const std::string& flag, const std::string& text, long l
     return v;
 }
 
+/// "X0,Y0,X1,Y1": four integers, the window x0 <= x < x1, y0 <= y < y1 (checked against the
+/// image size once the scene is loaded).
+PixelWindow parse_window(const std::string& flag, const std::string& text) {
+    std::vector<long long> v;
+    std::size_t at = 0;
+    while (v.size() < 5) {
+        const std::size_t comma = text.find(',', at);
+        v.push_back(parse_integer(flag + " (X0,Y0,X1,Y1)", text.substr(at, comma - at), 0, 65536));
+        if (comma == std::string::npos) break;
+        at = comma + 1;
+    }
+    if (v.size() != 4) throw Error(flag + ": expected X0,Y0,X1,Y1 (four integers), got '" + text + "'");
+    return {int(v[0]), int(v[1]), int(v[2]), int(v[3])};
+}
+
+std::vector<float>& pixels(Image& i) { return i.rgb; }
+const std::vector<float>& pixels(const Image& i) { return i.rgb; }
+std::vector<float>& pixels(GreyImage& i) { return i.values; }
+const std::vector<float>& pixels(const GreyImage& i) { return i.values; }
+
+/// The pixels of `w` out of a row-major picture of `channels` floats per pixel.
+template <class Picture>
+[[nodiscard]] Picture cut_window(const Picture& full, const PixelWindow& w, int channels) {
+    Picture out;
+    out.width = w.x1 - w.x0;
+    out.height = w.y1 - w.y0;
+    const std::size_t row = std::size_t(out.width) * std::size_t(channels);
+    pixels(out).resize(row * std::size_t(out.height));
+    for (int y = 0; y < out.height; ++y) {
+        const std::size_t first = (std::size_t(w.y0 + y) * std::size_t(full.width) + std::size_t(w.x0)) * std::size_t(channels);
+        std::copy_n(pixels(full).begin() + std::ptrdiff_t(first), row, pixels(out).begin() + std::ptrdiff_t(row * std::size_t(y)));
+    }
+    return out;
+}
+
 struct RenderArgs {
     std::string scene_path;
     bool use_default_scene = false;
@@ -88,6 +123,7 @@ struct RenderArgs {
     std::optional<int> width, height, samples, max_depth;
     std::optional<std::uint32_t> seed;
     std::optional<Sampler> sampler;
+    std::optional<PixelWindow> crop;
     std::optional<std::uint64_t> max_rays_per_sample;
     Mode mode = Mode::wavefront;
     std::string isa = "auto";
@@ -127,6 +163,8 @@ RenderArgs parse_render(Args& args) {
             r.max_rays_per_sample = std::uint64_t(parse_integer(a, args.value(a, inline_value), 1, 1LL << 53));
         } else if (a == "--threads") {
             r.threads = int(parse_integer(a, args.value(a, inline_value), 0, 1024));
+        } else if (a == "--crop") {
+            r.crop = parse_window(a, args.value(a, inline_value));
         } else if (a == "--sampler") {
             const std::string m = args.value(a, inline_value);
             if (m == "center") r.sampler = Sampler::center;
@@ -279,8 +317,16 @@ int cmd_render(RenderArgs r) {
     }
     const double load_s = seconds_since(t_load);
     apply_overrides(r, scene);
+    if (r.crop) {
+        const PixelWindow& w = *r.crop;
+        if (!(w.x0 < w.x1 && w.y0 < w.y1 && w.x1 <= scene.camera.width && w.y1 <= scene.camera.height))
+            throw Error("--crop: " + std::to_string(w.x0) + "," + std::to_string(w.y0) + "," + std::to_string(w.x1) + "," +
+                        std::to_string(w.y1) + " is not a window of the " + std::to_string(scene.camera.width) + "x" +
+                        std::to_string(scene.camera.height) + " image (0 <= X0 < X1 <= width, 0 <= Y0 < Y1 <= height)");
+    }
 
     RenderOptions options;
+    options.window = r.crop;
     options.mode = r.mode;
     options.isa = r.mode == Mode::scalar ? simd::Isa::scalar : resolve_isa(r.isa);
     if (r.mode == Mode::scalar && r.isa != "auto" && r.isa != "scalar") (void)resolve_isa(r.isa);
@@ -292,7 +338,8 @@ int cmd_render(RenderArgs r) {
     Frame frame = render_frame(scene, options);  // one process, or every rank of an MPI job
     bar.finish();
     if (!is_root()) return 0;
-    const RenderResult& result = frame.result;
+    RenderResult& result = frame.result;
+    if (r.crop) result.image = cut_window(result.image, *r.crop, 3);
 
     // Every output is staged first and renamed only when all were written (docs/security.md).
     OutputSet outputs;
@@ -303,6 +350,8 @@ int cmd_render(RenderArgs r) {
     std::vector<AovImage> aovs;
     if (!r.aovs.empty()) {
         aovs = render_aovs(scene, options, r.aovs);
+        if (r.crop)
+            for (AovImage& aov : aovs) aov.values = cut_window(aov.values, *r.crop, 1);
         stage_aov_files(r.output, aovs, outputs);
     }
 
@@ -316,7 +365,8 @@ int cmd_render(RenderArgs r) {
                             load_s,
                             result.build_seconds,
                             result.seconds,
-                            write_s};
+                            write_s,
+                            r.crop};
         const std::string text = stats_json(in, result, frame.distributed);
         if (r.stats == "-") {
             write_stdout(text);

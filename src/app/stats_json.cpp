@@ -43,6 +43,7 @@ std::string stats_json(const StatsInput& in, const RenderResult& result, const n
     j["width"] = in.width;
     j["height"] = in.height;
     j["samples"] = in.samples;
+    if (in.crop) j["crop"] = {in.crop->x0, in.crop->y0, in.crop->x1, in.crop->y1};
     j["rays"] = {{"primary", primary}, {"shadow", shadow}, {"secondary", secondary}, {"total", total}};
     j["time_s"] = {{"load", in.load_s}, {"build", in.build_s}, {"render", in.render_s}, {"write", in.write_s}};
     j["mrays_per_s"] = in.render_s > 0 ? double(total) / in.render_s / 1e6 : 0.0;

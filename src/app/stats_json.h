@@ -1,6 +1,7 @@
 // The --stats JSON document (docs/stats.md).
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -15,6 +16,7 @@ struct StatsInput {
     int threads;
     int width, height, samples;
     double load_s, build_s, render_s, write_s;
+    std::optional<PixelWindow> crop = std::nullopt;  ///< --crop: the window written, as "crop"
 };
 
 /// The stats document for a finished render, pretty-printed, newline-terminated (docs/stats.md):

@@ -41,6 +41,8 @@ const std::vector<Command>& commands() {
           {"--height", "H", "image height in pixels (1..65536)"},
           {"--samples", "N", "samples per pixel (1..1048576; a perfect square for jittered)"},
           {"--sampler", "S", "center | jittered | random: where in the pixel samples go"},
+          {"--crop", "X0,Y0,X1,Y1", "render and write only the window X0 <= x < X1, Y0 <= y < Y1\n"
+                                    "(the same pixels as the full render)"},
           {"--max-depth", "D", "reflect/refract bounces after the primary hit (0..1000)"},
           {"--seed", "S", "seed of the sample positions (0..4294967295)"},
           {"--mode", "M", "scalar | packet | wavefront (default wavefront); every mode\n"

@@ -108,8 +108,19 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     std::atomic<int> next_tile{0};
     // Progress in pixel-samples, counted by the tile renderers a row of pixel blocks at a time.
     std::atomic<std::uint64_t> samples_done{0};
-    const std::uint64_t samples_total =
-        std::uint64_t(width) * std::uint64_t(height) * std::uint64_t(scene.render.samples);
+    // The tiles to render: all, or those overlapping options.window.
+    const auto wanted = [&](int tile) {
+        if (!options.window) return true;
+        const PixelWindow& w = *options.window;
+        const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
+        return x0 < w.x1 && x0 + ts > w.x0 && y0 < w.y1 && y0 + ts > w.y0;
+    };
+    std::uint64_t pixels_wanted = 0;
+    for (int tile = 0; tile < tiles; ++tile)
+        if (wanted(tile))
+            pixels_wanted += std::uint64_t(std::min(ts, width - (tile % tiles_x) * ts)) *
+                             std::uint64_t(std::min(ts, height - (tile / tiles_x) * ts));
+    const std::uint64_t samples_total = pixels_wanted * std::uint64_t(scene.render.samples);
     std::vector<RenderCounters> counters(static_cast<std::size_t>(threads));
     std::mutex error_mutex;
     std::exception_ptr error;
@@ -121,6 +132,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
             while (true) {
                 const int tile = options.next_tile ? options.next_tile(thread) : next_tile.fetch_add(1, std::memory_order_relaxed);
                 if (tile < 0 || tile >= tiles) break;
+                if (!wanted(tile)) continue;
                 const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
                 film.reset(x0, y0, std::min(ts, width - x0), std::min(ts, height - y0));
                 kernels.render_tile(data, options.mode, film, counters[std::size_t(thread)]);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 
 #include "image/image.h"
 #include "render/kernels.h"
@@ -9,6 +10,11 @@
 #include "scene/scene.h"
 
 namespace rt {
+
+/// A window of the image: pixels x0 <= x < x1, y0 <= y < y1 (`--crop`).
+struct PixelWindow {
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
 
 struct RenderOptions {
     Mode mode = Mode::wavefront;
@@ -25,6 +31,10 @@ struct RenderOptions {
     /// tiles; a value outside the grid means no more. Several processes can share one frame this
     /// way (docs/distributed.md); pixels of tiles not handed out stay 0.
     std::function<int(int thread)> next_tile;
+    /// When set, only the tiles that overlap this window are rendered; the other pixels stay 0.
+    /// Pixels depend only on their own position and samples, so the window's pixels are the
+    /// full render's (the CLI cuts them out: `--crop`).
+    std::optional<PixelWindow> window;
 };
 
 struct RenderResult {
