@@ -130,9 +130,26 @@ else()
   message(STATUS "raylanes: MPI not found, raylanes renders in one process")
 endif()
 
+# Tests and benchmarks need Catch2 and Google Benchmark, which rendering does not: without them
+# (`bash scripts/setup.sh` installs only what rendering needs) the renderer still builds.
+# `bash scripts/test.sh` installs them, and its ctest presets fail when no test was found.
+if(RAYLANES_TESTS)
+  find_package(Catch2 2 QUIET)
+  if(NOT Catch2_FOUND)
+    message(WARNING "raylanes: Catch2 not found, the tests are not built (bash scripts/setup.sh test installs it)")
+    set(RAYLANES_TESTS OFF)
+  endif()
+endif()
+if(RAYLANES_BENCH)
+  find_package(benchmark QUIET)
+  if(NOT benchmark_FOUND)
+    message(WARNING "raylanes: Google Benchmark not found, the benchmarks are not built (bash scripts/setup.sh test installs it)")
+    set(RAYLANES_BENCH OFF)
+  endif()
+endif()
+
 if(RAYLANES_TESTS)
   enable_testing()
-  find_package(Catch2 2 REQUIRED)
   include(Catch)
   file(GLOB RT_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
   add_executable(raylanes_tests ${RT_TEST_SOURCES})
@@ -165,7 +182,6 @@ if(RAYLANES_TESTS)
 endif()
 
 if(RAYLANES_BENCH)
-  find_package(benchmark REQUIRED)
   file(GLOB RT_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
   # The Embree comparison (bench/embree_bench.cpp) is built only when Embree 3 is installed;
   # raylanes never needs it.

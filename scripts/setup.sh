@@ -1,14 +1,20 @@
 #!/usr/bin/env bash
-# Installs raylanes' build and test dependencies from Debian 12's archive; does nothing when they are present.
-# `setup.sh fuzz` also installs what the fuzz preset needs: clang-14, its libFuzzer/sanitizer runtimes, llvm-symbolizer.
+# Installs raylanes' dependencies from Debian 12's archive; does nothing when they are present.
+# `setup.sh` installs what building and rendering need; `setup.sh mpi`, `test`, `fuzz` add the groups below.
 set -euo pipefail
-packages=(g++ cmake make pkg-config libxsimd-dev catch2 libbenchmark-dev libstb-dev nlohmann-json3-dev zlib1g-dev libopenexr-dev
-          libtinyobjloader-dev assimp-testmodels valgrind binutils openmpi-bin libopenmpi-dev
-          chromium)  # chromium: headless, loads the --report page in tests/report_test.cpp
+# What building and rendering need.
+packages=(g++ cmake make pkg-config libxsimd-dev libstb-dev nlohmann-json3-dev libtinyobjloader-dev
+          zlib1g-dev libopenexr-dev)
 for group in "$@"; do
   case $group in
+    # MPI rendering across processes and machines (docs/distributed.md).
+    mpi) packages+=(openmpi-bin libopenmpi-dev) ;;
+    # The tests and benchmarks: Catch2, Google Benchmark, valgrind + binutils (portability test),
+    # Debian's OBJ test models, MPI (the mpirun tests), chromium (the --report page, headless).
+    test) packages+=(catch2 libbenchmark-dev valgrind binutils assimp-testmodels openmpi-bin libopenmpi-dev chromium) ;;
+    # The fuzz preset: clang-14, its libFuzzer and sanitizer runtimes, llvm-symbolizer.
     fuzz) packages+=(clang-14 libclang-rt-14-dev llvm-14) ;;
-    *) echo "setup: unknown group '$group' (known: fuzz)" >&2; exit 2 ;;
+    *) echo "setup: unknown group '$group' (known: mpi, test, fuzz)" >&2; exit 2 ;;
   esac
 done
 missing=()

@@ -7,9 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 suites=("$@")
 ((${#suites[@]})) || suites=(release asan fuzz)
-setup_groups=()
+setup_groups=(test)
 for suite in "${suites[@]}"; do
-  [ "$suite" != fuzz ] || setup_groups=(fuzz)
+  [ "$suite" != fuzz ] || setup_groups=(test fuzz)
 done
 bash scripts/setup.sh "${setup_groups[@]}"
 
