@@ -112,10 +112,15 @@ std::string num(double v) {
     std::snprintf(buf, sizeof buf, "%.6g", v);
     return buf;
 }
-std::string vec(const Float3& v) { return "(" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + ")"; }
+/// "(x, y, z)" with %.6g numbers (one snprintf: no chain of string concatenations).
+std::string triple(double x, double y, double z) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "(%.6g, %.6g, %.6g)", x, y, z);
+    return buf;
+}
+std::string vec(const Float3& v) { return triple(v.x, v.y, v.z); }
 std::string fixed_value(const std::array<std::int64_t, 3>& f) {
-    return "(" + num(double(f[0]) / 4294967296.0) + ", " + num(double(f[1]) / 4294967296.0) + ", " +
-           num(double(f[2]) / 4294967296.0) + ")";
+    return triple(double(f[0]) / 4294967296.0, double(f[1]) / 4294967296.0, double(f[2]) / 4294967296.0);
 }
 bool is_zero(const Float3& v) { return v.x == 0.f && v.y == 0.f && v.z == 0.f; }
 
