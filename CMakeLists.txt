@@ -155,7 +155,8 @@ if(RAYLANES_TESTS)
   add_executable(raylanes_tests ${RT_TEST_SOURCES})
   target_link_libraries(raylanes_tests PRIVATE rt_core rt_warnings Catch2::Catch2 nlohmann_json::nlohmann_json PkgConfig::STB ZLIB::ZLIB)
   target_compile_definitions(raylanes_tests PRIVATE
-    RT_RAYLANES_EXE="$<TARGET_FILE:raylanes>" RT_TEST_TMP="${PROJECT_BINARY_DIR}/test-tmp")
+    RT_RAYLANES_EXE="$<TARGET_FILE:raylanes>" RT_TEST_TMP="${PROJECT_BINARY_DIR}/test-tmp"
+    RT_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
   add_dependencies(raylanes_tests raylanes)
   if(OpenEXR_FOUND)
     target_link_libraries(raylanes_tests PRIVATE OpenEXR::OpenEXR)

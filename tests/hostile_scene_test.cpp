@@ -61,7 +61,8 @@ struct Run {
 
 /// `raylanes render SCENE -o out.png --quiet` in a fresh folder; also checks that no image was written.
 Run render_cli(const fs::path& scene) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / "hostile_scene_cli";
+    // One folder per scene: ctest runs test cases in parallel, and they must not share one.
+    const fs::path dir = fs::path(RT_TEST_TMP) / ("hostile_scene_cli_" + scene.filename().string());
     fs::remove_all(dir);
     fs::create_directories(dir);
     const fs::path err = dir / "stderr.txt";

@@ -78,7 +78,7 @@ TEST_CASE("render --stats has the machine block and keeps every field", "[report
     CHECK(m["isas"][0] == "scalar");
     CHECK(std::find(m["isas"].begin(), m["isas"].end(), s["isa"]) != m["isas"].end());
     CHECK(m["compiler"].get<std::string>().rfind("g++ ", 0) == 0);
-    CHECK(m["build_type"] == "Release");
+    CHECK(m["build_type"] == RT_BUILD_TYPE);  // this build's CMAKE_BUILD_TYPE (Release, RelWithDebInfo for asan)
     CHECK(m["version"] == "0.1.0");
     // A short hash, or "unknown" when built outside git.
     CHECK(std::regex_match(m["commit"].get<std::string>(), std::regex("[0-9a-f]{4,40}|unknown")));
