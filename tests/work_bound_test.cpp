@@ -74,7 +74,7 @@ rt::Scene one_sphere(const rt::Material& m, int max_depth, float min_weight) {
 
 rt::Material material(rt::MaterialType type, float km = 0.f) {
     rt::Material m;
-    m.name = "m";
+    m.name.assign(1, 'm');  // not = "m": g++ 12 -Wrestrict false positive on that assignment
     m.type = type;
     m.km = {km, km, km};
     return m;
