@@ -67,20 +67,6 @@ private:
     std::size_t i_ = 0;
 };
 
-long long parse_integer(const std::string& flag, const std::string& text, long long lo, long long hi) {
-    std::size_t used = 0;
-    long long v = 0;
-    try {
-        v = std::stoll(text, &used, 10);
-    } catch (const std::exception&) {
-        used = 0;
-    }
-    if (used != text.size() || text.empty() || v < lo || v > hi)
-        throw Error(flag + ": expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got '" +
-                    text + "'");
-    return v;
-}
-
 /// "X0,Y0,X1,Y1": four integers, the window x0 <= x < x1, y0 <= y < y1 (checked against the
 /// image size once the scene is loaded).
 PixelWindow parse_window(const std::string& flag, const std::string& text) {

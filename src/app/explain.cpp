@@ -18,20 +18,6 @@
 namespace rt::app {
 namespace {
 
-long long integer(const std::string& flag, const std::string& text, long long lo, long long hi) {
-    std::size_t used = 0;
-    long long v = 0;
-    try {
-        v = std::stoll(text, &used, 10);
-    } catch (const std::exception&) {
-        used = 0;
-    }
-    if (text.empty() || used != text.size() || v < lo || v > hi)
-        throw Error(flag + ": expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got '" +
-                    text + "'");
-    return v;
-}
-
 struct ExplainArgs {
     std::string scene_path;
     std::optional<int> x, y, sample, width, height, samples, max_depth;
@@ -62,20 +48,20 @@ ExplainArgs parse(const std::vector<std::string>& argv) {
             const std::size_t comma = v.find(',');
             if (comma == std::string::npos)
                 throw Error("--pixel: expected X,Y (two integers, 0,0 top-left), got '" + v + "'");
-            e.x = int(integer("--pixel", v.substr(0, comma), 0, 65535));
-            e.y = int(integer("--pixel", v.substr(comma + 1), 0, 65535));
+            e.x = int(parse_integer("--pixel", v.substr(0, comma), 0, 65535));
+            e.y = int(parse_integer("--pixel", v.substr(comma + 1), 0, 65535));
         } else if (a == "--sample") {
-            e.sample = int(integer(a, value(), 0, (1 << 20) - 1));
+            e.sample = int(parse_integer(a, value(), 0, (1 << 20) - 1));
         } else if (a == "--width") {
-            e.width = int(integer(a, value(), 1, 65536));
+            e.width = int(parse_integer(a, value(), 1, 65536));
         } else if (a == "--height") {
-            e.height = int(integer(a, value(), 1, 65536));
+            e.height = int(parse_integer(a, value(), 1, 65536));
         } else if (a == "--samples") {
-            e.samples = int(integer(a, value(), 1, 1 << 20));
+            e.samples = int(parse_integer(a, value(), 1, 1 << 20));
         } else if (a == "--max-depth") {
-            e.max_depth = int(integer(a, value(), 0, 1000));
+            e.max_depth = int(parse_integer(a, value(), 0, 1000));
         } else if (a == "--seed") {
-            e.seed = std::uint32_t(integer(a, value(), 0, 4294967295LL));
+            e.seed = std::uint32_t(parse_integer(a, value(), 0, 4294967295LL));
         } else if (!a.empty() && a[0] == '-') {
             throw unknown_option("explain", a);
         } else if (e.scene_path.empty()) {

@@ -200,6 +200,20 @@ Error unknown_option(std::string_view command, const std::string& option) {
                  (suggestion.empty() ? " " : "; did you mean '" + suggestion + "'? ") + see);
 }
 
+long long parse_integer(const std::string& flag, const std::string& text, long long lo, long long hi) {
+    std::size_t used = 0;
+    long long v = 0;
+    try {
+        v = std::stoll(text, &used, 10);
+    } catch (const std::exception&) {
+        used = 0;
+    }
+    if (used != text.size() || text.empty() || v < lo || v > hi)
+        throw Error(flag + ": expected an integer in " + std::to_string(lo) + ".." + std::to_string(hi) + ", got '" +
+                    text + "'");
+    return v;
+}
+
 Error unknown_command(const std::string& command) {
     const std::string near = nearest_name(command, command_names());
     const std::string shown = command.size() > 60 ? command.substr(0, 60) + "..." : command;

@@ -20,6 +20,10 @@ namespace rt::app {
 /// likely typo or a common alias (`--spp` -> `--samples`), and where to read the usage.
 [[nodiscard]] Error unknown_option(std::string_view command, const std::string& option);
 
+/// `text` as a decimal integer in lo..hi, all of it; else rt::Error(2):
+/// "FLAG: expected an integer in LO..HI, got 'TEXT'". Every command's integer options use it.
+[[nodiscard]] long long parse_integer(const std::string& flag, const std::string& text, long long lo, long long hi);
+
 /// The error for an unknown command, suggesting the nearest command.
 [[nodiscard]] Error unknown_command(const std::string& command);
 
