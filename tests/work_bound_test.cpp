@@ -197,8 +197,9 @@ TEST_CASE("render.samples is limited to 1..2^20 like --samples", "[work_bound][s
 
 TEST_CASE("progress updates during a one-tile render and never goes backwards", "[work_bound][cli]") {
     const fs::path dir = scratch("progress");
-    // One pixel, 2^20 samples: a single tile of a few seconds.
-    const Run r = raylanes("render '" + data_dir + "many_samples.json' -o p.png --threads 2 --progress always", dir,
+    // One pixel, 2^20 samples, one thread, the scalar reference: about 1.2 s here, several
+    // updates at 250 ms (the 2-thread wavefront render took 0.5 s on a quiet machine: too few).
+    const Run r = raylanes("render '" + data_dir + "many_samples.json' -o p.png --threads 1 --mode scalar --progress always", dir,
                            "timeout 300");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
