@@ -202,6 +202,33 @@ if(RAYLANES_BENCH)
   endif()
 endif()
 
+# Stand-alone experiments behind docs/benchmarks.md's kernel cost attribution (bench/experiments/):
+# cmake --preset release -DRAYLANES_EXPERIMENTS=ON, then build/release/experiments/<name>_<isa> GHZ.
+# The loop variants are built for every ISA with that ISA's kernel flags (RT_ISA_FLAGS_<isa>);
+# uop_probe is AVX-512 assembly. Each is run by hand on a CPU that has its ISA.
+option(RAYLANES_EXPERIMENTS "Build the kernel experiments of bench/experiments" OFF)
+if(RAYLANES_EXPERIMENTS)
+  set(RT_EXPERIMENT_ARCH_sse42 "xsimd::sse4_2")
+  set(RT_EXPERIMENT_ARCH_avx2 "xsimd::fma3<xsimd::avx2>")
+  set(RT_EXPERIMENT_ARCH_avx512 "xsimd::avx512dq")
+  foreach(experiment IN ITEMS sphere_loop_variants triangle_loop_variants uop_probe)
+    set(isas ${RT_ISAS})
+    if(experiment STREQUAL "uop_probe")
+      set(isas avx512)
+    endif()
+    foreach(isa IN LISTS isas)
+      set(target rt_experiment_${experiment}_${isa})
+      add_executable(${target} bench/experiments/${experiment}.cpp)
+      set_target_properties(${target} PROPERTIES OUTPUT_NAME ${experiment}_${isa}
+                            RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/experiments)
+      target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+      target_compile_definitions(${target} PRIVATE RT_ISA_NAME=${isa} "ARCH=${RT_EXPERIMENT_ARCH_${isa}}")
+      target_compile_options(${target} PRIVATE ${RT_ISA_FLAGS_${isa}})
+      target_link_libraries(${target} PRIVATE rt_simd rt_warnings rt_fp)
+    endforeach()
+  endforeach()
+endif()
+
 if(RAYLANES_FUZZ)
   # libFuzzer targets and one time-boxed ctest each (docs/security.md, Fuzzing).
   enable_testing()

@@ -1,14 +1,13 @@
 // Where the time of the ray-sphere probe loop goes: the loop of Kernels::sphere_hits (probe_hits +
 // intersect) against variants that each drop one piece, all on the same 1024 rays (half hit, in
-// random order), interleaved, best of 15. Not part of raylanes_bench (bench/*.cpp is globbed; this
-// folder is not). Build and run from the project root, for example for AVX-512:
+// random order), interleaved, best of 15 (docs/benchmarks.md, "What the time goes to"). Built per ISA
+// with the kernels' own flags when CMake is configured with -DRAYLANES_EXPERIMENTS=ON:
 //
-//   g++ -O3 -std=c++20 -DNDEBUG -ffp-contract=off -Wno-maybe-uninitialized -Isrc -I. \
-//       -mavx512f -mavx512cd -mavx512dq -mavx512bw -mavx2 -mfma -mbmi -mbmi2 -mpopcnt \
-//       -DRT_ISA_NAME=avx512 -DARCH=xsimd::avx512dq bench/experiments/sphere_loop_variants.cpp -o /tmp/variants
-//   /tmp/variants 3.1        # the argument: the core clock in GHz, to print cycles per packet
+//   cmake --preset release -DRAYLANES_EXPERIMENTS=ON
+//   cmake --build --preset release --target rt_experiment_sphere_loop_variants_avx512
+//   build/release/experiments/sphere_loop_variants_avx512 3.1   # the core clock in GHz, for cycles per packet
 //
-// For AVX2: -mavx2 -mfma -mbmi -mbmi2 -mpopcnt -DRT_ISA_NAME=avx2 '-DARCH=xsimd::fma3<xsimd::avx2>'.
+// (_avx2 and _sse42 likewise; ARCH is the xsimd architecture of that ISA's kernels.)
 // "probe loop" and "bare" compute what the kernel in src/geometry/sphere.h computes (whichever
 // discriminant it has); the hand-written loops show both discriminants with the constants hoisted;
 // "- sqrt" and "- tie rule" are cost attributions, not correct ray-sphere tests.

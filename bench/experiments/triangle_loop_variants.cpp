@@ -2,13 +2,12 @@
 // test's per-ray setup (axis permutation, shear: three divisions) for every single-triangle call,
 // which the renderer does once per traversal. This times setup + test (as the probe), the setup
 // alone, the test with the setup hoisted, and the Cramer's-rule reference, on the same 1024 rays
-// (half hit, random order), interleaved, best of 15. Not part of raylanes_bench. Build from the
-// project root, e.g. for AVX-512:
+// (half hit, random order), interleaved, best of 15 (docs/benchmarks.md, "What the time goes to").
+// Built per ISA with the kernels' own flags when CMake is configured with -DRAYLANES_EXPERIMENTS=ON:
 //
-//   g++ -O3 -std=c++20 -DNDEBUG -ffp-contract=off -Wno-maybe-uninitialized -Isrc -I. \
-//       -mavx512f -mavx512cd -mavx512dq -mavx512bw -mavx2 -mfma -mbmi -mbmi2 -mpopcnt \
-//       -DRT_ISA_NAME=avx512 -DARCH=xsimd::avx512dq bench/experiments/triangle_loop_variants.cpp -o /tmp/tri
-//   /tmp/tri 3.1        # the core clock in GHz, to print cycles per packet
+//   cmake --preset release -DRAYLANES_EXPERIMENTS=ON
+//   cmake --build --preset release --target rt_experiment_triangle_loop_variants_avx512
+//   build/release/experiments/triangle_loop_variants_avx512 3.1   # the core clock in GHz
 #include "geometry/triangle.h"
 #include "simd/aligned.h"
 #include <chrono>

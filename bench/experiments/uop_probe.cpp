@@ -1,10 +1,12 @@
 // Throughput and latency of the instructions the intersection kernels lean on (AVX-512 CPU
 // needed): independent streams give the reciprocal throughput, a dependent chain the latency,
 // both in cycles at the clock given on the command line (a VM hides the real one; on the
-// machine of docs/benchmarks.md a dependent vaddps chain suggests about 3.1-3.3 GHz). Not part of
-// raylanes_bench. Build and run:
+// machine of docs/benchmarks.md a dependent vaddps chain suggests about 3.1-3.3 GHz). Built with
+// the AVX-512 kernels' flags when CMake is configured with -DRAYLANES_EXPERIMENTS=ON:
 //
-//   g++ -O2 -mavx512f bench/experiments/uop_probe.cpp -o /tmp/uop_probe && /tmp/uop_probe 3.1
+//   cmake --preset release -DRAYLANES_EXPERIMENTS=ON
+//   cmake --build --preset release --target rt_experiment_uop_probe_avx512
+//   build/release/experiments/uop_probe_avx512 3.1
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
