@@ -46,7 +46,8 @@ void write_once(const fs::path& path, Write&& write) {
     fs::rename(tmp, path);
 }
 
-/// The 1M-sphere scene in scripts/scaling.py's format (about 97 MB): seeded random spheres in [-10, 10]^3.
+/// The 1M-sphere scene in the scaling scenes' compact format (about 97 MB): seeded random spheres in [-10, 10]^3,
+/// one radius, overlaps allowed (its one definition: docs/benchmarks.md, "Procedural scenes").
 fs::path sphere_scene() {
     const fs::path path = input_dir() / "spheres_1M.json";
     write_once(path, [](std::FILE* f) {
@@ -64,7 +65,8 @@ fs::path sphere_scene() {
     return path;
 }
 
-/// A 1M-triangle heightfield OBJ (as scripts/scaling.py's terrain) and a scene placing it.
+/// A 1M-triangle heightfield OBJ of three sines (laid out as the scaling terrain of scripts/gen_bench_scenes.py,
+/// not the same surface) and a scene placing it.
 fs::path terrain_scene() {
     const fs::path dir = input_dir();
     write_once(dir / "terrain_1M.obj", [](std::FILE* f) {
