@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs raylanes' dependencies from Debian 12's archive; does nothing when they are present.
-# `setup.sh` installs what building and rendering need; `setup.sh mpi`, `test`, `fuzz` add the groups below.
+# `setup.sh` installs what building and rendering need; `setup.sh mpi`, `test`, `fuzz`, `docs` add the groups below.
 set -euo pipefail
 # What building and rendering need.
 packages=(g++ cmake make pkg-config libxsimd-dev libstb-dev nlohmann-json3-dev libtinyobjloader-dev
@@ -14,7 +14,9 @@ for group in "$@"; do
     test) packages+=(catch2 libbenchmark-dev valgrind binutils assimp-testmodels openmpi-bin libopenmpi-dev chromium) ;;
     # The fuzz preset: clang-14, its libFuzzer and sanitizer runtimes, llvm-symbolizer.
     fuzz) packages+=(clang-14 libclang-rt-14-dev llvm-14) ;;
-    *) echo "setup: unknown group '$group' (known: mpi, test, fuzz)" >&2; exit 2 ;;
+    # Redrawing the chart of docs/scaling.md (scripts/scaling.py, scripts/scaling_plot.py).
+    docs) packages+=(python3 python3-matplotlib) ;;
+    *) echo "setup: unknown group '$group' (known: mpi, test, fuzz, docs)" >&2; exit 2 ;;
   esac
 done
 missing=()
