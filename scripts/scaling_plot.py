@@ -7,8 +7,8 @@ import sys
 try:
     import matplotlib
 except ImportError:
-    sys.exit("scaling: the chart needs matplotlib: bash scripts/setup.sh docs (Debian's python3-matplotlib), "
-             "then /usr/bin/python3")
+    sys.exit(f"scaling: the chart needs matplotlib, which {sys.executable} does not have (Debian's "
+             "python3-matplotlib, for /usr/bin/python3: bash scripts/setup.sh docs)")
 matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt  # noqa: E402 (after the backend is chosen)
 
