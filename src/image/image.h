@@ -1,6 +1,7 @@
 // Images: linear float RGB film output, tonemapping to 8 bits, PNG/PPM/HDR writers and readers.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -18,6 +19,9 @@ struct Image {
 /// 8-bit RGB: round(255 * clamp(c, 0, 1)) per channel, after the sRGB curve when `tonemap` is srgb.
 /// Computed through an exact table (image/tonemap.cpp), about 1 ns a channel.
 [[nodiscard]] std::vector<std::uint8_t> to_8bit(const Image& image, Tonemap tonemap);
+
+/// to_8bit of `count` channels from `rgb` into `out` (count bytes): the same table, no allocation.
+void to_8bit(const float* rgb, std::size_t count, Tonemap tonemap, std::uint8_t* out);
 
 /// One channel by the definition above, in double with std::pow: what to_8bit must equal.
 [[nodiscard]] std::uint8_t tonemap_byte(float c, Tonemap tonemap);

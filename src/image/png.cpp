@@ -13,6 +13,8 @@
 #include <array>
 #include <atomic>
 #include <cstring>
+#include <exception>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -32,37 +34,57 @@ struct Band {
     uLong raw_size = 0;
 };
 
-/// The band's rows, each a filter-type byte (1 = Sub: each byte minus the byte 3 to its left)
-/// and the filtered row; Sub suits renders (smooth gradients) and costs one subtraction a byte.
-Band deflate_band(const std::uint8_t* rgb, int width, int row0, int rows, bool last) {
-    const std::size_t stride = std::size_t(width) * 3;
-    Bytes filtered(std::size_t(rows) * (stride + 1));
-    for (int r = 0; r < rows; ++r) {
-        const std::uint8_t* in = rgb + std::size_t(row0 + r) * stride;
-        std::uint8_t* out = filtered.data() + std::size_t(r) * (stride + 1);
-        out[0] = 1;
-        std::memcpy(out + 1, in, std::min<std::size_t>(3, stride));
-        for (std::size_t i = 3; i < stride; ++i) out[1 + i] = std::uint8_t(in[i] - in[i - 3]);
+/// One compressing thread: a deflate stream reset for every band, and buffers reused across
+/// bands, so a frame touches about 1 MB per thread instead of three whole-image copies (in this
+/// VM each first touch of a page costs a fault; see docs/benchmarks.md, "Writing the picture").
+class BandEncoder {
+public:
+    explicit BandEncoder(int width) : stride_(std::size_t(width) * 3) {
+        // Level 1, Z_RLE (matches of distance 1 only: after the Sub filter a render's runs are
+        // what there is to find), raw deflate (windowBits -15: the zlib header is written once for
+        // all bands). Z_RLE measured faster and smaller than level 1's hash chains on renders.
+        if (deflateInit2(&z_, 1, Z_DEFLATED, -15, 8, Z_RLE) != Z_OK) throw std::bad_alloc();
+        rgb_.resize(std::size_t(band_rows) * stride_);
+        filtered_.resize(std::size_t(band_rows) * (stride_ + 1));
+        out_.resize(deflateBound(&z_, uLong(filtered_.size())) + 16);
+    }
+    BandEncoder(const BandEncoder&) = delete;
+    BandEncoder& operator=(const BandEncoder&) = delete;
+    ~BandEncoder() { deflateEnd(&z_); }
+
+    /// The band's rows, each a filter-type byte (1 = Sub: each byte minus the byte 3 to its
+    /// left) and the filtered row; Sub suits renders (smooth gradients) and costs one
+    /// subtraction a byte. Every band but the last ends with a sync flush.
+    Band encode(const Rgb8Rows& rows, int row0, int count, bool last) {
+        rows(row0, count, rgb_.data());
+        const std::size_t size = std::size_t(count) * (stride_ + 1);
+        for (int r = 0; r < count; ++r) {
+            const std::uint8_t* in = rgb_.data() + std::size_t(r) * stride_;
+            std::uint8_t* out = filtered_.data() + std::size_t(r) * (stride_ + 1);
+            out[0] = 1;
+            std::memcpy(out + 1, in, std::min<std::size_t>(3, stride_));
+            for (std::size_t i = 3; i < stride_; ++i) out[1 + i] = std::uint8_t(in[i] - in[i - 3]);
+        }
+        Band band;
+        band.raw_size = uLong(size);
+        band.adler = adler32(1, filtered_.data(), uInt(size));
+        if (deflateReset(&z_) != Z_OK) throw std::runtime_error("PNG: deflate failed");
+        z_.next_in = filtered_.data();
+        z_.avail_in = uInt(size);
+        z_.next_out = out_.data();
+        z_.avail_out = uInt(out_.size());
+        const int status = deflate(&z_, last ? Z_FINISH : Z_SYNC_FLUSH);
+        const bool complete = last ? status == Z_STREAM_END : (status == Z_OK && z_.avail_in == 0);
+        if (!complete) throw std::runtime_error("PNG: deflate failed");
+        band.deflated.assign(out_.begin(), out_.end() - std::ptrdiff_t(z_.avail_out));
+        return band;
     }
 
-    Band band;
-    band.raw_size = uLong(filtered.size());
-    band.adler = adler32(1, filtered.data(), uInt(filtered.size()));
-    z_stream z{};
-    // Level 1 with raw deflate (windowBits -15): the zlib header is written once for all bands.
-    if (deflateInit2(&z, 1, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK) throw std::bad_alloc();
-    band.deflated.resize(deflateBound(&z, uLong(filtered.size())) + 16);
-    z.next_in = filtered.data();
-    z.avail_in = uInt(filtered.size());
-    z.next_out = band.deflated.data();
-    z.avail_out = uInt(band.deflated.size());
-    const int status = deflate(&z, last ? Z_FINISH : Z_SYNC_FLUSH);
-    const bool complete = last ? status == Z_STREAM_END : (status == Z_OK && z.avail_in == 0);
-    band.deflated.resize(band.deflated.size() - z.avail_out);
-    deflateEnd(&z);
-    if (!complete) throw std::runtime_error("PNG: deflate failed");
-    return band;
-}
+private:
+    std::size_t stride_;
+    z_stream z_{};
+    Bytes rgb_, filtered_, out_;
+};
 
 void put_u32(Bytes& out, std::uint32_t v) {
     const std::array<std::uint8_t, 4> b{std::uint8_t(v >> 24), std::uint8_t(v >> 16), std::uint8_t(v >> 8),
@@ -81,14 +103,24 @@ void put_chunk(Bytes& out, const char* type, const std::uint8_t* data, std::size
 
 }  // namespace
 
-Bytes encode_png_rgb8(const std::uint8_t* rgb, int width, int height) {
+Bytes encode_png_rows(int width, int height, const Rgb8Rows& rows) {
     const int band_count = (height + band_rows - 1) / band_rows;
     std::vector<Band> bands(static_cast<std::size_t>(band_count));
     std::atomic<int> next{0};
+    std::exception_ptr failure;
+    std::mutex failure_lock;
     const auto work = [&] {
-        for (int b = next++; b < band_count; b = next++) {
-            const int row0 = b * band_rows;
-            bands[std::size_t(b)] = deflate_band(rgb, width, row0, std::min(band_rows, height - row0), b == band_count - 1);
+        try {
+            BandEncoder encoder(width);
+            for (int b = next++; b < band_count; b = next++) {
+                const int row0 = b * band_rows;
+                bands[std::size_t(b)] =
+                    encoder.encode(rows, row0, std::min(band_rows, height - row0), b == band_count - 1);
+            }
+        } catch (...) {
+            const std::lock_guard<std::mutex> hold(failure_lock);
+            if (!failure) failure = std::current_exception();
+            next = band_count;
         }
     };
     const int helpers = std::min(band_count, int(std::max(1u, std::thread::hardware_concurrency()))) - 1;
@@ -97,8 +129,12 @@ Bytes encode_png_rgb8(const std::uint8_t* rgb, int width, int height) {
     for (int t = 0; t < helpers; ++t) pool.emplace_back(work);
     work();
     for (std::thread& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
 
+    std::size_t deflated = 0;
+    for (const Band& band : bands) deflated += band.deflated.size();
     Bytes stream{0x78, 0x01};  // zlib header: deflate, 32 KiB window, fastest-level hint (FCHECK so 0x7801 % 31 == 0)
+    stream.reserve(deflated + 6);
     uLong adler = 1;
     for (const Band& band : bands) {
         stream.insert(stream.end(), band.deflated.begin(), band.deflated.end());
@@ -107,6 +143,7 @@ Bytes encode_png_rgb8(const std::uint8_t* rgb, int width, int height) {
     put_u32(stream, std::uint32_t(adler));
 
     Bytes out{0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    out.reserve(stream.size() + 64 + 12 * (stream.size() >> 30));
     Bytes ihdr;
     put_u32(ihdr, std::uint32_t(width));
     put_u32(ihdr, std::uint32_t(height));
@@ -118,6 +155,13 @@ Bytes encode_png_rgb8(const std::uint8_t* rgb, int width, int height) {
         put_chunk(out, "IDAT", stream.data() + at, std::min(max_idat, stream.size() - at));
     put_chunk(out, "IEND", nullptr, 0);
     return out;
+}
+
+Bytes encode_png_rgb8(const std::uint8_t* rgb, int width, int height) {
+    const std::size_t stride = std::size_t(width) * 3;
+    return encode_png_rows(width, height, [rgb, stride](int row0, int rows, std::uint8_t* out) {
+        std::memcpy(out, rgb + std::size_t(row0) * stride, std::size_t(rows) * stride);
+    });
 }
 
 }  // namespace rt

@@ -73,10 +73,14 @@ const ByteTable& table(Tonemap tonemap) {
 
 std::uint8_t tonemap_byte(float c, Tonemap tonemap) { return to_byte(c, tonemap); }
 
-std::vector<std::uint8_t> to_8bit(const Image& image, Tonemap tonemap) {
+void to_8bit(const float* rgb, std::size_t count, Tonemap tonemap, std::uint8_t* out) {
     const ByteTable& t = table(tonemap);
+    std::transform(rgb, rgb + count, out, [&t](float c) { return t(c); });
+}
+
+std::vector<std::uint8_t> to_8bit(const Image& image, Tonemap tonemap) {
     std::vector<std::uint8_t> out(image.rgb.size());
-    std::transform(image.rgb.begin(), image.rgb.end(), out.begin(), [&t](float c) { return t(c); });
+    to_8bit(image.rgb.data(), image.rgb.size(), tonemap, out.data());
     return out;
 }
 

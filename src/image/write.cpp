@@ -24,17 +24,20 @@ void append_bytes(void* context, void* data, int size) {
     out->insert(out->end(), first, first + size);
 }
 
+/// The rows are tonemapped band by band inside the encoder's threads (image/png.h).
 Bytes encode_png(const Image& image, Tonemap tonemap) {
-    const Bytes pixels = to_8bit(image, tonemap);
-    return encode_png_rgb8(pixels.data(), image.width, image.height);
+    const std::size_t stride = std::size_t(image.width) * 3;
+    return encode_png_rows(image.width, image.height, [&image, stride, tonemap](int row0, int rows, std::uint8_t* out) {
+        to_8bit(image.rgb.data() + std::size_t(row0) * stride, std::size_t(rows) * stride, tonemap, out);
+    });
 }
 
 Bytes encode_ppm(const Image& image, Tonemap tonemap) {
     const std::string header =
         "P6\n" + std::to_string(image.width) + " " + std::to_string(image.height) + "\n255\n";
-    const Bytes pixels = to_8bit(image, tonemap);
-    Bytes out(header.begin(), header.end());
-    out.insert(out.end(), pixels.begin(), pixels.end());
+    Bytes out(header.size() + image.rgb.size());
+    std::copy(header.begin(), header.end(), out.begin());
+    to_8bit(image.rgb.data(), image.rgb.size(), tonemap, out.data() + header.size());
     return out;
 }
 
