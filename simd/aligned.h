@@ -1,6 +1,8 @@
 // Aligned SoA storage: arrays on 64-byte boundaries, padded so the widest packet never reads past the end.
 #pragma once
 
+#include <sys/mman.h>
+
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
@@ -8,6 +10,44 @@
 #include <new>
 
 namespace rt::simd {
+
+/// Allocations from this size up are placed on 2 MiB boundaries and advised for transparent huge
+/// pages (Linux madvise(MADV_HUGEPAGE); THP's "madvise" mode, Debian's default, only gives huge
+/// pages where asked). Each first touch of a 4 KiB page is a fault: in the VMs we measure on, a
+/// fresh 9 MB image cost 65-93 ms of faults before a single pixel was written, 8-10 ms on huge
+/// pages (docs/benchmarks.md, "Fixed costs of a frame").
+inline constexpr std::size_t huge_page = std::size_t(2) << 20;
+
+/// `bytes` of memory aligned to `alignment` (a power of two, at most 4096), huge-page backed
+/// when large (see huge_page); release with std::free. Throws std::bad_alloc.
+[[nodiscard]] inline void* allocate_aligned(std::size_t bytes, std::size_t alignment) {
+    const bool large = bytes >= huge_page;
+    const std::size_t align = large ? huge_page : alignment;
+    const std::size_t rounded = (bytes + align - 1) / align * align;  // aligned_alloc wants a multiple
+    void* p = std::aligned_alloc(align, rounded);
+    if (p == nullptr) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    if (large) (void)madvise(p, rounded, MADV_HUGEPAGE);  // advice only: without THP, plain pages
+#endif
+    return p;
+}
+
+/// A std::allocator for big buffers (film images, whole-scene arrays): allocate_aligned, 64-byte
+/// aligned, huge pages from 2 MiB up. Stateless: every instance can free what another allocated.
+template <class T>
+struct LargeAllocator {
+    using value_type = T;
+    LargeAllocator() = default;
+    template <class U>
+    LargeAllocator(const LargeAllocator<U>&) noexcept {}
+    [[nodiscard]] T* allocate(std::size_t n) {
+        if (n > std::size_t(-1) / sizeof(T)) throw std::bad_alloc();
+        return static_cast<T*>(allocate_aligned(n * sizeof(T), alignof(T) > 64 ? alignof(T) : 64));
+    }
+    void deallocate(T* p, std::size_t) noexcept { std::free(p); }
+    template <class U>
+    bool operator==(const LargeAllocator<U>&) const noexcept { return true; }
+};
 
 /// Lanes of the widest ISA built (AVX-512: 16 floats); every SoA array is padded to a
 /// multiple of it, plus one packet of slack for compaction's full-width stores.
@@ -28,8 +68,7 @@ public:
     /// Reallocates for `capacity` elements (padded, plus one packet of slack), all zero.
     void reset(std::size_t capacity) {
         capacity_ = padded(capacity) + max_lanes;
-        void* p = std::aligned_alloc(64, capacity_ * sizeof(T));
-        if (p == nullptr) throw std::bad_alloc();
+        void* p = allocate_aligned(capacity_ * sizeof(T), 64);
         std::memset(p, 0, capacity_ * sizeof(T));
         data_.reset(static_cast<T*>(p));
     }

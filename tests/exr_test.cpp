@@ -44,7 +44,7 @@ TEST_CASE("write_image writes .exr as float RGB with the film's values, no tonem
         REQUIRE(channel != nullptr);
         CHECK(channel->type == Imf::FLOAT);
     }
-    std::vector<float> back(image.rgb.size());
+    rt::PixelVector back(image.rgb.size());
     Imf::FrameBuffer frame;
     const char* names[3] = {"R", "G", "B"};
     for (int c = 0; c < 3; ++c)

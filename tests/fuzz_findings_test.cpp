@@ -52,7 +52,7 @@ TEST_CASE("decode_image decodes a P6 PPM's pixels as c/255, top row first", "[im
     CHECK_FALSE(hdr);
     REQUIRE(image.width == 2);
     REQUIRE(image.height == 1);
-    CHECK(image.rgb == std::vector<float>{1.f, 0.f, 0.2f, 0.f, 0.4f, 0.f});
+    CHECK(image.rgb == rt::PixelVector{1.f, 0.f, 0.2f, 0.f, 0.4f, 0.f});
 }
 
 TEST_CASE("decode_image names the given file in its errors", "[image][fuzz]") {

@@ -82,8 +82,8 @@ PixelWindow parse_window(const std::string& flag, const std::string& text) {
     return {int(v[0]), int(v[1]), int(v[2]), int(v[3])};
 }
 
-std::vector<float>& pixels(Image& i) { return i.rgb; }
-const std::vector<float>& pixels(const Image& i) { return i.rgb; }
+PixelVector& pixels(Image& i) { return i.rgb; }
+const PixelVector& pixels(const Image& i) { return i.rgb; }
 std::vector<float>& pixels(GreyImage& i) { return i.values; }
 const std::vector<float>& pixels(const GreyImage& i) { return i.values; }
 

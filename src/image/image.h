@@ -7,13 +7,17 @@
 #include <vector>
 
 #include "scene/scene.h"
+#include "simd/aligned.h"
 
 namespace rt {
+
+/// Pixel storage: a vector on huge pages once it is large (simd/aligned.h, LargeAllocator).
+using PixelVector = std::vector<float, simd::LargeAllocator<float>>;
 
 /// Linear RGB, row-major, pixel (0,0) top-left, 3 floats per pixel.
 struct Image {
     int width = 0, height = 0;
-    std::vector<float> rgb;
+    PixelVector rgb;
 };
 
 /// 8-bit RGB: round(255 * clamp(c, 0, 1)) per channel, after the sRGB curve when `tonemap` is srgb.
