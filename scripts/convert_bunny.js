@@ -1,6 +1,8 @@
 #!/usr/bin/env node
 // Writes scenes/meshes/bunny.obj from the npm package `bunny` (the Stanford bunny as
-// `positions` [[x, y, z], ...] and `cells` [[i, j, k], ...], 0-based, counter-clockwise seen from outside).
+// `positions` [[x, y, z], ...] and `cells` [[i, j, k], ...], 0-based, counter-clockwise seen from outside),
+// and scenes/meshes/bunny_smooth.obj: the same vertices and faces with a vertex normal per vertex
+// (`vn`, the area-weighted mean of the normals of the faces around it; Max 1999 compares the weightings).
 // Run from the project root: node scripts/convert_bunny.js
 // It installs the package into a temporary folder (npm install --prefix), not into the project.
 'use strict';
@@ -13,6 +15,30 @@ const path = require('path');
 const PACKAGE = 'bunny';
 const VERSION = '1.0.1';
 const OUT = path.join('scenes', 'meshes', 'bunny.obj');
+const OUT_SMOOTH = path.join('scenes', 'meshes', 'bunny_smooth.obj');
+
+/// Unit vertex normals: each face's (b - a) x (c - a), whose length is twice its area, summed
+/// at its three vertices, then normalized.
+function vertexNormals(positions, cells) {
+  const sum = positions.map(() => [0, 0, 0]);
+  for (const [i, j, k] of cells) {
+    const a = positions[i], b = positions[j], c = positions[k];
+    const e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]], e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    const n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+    for (const v of [i, j, k]) for (let d = 0; d < 3; ++d) sum[v][d] += n[d];
+  }
+  return sum.map(n => {
+    const length = Math.hypot(n[0], n[1], n[2]);
+    if (!(length > 0)) throw new Error('a vertex with no face area around it');
+    return n.map(x => Number((x / length).toPrecision(7)));
+  });
+}
+
+function writeAtomically(file, lines) {
+  const tmp = file + '.tmp';
+  fs.writeFileSync(tmp, lines.join('\n') + '\n');
+  fs.renameSync(tmp, file);
+}
 
 function main() {
   if (!fs.existsSync(path.join('scenes', 'meshes'))) {
@@ -47,10 +73,18 @@ function main() {
     for (const [x, y, z] of positions) lines.push('v ' + x + ' ' + y + ' ' + z);
     for (const [i, j, k] of cells) lines.push('f ' + (i + 1) + ' ' + (j + 1) + ' ' + (k + 1));
 
-    const tmp = OUT + '.tmp';
-    fs.writeFileSync(tmp, lines.join('\n') + '\n');
-    fs.renameSync(tmp, OUT);
+    writeAtomically(OUT, lines);
     console.log('wrote ' + OUT + ': ' + positions.length + ' vertices, ' + cells.length + ' triangles');
+
+    const smooth = [
+      lines[0], lines[1], lines[2].replace('Converted by', 'Converted (with vertex normals) by'), lines[3],
+      '# faces counter-clockwise seen from outside; vn i: the area-weighted mean face normal at vertex i.',
+    ];
+    for (const [x, y, z] of positions) smooth.push('v ' + x + ' ' + y + ' ' + z);
+    for (const [x, y, z] of vertexNormals(positions, cells)) smooth.push('vn ' + x + ' ' + y + ' ' + z);
+    for (const [i, j, k] of cells) smooth.push('f ' + (i + 1) + '//' + (i + 1) + ' ' + (j + 1) + '//' + (j + 1) + ' ' + (k + 1) + '//' + (k + 1));
+    writeAtomically(OUT_SMOOTH, smooth);
+    console.log('wrote ' + OUT_SMOOTH + ': ' + positions.length + ' vertices with normals, ' + cells.length + ' triangles');
   } finally {
     fs.rmSync(prefix, { recursive: true, force: true });
   }

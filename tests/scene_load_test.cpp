@@ -455,8 +455,8 @@ TEST_CASE("enumerated strings must be one of their values, with a suggestion", "
           "t.json:20:60: materials.glass.fresnel must be one of \"schlick\", \"constant\", got \"shlick\"; did you mean \"schlick\"?");
     CHECK(error_of(scene_with(20, R"(    "glass": {"type": "glass", "ior": 1.5})")) ==
           "t.json:20:23: materials.glass.type must be one of \"phong\", \"mirror\", \"dielectric\", got \"glass\"");
-    CHECK(error_of(scene_with(23, R"(    {"type": "spot", "position": [5, 5, 5], "intensity": [1, 1, 1]})")) ==
-          "t.json:23:14: lights[0].type must be one of \"point\", \"directional\", got \"spot\"");
+    CHECK(error_of(scene_with(23, R"(    {"type": "sun", "position": [5, 5, 5], "intensity": [1, 1, 1]})")) ==
+          "t.json:23:14: lights[0].type must be one of \"point\", \"directional\", \"area\", \"spot\", got \"sun\"");
     CHECK(error_of(scene_with(26, R"(    {"type": "spehre", "center": [0, 0, 0], "radius": 1, "material": "red"})")) ==
           "t.json:26:14: objects[0].type must be one of \"sphere\", \"triangle\", \"mesh\", got \"spehre\"; did you mean \"sphere\"?");
     CHECK(error_of(scene_with(12, R"(    "sampler": 3,)")) ==

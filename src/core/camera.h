@@ -17,6 +17,8 @@ struct CameraFrame {
     Float3 eye, forward, right, up;
     float half_w = 0, half_h = 0;
     int width = 0, height = 0;
+    float aperture = 0;        ///< lens diameter; 0: a pinhole (core/lens.h)
+    float focus_distance = 1;  ///< distance of the plane of focus along forward
 };
 
 /// How sample positions inside a pixel are chosen.

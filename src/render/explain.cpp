@@ -49,7 +49,6 @@ struct Recording {
     int sample = 0;
     std::vector<int> open;  ///< the latest node at each depth: the parent of the next ray one deeper
     std::vector<std::vector<RayKind>> pending;  ///< per node: spawned rays not yet seen, in trace order
-    Vec3<float> n_f{0.f, 0.f, 0.f};             ///< the current hit's normal, facing the incoming ray
 };
 
 /// The recording observer (render/observer.h) at width 1. Its state is a thread-local pointer:
@@ -107,18 +106,17 @@ struct Recorder {
         node.material = material;
         node.entering = entering;
         node.weight_at_hit = f3(weight);
-        rec->n_f = select(entering, n, -n);
     }
 
-    static void light(const Light& light, const ShadowRay<float>& sr, bool lit) {
+    static void light(const Light& light, const ShadowRay<float>& sr, const Vec3<float>& n, const Vec3<float>& kd,
+                      const Vec3<float>& intensity, bool lit) {
         if (!lit) return;
         const SceneData& data = *rec->data;
         RayNode& node = Recorder::node();
         const MaterialTable& mt = data.materials;
         const auto m = std::size_t(node.material);
-        const Vec3<float> kd(mt.kd_r[m], mt.kd_g[m], mt.kd_b[m]), ks(mt.ks_r[m], mt.ks_g[m], mt.ks_b[m]);
-        const Vec3<float> zero(0.f, 0.f, 0.f), intensity(light.intensity), d(node.dir);
-        const Vec3<float>& n = rec->n_f;
+        const Vec3<float> ks(mt.ks_r[m], mt.ks_g[m], mt.ks_b[m]);
+        const Vec3<float> zero(0.f, 0.f, 0.f), d(node.dir);
         const Vec3<float>& l = sr.ray.dir;
         LightTerm term;
         term.light = int(&light - data.lights.data());

@@ -33,9 +33,12 @@ struct NullObserver {
     static void surface(const Vec3<Float>& /*p*/, const Vec3<Float>& /*n*/, const simd::Int<Float>& /*material*/,
                         const simd::Mask<Float>& /*entering*/, const Vec3<Float>& /*weight*/,
                         const simd::Mask<Float>&) {}
-    /// One light's Blinn-Phong term of a phong hit (`shadow.contribution`), before its shadow ray.
+    /// One light's Blinn-Phong term of a phong hit (`shadow.contribution`), before its shadow ray,
+    /// with what it was computed from: the shading normal `n` (facing the viewer), `kd` (the
+    /// checker's colour where there is one) and the intensity (an area light's share per sample).
     template <class Float>
-    static void light(const Light&, const ShadowRay<Float>&, const simd::Mask<Float>& /*lit*/) {}
+    static void light(const Light&, const ShadowRay<Float>&, const Vec3<Float>& /*n*/, const Vec3<Float>& /*kd*/,
+                      const Vec3<Float>& /*intensity*/, const simd::Mask<Float>& /*lit*/) {}
     /// The shadow ray's answer: the lanes of `lit` whose segment is blocked.
     template <class Float>
     static void shadow(const ShadowRay<Float>&, const simd::Mask<Float>& /*blocked*/,

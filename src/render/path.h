@@ -5,9 +5,12 @@
 #include "render/film.h"
 #include "render/intersect.h"
 #include "render/observer.h"
+#include "shading/area_light.h"
 #include "shading/blinn_phong.h"
+#include "shading/checker.h"
 #include "shading/dielectric.h"
 #include "shading/mirror.h"
+#include "shading/smooth_normal.h"
 
 namespace rt {
 RT_ISA_BEGIN
@@ -71,6 +74,21 @@ private:
     std::int32_t first_ = 0;
     bool uniform_ = true;
 };
+
+/// Each lane's `plain` colour (its material's kd or ka), or, where that material has a checker
+/// (`c`), the checker at hit point `p` with `plain` as its colour a. Scenes without checkers
+/// return `plain` untouched.
+template <class Float>
+[[nodiscard]] inline Vec3<Float> textured(const MaterialLanes<Float>& fetch, const CheckerColumns& c,
+                                          const Vec3<Float>& p, const Vec3<Float>& plain,
+                                          const simd::Mask<Float>& active) {
+    if (!c.any) return plain;
+    const Float size = fetch(c.size);
+    const simd::Mask<Float> on = active && size > Float(0.f);
+    if (simd::none(on)) return plain;
+    const Vec3<Float> b = fetch(c.b_r, c.b_g, c.b_b);
+    return select(on, checker(p, simd::select(on, size, Float(1.f)), plain, b), plain);
+}
 
 /// Adds `color` to the pixels of the lanes in `active` and tells the observer it is a `term`.
 template <class Observer, class Float>
@@ -144,9 +162,31 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     const simd::Mask<Float> entering = d_dot_n < zero;
     const V n_f = select(entering, n, -n);  // faces the incoming ray
     Observer::surface(p, n, material, entering, weight, active);
+    // Shading normal: the interpolated vertex normal on smooth mesh triangles, else n (bit for
+    // bit); it shades and bends rays, the geometric n decides entering and the offsets.
+    bool smooth_lanes = false;
+    V n_s = n;
+    if (scene.shading_normals != nullptr && !scene.shading_normals->empty() && simd::any(!on_sphere && active)) {
+        const TriangleShadingNormals& sn = *scene.shading_normals;
+        const simd::Mask<Float> smooth =
+            active && !on_sphere && simd::float_mask<Float>(simd::gather<Float>(sn.smooth.data(), tri_id) != Int(0));
+        if (simd::any(smooth)) {
+            const Triangles& t = *scene.triangles;
+            const Barycentric<Float> w = barycentric(gather3<Float>(t.ax, t.ay, t.az, tri_id),
+                                                     gather3<Float>(t.bx, t.by, t.bz, tri_id),
+                                                     gather3<Float>(t.cx, t.cy, t.cz, tri_id), p);
+            simd::Mask<Float> valid;
+            const V ns = interpolate_normal(gather3<Float>(sn.ax, sn.ay, sn.az, tri_id),
+                                            gather3<Float>(sn.bx, sn.by, sn.bz, tri_id),
+                                            gather3<Float>(sn.cx, sn.cy, sn.cz, tri_id), w, valid);
+            n_s = shading_normal(n, ns, entering, d, smooth && valid);
+            smooth_lanes = true;
+        }
+    }
+    const V n_sf = select(entering, n_s, -n_s);  // the shading normal facing the incoming ray
 
     if (rs.shading == Shading::flat) {
-        const V kd = fetch(mt.kd_r, mt.kd_g, mt.kd_b);
+        const V kd = textured(fetch, mt.kd_checker, p, fetch(mt.kd_r, mt.kd_g, mt.kd_b), phong);
         const V km = fetch(mt.km_r, mt.km_g, mt.km_b);
         add_term<Observer>(film, Term::flat, in.pixel, weight * select(phong, kd, select(mirror, km, V(one, one, one))),
                            active);
@@ -157,32 +197,58 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     const V above = p + n_f * eps;  // origin of rays leaving on the incoming side
     const V km = fetch(mt.km_r, mt.km_g, mt.km_b);
     if (simd::any(phong)) {
-        const V ka = fetch(mt.ka_r, mt.ka_g, mt.ka_b);
+        const V ka = textured(fetch, mt.ka_checker, p, fetch(mt.ka_r, mt.ka_g, mt.ka_b), phong);
         add_term<Observer>(film, Term::ambient, in.pixel, weight * ka * V(rs.ambient), phong);
-        const V kd = fetch(mt.kd_r, mt.kd_g, mt.kd_b);
+        const V kd = textured(fetch, mt.kd_checker, p, fetch(mt.kd_r, mt.kd_g, mt.kd_b), phong);
         const V ks = fetch(mt.ks_r, mt.ks_g, mt.ks_b);
         const Float shininess = fetch(mt.shininess);
-        for (const Light& light : scene.lights) {
-            ShadowRay<Float> sr;
-            sr.ray.org = above;
-            sr.ray.t_min = zero;
-            sr.pixel = in.pixel;
-            if (light.type == LightType::point) {
-                const V to_light = V(light.position) - p;
-                sr.t_max = length(to_light);
-                sr.ray.dir = to_light / sr.t_max;
-            } else {
-                sr.t_max = Float(__builtin_inff());
-                sr.ray.dir = -V(light.direction);
-            }
-            const simd::Mask<Float> lit = phong && dot(n_f, sr.ray.dir) > zero;
-            if (simd::none(lit)) continue;
-            sr.contribution = weight * blinn_phong(n_f, sr.ray.dir, d, kd, ks, shininess, V(light.intensity));
-            Observer::light(light, sr, lit);
+        ShadowRay<Float> sr;
+        sr.ray.org = above;
+        sr.ray.t_min = zero;
+        sr.pixel = in.pixel;
+        // One light sample towards `position` (a point light, a spot, a point of an area light).
+        const auto towards = [&](const V& position) {
+            const V to_light = position - p;
+            sr.t_max = length(to_light);
+            sr.ray.dir = to_light / sr.t_max;
+        };
+        // Its Blinn-Phong term, shadow-tested or deposited, on the lanes in `lit`.
+        const auto emit = [&](const Light& light, const V& intensity, simd::Mask<Float> lit) {
+            lit = lit && phong && dot(n_f, sr.ray.dir) > zero;
+            if (simd::none(lit)) return;
+            sr.contribution = weight * blinn_phong(n_sf, sr.ray.dir, d, kd, ks, shininess, intensity);
+            Observer::light(light, sr, n_sf, kd, intensity, lit);
             if (rs.shadows) {
                 cast_shadow(sr, lit);
             } else {
                 add_term<Observer>(film, Term::light, in.pixel, sr.contribution, lit);
+            }
+        };
+        for (const Light& light : scene.lights) {
+            switch (light.type) {
+            case LightType::point: towards(V(light.position)); emit(light, V(light.intensity), phong); break;
+            case LightType::directional:
+                sr.t_max = Float(__builtin_inff());
+                sr.ray.dir = -V(light.direction);
+                emit(light, V(light.intensity), phong);
+                break;
+            case LightType::spot:
+                towards(V(light.position));
+                emit(light, V(light.intensity), phong && in_spot_cone(sr.ray.dir, light.direction, light.cos_angle));
+                break;
+            case LightType::area: {
+                // SIMD: every lane takes the same n samples (a loop over the light, not over
+                // lanes); each lane's jitter comes from its own hit point.
+                const V intensity = V(light.intensity) / Float(float(light.samples));
+                const simd::UInt<Float> key = hit_key(p);
+                const auto index = std::uint32_t(&light - scene.lights.data());
+                for (int k = 0; k < light.samples; ++k) {
+                    towards(area_light_point<Float>(light.corner, light.edge_u, light.edge_v, light.strata, k, rs.seed,
+                                             index, key));
+                    emit(light, intensity, phong);
+                }
+                break;
+            }
             }
         }
     }
@@ -195,8 +261,21 @@ template <class Observer = NullObserver, class Float, class CastShadow>
         const Float ior = fetch(mt.ior);
         const Float eta = simd::select(entering, one / ior, ior);
         V t_dir;
-        const simd::Mask<Float> refracts = dielectric && refract(d, n_f, eta, t_dir);
-        const Float cos_outside = simd::select(entering, -d_dot_n, dot(t_dir, n));
+        simd::Mask<Float> refracts = dielectric && refract(d, n_sf, eta, t_dir);
+        V n_o = n_s;  // the normal Snell and Schlick used, outward
+        if (smooth_lanes) {
+            // A shading normal may bend the refracted ray back out on the incoming side near a
+            // silhouette: those lanes refract about the geometric normal instead.
+            const simd::Mask<Float> back_out = dielectric && dot(t_dir, n_f) >= zero;
+            if (simd::any(back_out)) {
+                V t_geometric;
+                const simd::Mask<Float> refracts_geometric = refract(d, n_f, eta, t_geometric);
+                t_dir = select(back_out, t_geometric, t_dir);
+                refracts = simd::select(back_out, dielectric && refracts_geometric, refracts);
+                n_o = select(back_out, n, n_o);
+            }
+        }
+        const Float cos_outside = simd::select(entering, -dot(d, n_o), dot(t_dir, n_o));
         const Float fresnel = simd::select(fetch(mt.schlick) > zero,
                                            schlick(cos_outside, ior),
                                            fetch(mt.reflectance));
@@ -218,7 +297,9 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     }
     PathRay<Float>& r = out.reflect;
     r.ray.org = above;
-    r.ray.dir = reflect(d, n_f);
+    r.ray.dir = reflect(d, n_sf);
+    // A shading normal may send the reflected ray below the surface: reflect about n there.
+    if (smooth_lanes) r.ray.dir = select(dot(r.ray.dir, n_f) <= zero, reflect(d, n_f), r.ray.dir);
     r.ray.t_min = zero;
     r.weight = reflect_weight;
     r.medium = in.medium;  // a reflected ray stays on the side it came from

@@ -14,12 +14,19 @@ Float3 unit(Float3 a) {
     return {a.x / len, a.y / len, a.z / len};
 }
 
+void add_checker(CheckerColumns& c, const Checker& checker) {
+    c.b_r.push_back(checker.b.x); c.b_g.push_back(checker.b.y); c.b_b.push_back(checker.b.z);
+    c.size.push_back(checker.size);
+    c.any = c.any || checker.size > 0.f;
+}
+
 }  // namespace
 
 SceneData make_scene_data(const Scene& scene, int threads) {
     SceneData data;
     data.spheres = &scene.spheres;
     data.triangles = &scene.triangles;
+    data.shading_normals = &scene.shading_normals;
     data.sphere_material.assign(scene.spheres.material.begin(), scene.spheres.material.end());
     data.triangle_material.assign(scene.triangles.material.begin(), scene.triangles.material.end());
     MaterialTable& t = data.materials;
@@ -34,6 +41,8 @@ SceneData make_scene_data(const Scene& scene, int threads) {
         t.reflectance.push_back(m.reflectance);
         t.schlick.push_back(m.fresnel == Fresnel::schlick ? 1.f : 0.f);
         t.att_r.push_back(m.attenuation.x); t.att_g.push_back(m.attenuation.y); t.att_b.push_back(m.attenuation.z);
+        add_checker(t.ka_checker, m.ka_checker);
+        add_checker(t.kd_checker, m.kd_checker);
     }
     data.lights = scene.lights;
     for (Light& l : data.lights)
@@ -49,6 +58,8 @@ SceneData make_scene_data(const Scene& scene, int threads) {
     f.half_w = f.half_h * float(c.width) / float(c.height);
     f.width = c.width;
     f.height = c.height;
+    f.aperture = c.aperture;
+    f.focus_distance = c.focus_distance > 0.f ? c.focus_distance : 1.f;
 
     data.bvh = build_bvh(scene.spheres, scene.triangles, threads);
     const auto t0 = std::chrono::steady_clock::now();

@@ -11,18 +11,26 @@
 
 namespace rt {
 
+/// A checker texture's columns (scene/scene.h, Checker): colour b and the cell size, 0 for none.
+struct CheckerColumns {
+    std::vector<float> b_r, b_g, b_b, size;
+    bool any = false;  ///< some material has size > 0
+};
+
 /// Materials as SoA columns, so a lane can fetch its material's field by index (a gather).
 struct MaterialTable {
     std::vector<std::int32_t> type;  ///< MaterialType as an int
     std::vector<float> ka_r, ka_g, ka_b, kd_r, kd_g, kd_b, ks_r, ks_g, ks_b, shininess;
     std::vector<float> km_r, km_g, km_b, ior, reflectance, schlick;  ///< schlick: 1 for Schlick, 0 for constant
     std::vector<float> att_r, att_g, att_b;
+    CheckerColumns ka_checker, kd_checker;
 };
 
 /// Everything the kernels read; built once per render, immutable while rendering.
 struct SceneData {
     const Spheres* spheres = nullptr;
     const Triangles* triangles = nullptr;
+    const TriangleShadingNormals* shading_normals = nullptr;  ///< empty, or one entry per triangle
     std::vector<std::int32_t> sphere_material, triangle_material;
     MaterialTable materials;
     std::vector<Light> lights;

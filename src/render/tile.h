@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "core/camera.h"
+#include "core/lens.h"
 #include "render/whitted.h"
 
 namespace rt {
@@ -27,6 +28,7 @@ template <class Float>
     sample_offset<Float>(scene.sampler, pixel, sample, u, v);
     PathRay<Float> r;
     r.ray = camera_ray(cam, simd::to_float(x) + u, simd::to_float(y) + v);
+    if (cam.aperture > 0.f) r.ray = lens_ray(cam, r.ray, pixel, sample, scene.sampler.seed);
     r.weight = Vec3<Float>(Float(1.f), Float(1.f), Float(1.f));
     r.medium = Vec3<Float>(Float(0.f), Float(0.f), Float(0.f));
     r.pixel = local;

@@ -75,6 +75,9 @@ void describe_scene(const Scene& scene, std::ostream& out) {
     out << "scene:      " << scene.path << "\n";
     out << "camera:     eye " << format(c.eye) << ", look_at " << format(c.look_at) << ", up " << format(c.up)
         << ", fov_y " << format(c.fov_y) << " degrees, " << c.width << " x " << c.height << " pixels\n";
+    if (c.aperture > 0.f)
+        out << "            depth of field: aperture " << format(c.aperture) << ", focus_distance " << format(c.focus_distance)
+            << "\n";
     out << "render:     " << plural(static_cast<std::size_t>(r.samples), "sample") << " per pixel (" << name(r.sampler)
         << "), max_depth " << r.max_depth << ", shading " << (r.shading == Shading::flat ? "flat" : "blinn-phong")
         << ", shadows " << (r.shadows ? "on" : "off") << ", tonemap " << (r.tonemap == Tonemap::srgb ? "srgb" : "clamp")
@@ -83,16 +86,33 @@ void describe_scene(const Scene& scene, std::ostream& out) {
 
     std::size_t by_type[3] = {0, 0, 0};
     for (const Material& m : scene.materials) ++by_type[static_cast<std::size_t>(m.type)];
-    std::size_t point = 0;
-    for (const Light& l : scene.lights) point += l.type == LightType::point ? 1 : 0;
+    std::size_t by_light[4] = {0, 0, 0, 0};
+    std::uint64_t area_samples = 0;
+    for (const Light& l : scene.lights) {
+        ++by_light[static_cast<std::size_t>(l.type)];
+        if (l.type == LightType::area) area_samples += static_cast<std::uint64_t>(l.samples);
+    }
+    std::size_t smooth = 0;
+    for (const std::int32_t s : scene.shading_normals.smooth) smooth += s != 0 ? 1 : 0;
     out << "objects:    " << plural(scene.spheres.size(), "sphere") << ", " << plural(scene.triangles.size(), "triangle");
     if (scene.degenerate_triangles_skipped > 0)
         out << " (" << scene.degenerate_triangles_skipped << " degenerate mesh triangles skipped)";
+    if (smooth > 0) out << ", " << smooth << " of them smooth (vertex normals)";
     out << "\n";
     out << "materials:  " << scene.materials.size() << " (" << by_type[0] << " phong, " << by_type[1] << " mirror, "
         << by_type[2] << " dielectric)\n";
-    out << "lights:     " << scene.lights.size() << " (" << point << " point, " << scene.lights.size() - point
-        << " directional)\n";
+    out << "lights:     " << scene.lights.size() << " (" << by_light[0] << " point, " << by_light[1] << " directional";
+    if (by_light[2] > 0) out << ", " << by_light[2] << " area with " << plural(area_samples, "sample") << " in all";
+    if (by_light[3] > 0) out << ", " << by_light[3] << " spot";
+    out << ")\n";
+    for (const Light& l : scene.lights) {
+        if (l.type == LightType::area)
+            out << "light:      area, corner " << format(l.corner) << ", edge_u " << format(l.edge_u) << ", edge_v "
+                << format(l.edge_v) << ", " << plural(static_cast<std::size_t>(l.samples), "shadow ray") << " per hit\n";
+        else if (l.type == LightType::spot)
+            out << "light:      spot, position " << format(l.position) << ", direction " << format(l.direction)
+                << ", angle " << format(l.angle) << " degrees\n";
+    }
 
     const SceneBounds b = scene_bounds(scene);
     if (b.empty)
@@ -106,6 +126,10 @@ void describe_scene(const Scene& scene, std::ostream& out) {
         case MaterialType::phong:
             out << " ka " << format(m.ka) << " kd " << format(m.kd) << " ks " << format(m.ks) << " shininess "
                 << format(m.shininess) << " km " << format(m.km);
+            if (m.ka_checker.size > 0.f)
+                out << " ka checker (b " << format(m.ka_checker.b) << ", size " << format(m.ka_checker.size) << ")";
+            if (m.kd_checker.size > 0.f)
+                out << " kd checker (b " << format(m.kd_checker.b) << ", size " << format(m.kd_checker.size) << ")";
             break;
         case MaterialType::mirror: out << " km " << format(m.km); break;
         case MaterialType::dielectric:

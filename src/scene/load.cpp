@@ -45,8 +45,9 @@ constexpr std::array<std::pair<std::string_view, MaterialType>, 3> material_type
     {{"phong", MaterialType::phong}, {"mirror", MaterialType::mirror}, {"dielectric", MaterialType::dielectric}}};
 constexpr std::array<std::pair<std::string_view, Fresnel>, 2> fresnels{
     {{"schlick", Fresnel::schlick}, {"constant", Fresnel::constant}}};
-constexpr std::array<std::pair<std::string_view, LightType>, 2> light_types{
-    {{"point", LightType::point}, {"directional", LightType::directional}}};
+constexpr std::array<std::pair<std::string_view, LightType>, 4> light_types{
+    {{"point", LightType::point}, {"directional", LightType::directional}, {"area", LightType::area},
+     {"spot", LightType::spot}}};
 
 enum class ObjectType : std::uint8_t { sphere, triangle, mesh };
 constexpr std::array<std::pair<std::string_view, ObjectType>, 3> object_types{
@@ -84,7 +85,7 @@ void check_view(const JsonReader& r, const CameraSpec& c, const JsonNode& look_a
 }
 
 CameraSpec read_camera(const JsonReader& r, const JsonNode& node) {
-    r.check_keys(node, {"eye", "look_at", "up", "fov_y", "width", "height"}, {});
+    r.check_keys(node, {"eye", "look_at", "up", "fov_y", "width", "height"}, {"aperture", "focus_distance"});
     CameraSpec c;
     const JsonNode look_at = r.member(node, "look_at"), up = r.member(node, "up");
     c.eye = r.float3(r.member(node, "eye"));
@@ -101,6 +102,14 @@ CameraSpec read_camera(const JsonReader& r, const JsonNode& node) {
         r.fail(height, "camera.width x camera.height must be <= 268435456 (2^28), got " + std::to_string(c.width) +
                            " x " + std::to_string(c.height) + " = " + std::to_string(pixels));
     check_view(r, c, look_at, up);
+    if (const auto aperture = r.find(node, "aperture")) c.aperture = r.non_negative(*aperture);
+    if (const auto focus = r.find(node, "focus_distance")) {
+        c.focus_distance = r.positive(*focus);
+    } else {
+        // |look_at - eye| in double, rounded once; check_view made sure it is a usable length.
+        const double x = double(c.look_at.x) - c.eye.x, y = double(c.look_at.y) - c.eye.y, z = double(c.look_at.z) - c.eye.z;
+        c.focus_distance = static_cast<float>(std::sqrt(x * x + y * y + z * z));
+    }
     return c;
 }
 
@@ -132,6 +141,24 @@ RenderSettings read_render(const JsonReader& r, const JsonNode& node) {
     return s;
 }
 
+/// A phong `kd` or `ka`: a colour [r, g, b], or {"checker": {"a": colour, "b": colour, "size": s > 0}},
+/// whose colour a is returned and whose b and size go to `checker`.
+Float3 read_textured_colour(const JsonReader& r, const JsonNode& node, Checker& checker) {
+    if (!node.value->is_object()) {
+        if (!node.value->is_array())
+            r.fail_value(node, "must be a colour [r, g, b] or {\"checker\": {\"a\": ..., \"b\": ..., \"size\": ...}}");
+        return r.colour(node);
+    }
+    r.check_keys(node, {"checker"}, {});
+    const JsonNode spec = r.member(node, "checker");
+    r.expect_object(spec);
+    r.check_keys(spec, {"a", "b", "size"}, {});
+    const Float3 a = r.colour(r.member(spec, "a"));
+    checker.b = r.colour(r.member(spec, "b"));
+    checker.size = r.positive(r.member(spec, "size"));
+    return a;
+}
+
 Material read_material(const JsonReader& r, const std::string& name, const JsonNode& node) {
     Material m;
     m.name = name;
@@ -140,8 +167,8 @@ Material read_material(const JsonReader& r, const std::string& name, const JsonN
     switch (m.type) {
     case MaterialType::phong:
         r.check_keys(node, {"type", "ka", "kd", "ks", "shininess"}, {"km"});
-        m.ka = r.colour(r.member(node, "ka"));
-        m.kd = r.colour(r.member(node, "kd"));
+        m.ka = read_textured_colour(r, r.member(node, "ka"), m.ka_checker);
+        m.kd = read_textured_colour(r, r.member(node, "kd"), m.kd_checker);
         m.ks = r.colour(r.member(node, "ks"));
         m.shininess = r.non_negative(r.member(node, "shininess"));
         if (const auto km = r.find(node, "km")) m.km = r.colour(*km);
@@ -170,21 +197,60 @@ Material read_material(const JsonReader& r, const std::string& name, const JsonN
     return m;
 }
 
+/// A direction that must not be zero-length, normalized in double (so that tiny or huge
+/// vectors still give a unit direction), rounded to float.
+Float3 read_direction(const JsonReader& r, const JsonNode& direction) {
+    const Float3 d = r.float3(direction);
+    if (is_zero(d)) r.fail(direction, direction.path + " must not be zero-length");
+    const double x = d.x, y = d.y, z = d.z, length = std::sqrt(x * x + y * y + z * z);
+    return {static_cast<float>(x / length), static_cast<float>(y / length), static_cast<float>(z / length)};
+}
+
+/// The most samples an area light may take (as render.samples): each is a shadow ray per hit.
+constexpr std::int64_t max_area_samples = std::int64_t{1} << 20;
+
+/// An area light's rectangle and samples (docs/scene-format.md, "area").
+void read_area_light(const JsonReader& r, const JsonNode& node, Light& l) {
+    r.check_keys(node, {"type", "corner", "edge_u", "edge_v", "intensity", "samples"}, {});
+    l.corner = r.float3(r.member(node, "corner"));
+    const JsonNode edge_u = r.member(node, "edge_u"), edge_v = r.member(node, "edge_v");
+    l.edge_u = r.float3(edge_u);
+    l.edge_v = r.float3(edge_v);
+    if (is_zero(l.edge_u)) r.fail(edge_u, edge_u.path + " must not be zero-length");
+    if (is_zero(l.edge_v)) r.fail(edge_v, edge_v.path + " must not be zero-length");
+    const JsonNode samples = r.member(node, "samples");
+    l.samples = static_cast<int>(r.integer(samples, 1, max_area_samples));
+    l.strata = static_cast<int>(std::lround(std::sqrt(static_cast<double>(l.samples))));
+    if (l.strata * l.strata != l.samples)
+        r.fail_value(samples, "must be a perfect square (strata x strata over the rectangle)");
+}
+
+/// A spot light's cone (docs/scene-format.md, "spot").
+void read_spot_light(const JsonReader& r, const JsonNode& node, Light& l) {
+    r.check_keys(node, {"type", "position", "direction", "angle", "intensity"}, {});
+    l.position = r.float3(r.member(node, "position"));
+    l.direction = read_direction(r, r.member(node, "direction"));
+    const JsonNode angle = r.member(node, "angle");
+    l.angle = r.number(angle);
+    if (!(l.angle > 0.f && l.angle <= 180.f)) r.fail_value(angle, "must be in (0, 180] degrees (the cone's half-angle)");
+    l.cos_angle = static_cast<float>(std::cos(double(l.angle) * (3.14159265358979323846 / 180.0)));
+}
+
 Light read_light(const JsonReader& r, const JsonNode& node) {
     Light l;
     r.expect_object(node);
     l.type = read_enum(r, r.member(node, "type"), light_types);
-    if (l.type == LightType::point) {
+    switch (l.type) {
+    case LightType::point:
         r.check_keys(node, {"type", "position", "intensity"}, {});
         l.position = r.float3(r.member(node, "position"));
-    } else {
+        break;
+    case LightType::directional:
         r.check_keys(node, {"type", "direction", "intensity"}, {});
-        const JsonNode direction = r.member(node, "direction");
-        const Float3 d = r.float3(direction);
-        if (is_zero(d)) r.fail(direction, direction.path + " must not be zero-length");
-        // Normalized in double, so that tiny or huge vectors still give a unit direction.
-        const double x = d.x, y = d.y, z = d.z, length = std::sqrt(x * x + y * y + z * z);
-        l.direction = {static_cast<float>(x / length), static_cast<float>(y / length), static_cast<float>(z / length)};
+        l.direction = read_direction(r, r.member(node, "direction"));
+        break;
+    case LightType::area: read_area_light(r, node, l); break;
+    case LightType::spot: read_spot_light(r, node, l); break;
     }
     l.intensity = r.colour(r.member(node, "intensity"));
     return l;
@@ -258,9 +324,10 @@ void read_objects(const JsonReader& r, const JsonNode& node, Scene& scene) {
         case ObjectType::sphere: read_sphere(r, object, materials, scene.spheres); break;
         case ObjectType::triangle: read_triangle(r, object, materials, scene.triangles); break;
         case ObjectType::mesh: {
-            r.check_keys(object, {"type", "file", "material"}, {"scale", "rotate_y", "translate"});
+            r.check_keys(object, {"type", "file", "material"}, {"scale", "rotate_y", "translate", "smooth"});
             const std::uint32_t material = materials.index(r, r.member(object, "material"));
-            scene.degenerate_triangles_skipped += append_mesh(r, object, material, scene.triangles);
+            scene.degenerate_triangles_skipped +=
+                append_mesh(r, object, material, scene.triangles, scene.shading_normals);
             break;
         }
         }
@@ -288,6 +355,7 @@ Scene parse_scene(const std::string& text, const std::string& path) {
         for (std::size_t i = 0; i < count; ++i) scene.lights.push_back(read_light(r, r.element(*lights, i)));
     }
     read_objects(r, r.member(root, "objects"), scene);
+    if (!scene.shading_normals.empty()) scene.shading_normals.resize(scene.triangles.size());
     return scene;
 }
 

@@ -48,6 +48,17 @@ Float3 place(const Placement& p, float x, float y, float z) {
             static_cast<float>(p.tz + (-sx * p.sin_y + sz * p.cos_y))};
 }
 
+/// Normal (x, y, z) rotated about +y like the vertices (a uniform scale and a translation leave
+/// a normal's direction alone), normalized in double, rounded to float; false when it has no
+/// direction (zero length or not finite).
+bool place_normal(const Placement& p, const float* n, Float3& out) {
+    const double x = double(n[0]) * p.cos_y + double(n[2]) * p.sin_y, y = n[1], z = -double(n[0]) * p.sin_y + double(n[2]) * p.cos_y;
+    const double length = std::sqrt(x * x + y * y + z * z);
+    if (!(length > 0.0) || !std::isfinite(length)) return false;
+    out = {static_cast<float>(x / length), static_cast<float>(y / length), static_cast<float>(z / length)};
+    return true;
+}
+
 /// "1 vertex", "3 vertices".
 std::string count_of(std::size_t n, const char* one, const char* many) {
     return std::to_string(n) + " " + (n == 1 ? one : many);
@@ -92,10 +103,23 @@ std::shared_ptr<const ParsedObj> parse_cached(const std::string& path, std::stri
     return parsed;
 }
 
+/// The shading normals of mesh triangle `t`, just appended as the last of `triangles`, when all
+/// three of its corners name a normal with a direction; otherwise it stays flat.
+void append_shading_normals(const ObjMesh& obj, const Placement& placement, std::size_t t, const Triangles& triangles,
+                            TriangleShadingNormals& normals) {
+    Float3 n[3];
+    for (int k = 0; k < 3; ++k) {
+        const std::uint32_t i = obj.corner_normals[3 * t + std::size_t(k)];
+        if (i == ObjMesh::no_normal || !place_normal(placement, &obj.normals[3 * std::size_t{i}], n[k])) return;
+    }
+    normals.resize(triangles.size() - 1);
+    normals.resize(triangles.size(), n[0], n[1], n[2], 1);
+}
+
 }  // namespace
 
 std::size_t append_mesh(const JsonReader& reader, const JsonNode& mesh, std::uint32_t material,
-                        Triangles& triangles) {
+                        Triangles& triangles, TriangleShadingNormals& normals) {
     const JsonNode file_node = reader.member(mesh, "file");
     const std::string file = reader.string(file_node);
     Placement placement;
@@ -108,6 +132,8 @@ std::size_t append_mesh(const JsonReader& reader, const JsonNode& mesh, std::uin
         placement.ty = t.y;
         placement.tz = t.z;
     }
+    bool smooth = true;
+    if (const auto smooth_node = reader.find(mesh, "smooth")) smooth = reader.boolean(*smooth_node);
 
     const auto fail = [&](const std::string& what) {
         reader.fail(file_node, file_node.path + ": cannot load mesh " + quote_name(file) + ": " + what);
@@ -140,7 +166,10 @@ std::size_t append_mesh(const JsonReader& reader, const JsonNode& mesh, std::uin
         const std::uint32_t* index = &obj.corners[3 * t];
         const Float3 &a = corner(index[0]), &b = corner(index[1]), &c = corner(index[2]);
         switch (append_triangle(triangles, a, b, c, material)) {
-        case TriangleShape::ok: ++appended; break;
+        case TriangleShape::ok:
+            ++appended;
+            if (smooth && !obj.corner_normals.empty()) append_shading_normals(obj, placement, t, triangles, normals);
+            break;
         case TriangleShape::zero_area: ++zero_area; break;
         case TriangleShape::not_finite:
             fail("triangle " + std::to_string(t + 1) + " (vertices " + std::to_string(std::size_t{index[0]} + 1) + ", " +

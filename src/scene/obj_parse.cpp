@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <limits>
 #include <span>
+#include <unordered_map>
 
 #include "scene/exact_decimal.h"
 #include "scene/obj_triangulate.h"
@@ -83,8 +84,11 @@ const char* decimal_value(std::string_view token, double& value) {
 }
 
 /// A face corner `i`, `i/j`, `i//k` or `i/j/k` with non-zero integers: its vertex index i, as
-/// written in `vertex_text`; false when the corner is malformed.
-bool parse_corner(std::string_view token, std::int64_t& vertex, std::string_view& vertex_text) {
+/// written in `vertex_text`, and its normal index k (0 when the corner has none); false when
+/// the corner is malformed.
+bool parse_corner(std::string_view token, std::int64_t& vertex, std::string_view& vertex_text,
+                  std::int64_t& normal) {
+    normal = 0;
     // The common case first: digits only, short enough not to overflow.
     if (token.size() <= 18 && token[0] != '0') {
         std::int64_t v = 0;
@@ -117,6 +121,12 @@ bool parse_corner(std::string_view token, std::int64_t& vertex, std::string_view
             const auto [ptr, ec] = std::from_chars(b, token.data() + i, vertex);
             if (ec != std::errc()) vertex = token[0] == '-' ? std::numeric_limits<std::int64_t>::min()
                                                             : std::numeric_limits<std::int64_t>::max();
+            (void)ptr;
+        } else if (parts == 2 && !empty) {
+            const char* b = token.data() + start + (token[start] == '+' ? 1 : 0);
+            const auto [ptr, ec] = std::from_chars(b, token.data() + i, normal);
+            if (ec != std::errc()) normal = token[start] == '-' ? std::numeric_limits<std::int64_t>::min()
+                                                                : std::numeric_limits<std::int64_t>::max();
             (void)ptr;
         } else if (empty && !(parts == 1 && i < n && token[i] == '/')) {
             return false;  // only the texture index of i//k may be left out
@@ -202,6 +212,21 @@ std::string read_numbers(Lines& lines, std::string_view command, double* values,
     return "";
 }
 
+/// The normal index of each corner of `mesh` from `emitted` on (the triangles of `face`, whose
+/// corner k has normal `normals[k]`): triangulation emits vertex indices, so a polygon's corner
+/// is found by its vertex (the first corner with that vertex, if a polygon repeats one).
+void append_corner_normals(std::span<const std::uint32_t> face, const std::uint32_t* normals, ObjMesh& mesh,
+                           std::size_t emitted) {
+    mesh.corner_normals.resize(emitted, ObjMesh::no_normal);
+    if (face.size() == 3) {
+        mesh.corner_normals.insert(mesh.corner_normals.end(), normals, normals + 3);
+        return;
+    }
+    std::unordered_map<std::uint32_t, std::uint32_t> by_vertex;
+    for (std::size_t k = face.size(); k-- > 0;) by_vertex[face[k]] = normals[k];
+    for (std::size_t c = emitted; c < mesh.corners.size(); ++c) mesh.corner_normals.push_back(by_vertex[mesh.corners[c]]);
+}
+
 }  // namespace
 
 std::string parse_obj(std::string_view text, ObjMesh& mesh) {
@@ -214,6 +239,9 @@ std::string parse_obj(std::string_view text, ObjMesh& mesh) {
     std::string bad_index;         // that index, as written
     std::int64_t max_positive = 0; // the largest positive vertex index
     std::vector<std::uint32_t> corner_scratch;
+    std::vector<std::uint32_t> face_normals;  // per face corner: its normal index or no_normal
+    std::int64_t max_normal = 0;               // the largest positive normal index
+    bool any_normal = false;
     Lines lines(text);
     double values[7];
     while (lines.next()) {
@@ -232,6 +260,7 @@ std::string parse_obj(std::string_view text, ObjMesh& mesh) {
             } else if (command == "vn") {
                 if (count != 3) return at_line(line, "vn needs x y z, got " + std::to_string(count) +
                                                          (count == 1 ? " number" : " numbers"));
+                for (int k = 0; k < 3; ++k) mesh.normals.push_back(static_cast<float>(values[k]));
             } else {
                 if (count < 1 || count > 3)
                     return at_line(line, "vt needs u [v [w]], got " + std::to_string(count) + " numbers");
@@ -241,9 +270,9 @@ std::string parse_obj(std::string_view text, ObjMesh& mesh) {
             std::size_t n = 0;
             for (std::string_view token = lines.token(); !token.empty(); token = lines.token()) {
                 if (lines.nul) break;
-                std::int64_t index = 0;
+                std::int64_t index = 0, normal = 0;
                 std::string_view index_text;
-                if (!parse_corner(token, index, index_text))
+                if (!parse_corner(token, index, index_text, normal))
                     return at_line(line, "face corner " + shown(token) +
                                              " is not i, i/j, i//k or i/j/k with non-zero integer indices");
                 if (++n > max_face_vertices)
@@ -261,6 +290,17 @@ std::string parse_obj(std::string_view text, ObjMesh& mesh) {
                     bad_index = std::string(index_text);
                 }
                 face_corners.push_back(resolved);
+                std::uint32_t normal_index = ObjMesh::no_normal;
+                if (normal > 0) {
+                    if (normal > max_normal) max_normal = normal;
+                    normal_index = normal > std::int64_t{ObjMesh::no_normal} ? ObjMesh::no_normal - 1
+                                                                             : static_cast<std::uint32_t>(normal - 1);
+                } else if (normal < 0) {
+                    const auto normals_so_far = static_cast<std::int64_t>(mesh.normals.size() / 3);
+                    if (normal >= -normals_so_far) normal_index = static_cast<std::uint32_t>(normals_so_far + normal);
+                }
+                any_normal = any_normal || normal != 0;
+                face_normals.push_back(normal_index);
             }
             if (lines.nul) return at_line(line, nul_message);
             if (!lines.at_line_end()) {
@@ -294,10 +334,10 @@ std::string parse_obj(std::string_view text, ObjMesh& mesh) {
                     Lines again(text);
                     while (again.next() && again.number() < face_line[f]) again.finish();
                     (void)again.token();
-                    std::int64_t index = 0;
+                    std::int64_t index = 0, normal = 0;
                     std::string_view index_text;
                     for (std::string_view token = again.token(); !token.empty(); token = again.token())
-                        if (parse_corner(token, index, index_text) && index > static_cast<std::int64_t>(vertex_count))
+                        if (parse_corner(token, index, index_text, normal) && index > static_cast<std::int64_t>(vertex_count))
                             break;
                     return at_line(face_line[f], "face vertex index " + std::string(index_text) + " is out of range " +
                                                      describe_count());
@@ -307,6 +347,13 @@ std::string parse_obj(std::string_view text, ObjMesh& mesh) {
         }
     }
     if (bad_line != 0) return at_line(bad_line, "face vertex index " + bad_index + " is out of range " + describe_count());
+
+    // A normal index past the file's normals leaves its corner without one (the triangle shades
+    // flat): normals are optional shading data, and files that name missing ones load as before.
+    const std::size_t normal_count = mesh.normals.size() / 3;
+    if (max_normal > static_cast<std::int64_t>(normal_count))
+        for (std::uint32_t& k : face_normals)
+            if (k != ObjMesh::no_normal && k >= normal_count) k = ObjMesh::no_normal;
 
     // Triangulate in file order; the budget bounds ear clipping on hostile polygons.
     std::uint64_t budget = (std::uint64_t{1} << 26) + 8 * std::uint64_t{face_corners.size()};
@@ -320,12 +367,15 @@ std::string parse_obj(std::string_view text, ObjMesh& mesh) {
             continue;
         }
         mesh.polygon_triangles += face.size() - 2;
+        const std::size_t emitted = mesh.corners.size();
         if (face.size() == 3) {
             mesh.corners.insert(mesh.corners.end(), face.begin(), face.end());
         } else if (!triangulate_polygon(face, mesh.positions, mesh.corners, budget)) {
             return at_line(face_line[f], "too many polygon vertices to triangulate in bounded time");
         }
+        if (any_normal) append_corner_normals(face, &face_normals[face_end[f] - face.size()], mesh, emitted);
     }
+    if (any_normal) mesh.corner_normals.resize(mesh.corners.size(), ObjMesh::no_normal);
     return "";
 }
 
