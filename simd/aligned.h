@@ -21,6 +21,7 @@ inline constexpr std::size_t huge_page = std::size_t(2) << 20;
 /// `bytes` of memory aligned to `alignment` (a power of two, at most 4096), huge-page backed
 /// when large (see huge_page); release with std::free. Throws std::bad_alloc.
 [[nodiscard]] inline void* allocate_aligned(std::size_t bytes, std::size_t alignment) {
+    if (bytes > (std::size_t(1) << 48)) throw std::bad_alloc();  // more than any machine has
     const bool large = bytes >= huge_page;
     const std::size_t align = large ? huge_page : alignment;
     const std::size_t rounded = (bytes + align - 1) / align * align;  // aligned_alloc wants a multiple

@@ -133,11 +133,55 @@ TEST_CASE("work bound: a scene over the limit is refused with exit code 2, namin
         CHECK(what.find("about 2^1001 rays per sample") != std::string::npos);
         CHECK(what.find("render.max_rays_per_sample") != std::string::npos);
     }
+    // 2^17 - 1 = 131071 closest-hit rays, and one shadow ray per hit (one point light): 262142.
     rt::Scene raised = rt::load_scene_file(data_dir + "nested_glass_16_raised.json");
-    CHECK(raised.render.max_rays_per_sample == 131071);
+    CHECK(raised.render.max_rays_per_sample == 262142);
+    CHECK(rt::work_bound(raised).total_rays_per_sample() == 262142);
     CHECK_NOTHROW(rt::check_work_bound(raised));
-    raised.render.max_rays_per_sample = 131070;
+    raised.render.max_rays_per_sample = 262141;
     CHECK_THROWS_AS(rt::check_work_bound(raised), rt::Error);
+}
+
+TEST_CASE("work bound: shadow rays count, one per light and samples per area light", "[work_bound]") {
+    // One phong sphere (no km: the primary ray alone), a point light and an area light of n samples:
+    // each hit casts 1 + n shadow rays, so a sample is at most 1 * (1 + 1 + n) rays.
+    rt::Scene s = one_sphere(material(rt::MaterialType::phong), 5, 1.f / 1024.f);
+    rt::Light point;
+    s.lights.push_back(point);
+    rt::Light area;
+    area.type = rt::LightType::area;
+    area.samples = 256 * 256;  // 65536
+    s.lights.push_back(area);
+    rt::WorkBound b = rt::work_bound(s);
+    CHECK(b.rays_per_sample == 1);
+    CHECK(b.shadow_rays_per_hit == 65537);
+    CHECK(b.total_rays_per_sample() == 65538);
+    // Over the default limit of 65536 by the lights alone: refused, saying so.
+    try {
+        rt::check_work_bound(s);
+        FAIL("expected rt::Error");
+    } catch (const rt::Error& e) {
+        const std::string what = e.what();
+        INFO(what);
+        CHECK(e.exit_code() == 2);
+        CHECK(what.find("up to 65537 shadow rays per hit") != std::string::npos);
+        CHECK(what.find("65538 rays per sample") != std::string::npos);
+    }
+    // 255 x 255 area samples: 1 * (1 + 1 + 65025) = 65027 <= 65536.
+    s.lights.back().samples = 255 * 255;
+    CHECK(rt::work_bound(s).total_rays_per_sample() == 65027);
+    CHECK_NOTHROW(rt::check_work_bound(s));
+    // Shadows off, or flat shading: no shadow rays at all.
+    s.lights.push_back(point);
+    s.render.shadows = false;
+    CHECK(rt::work_bound(s).shadow_rays_per_hit == 0);
+    s.render.shadows = true;
+    s.render.shading = rt::Shading::flat;
+    CHECK(rt::work_bound(s).shadow_rays_per_hit == 0);
+    // A mirror at max_depth 5: 6 closest-hit rays, each hit casting 2 shadow rays: 18.
+    rt::Scene m = one_sphere(material(rt::MaterialType::mirror, 0.5f), 5, 0.f);
+    m.lights = {point, point};
+    CHECK(rt::work_bound(m).total_rays_per_sample() == 18);
 }
 
 TEST_CASE("nested glass at max_depth 1000 and min_weight 0 ends at once with exit 2 and no image", "[work_bound][cli]") {
@@ -159,8 +203,9 @@ TEST_CASE("the rays-per-sample limit is raised by the scene key or the flag", "[
     INFO(refused.err);
     CHECK(refused.exit_code == 2);
     CHECK(refused.err.find("131071 rays per sample") != std::string::npos);
-    CHECK(raylanes("render " + scene + " -o b.png --max-rays-per-sample 131071", dir, "timeout 120").exit_code == 0);
-    CHECK(raylanes("render " + scene + " -o c.png --max-rays-per-sample 131070", dir).exit_code == 2);
+    // 131071 closest-hit rays and a shadow ray per hit: 262142 rays per sample in all.
+    CHECK(raylanes("render " + scene + " -o b.png --max-rays-per-sample 262142", dir, "timeout 120").exit_code == 0);
+    CHECK(raylanes("render " + scene + " -o c.png --max-rays-per-sample 262141", dir).exit_code == 2);
     CHECK(raylanes("render " + scene + " -o d.png --max-rays-per-sample 0", dir).exit_code == 2);
     const Run key = raylanes("render '" + data_dir + "nested_glass_16_raised.json' --width 2 --height 2 --quiet -o e.png",
                              dir, "timeout 120");

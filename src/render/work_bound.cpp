@@ -61,6 +61,9 @@ WorkBound work_bound(const Scene& scene) {
         if (km > 0.f) spawns = true;
         if (km > 1.f && b.amplifier.empty()) b.amplifier = m.name;
     }
+    // Flat shading casts no shadow rays; Blinn-Phong one per light (a sample of an area light is one).
+    if (rs.shading != Shading::flat && rs.shadows)
+        for (const Light& light : scene.lights) b.shadow_rays_per_hit += light.type == LightType::area ? light.samples : 1;
     // Flat shading, or nothing that reflects or refracts: the primary ray alone.
     if (rs.shading == Shading::flat || !spawns || rs.max_depth == 0) return b;
 
@@ -83,7 +86,16 @@ WorkBound work_bound(const Scene& scene) {
 void check_work_bound(const Scene& scene) {
     const RenderSettings& rs = scene.render;
     const WorkBound b = work_bound(scene);
-    if (b.rays_per_sample <= double(rs.max_rays_per_sample)) return;
+    if (b.total_rays_per_sample() <= double(rs.max_rays_per_sample)) return;
+    const std::string limit = ", more than the limit of " + std::to_string(rs.max_rays_per_sample) +
+                              " (render.max_rays_per_sample or --max-rays-per-sample raise it)";
+    if (b.rays_per_sample <= double(rs.max_rays_per_sample)) {
+        // The closest-hit tree alone fits: the lights' shadow rays make it too much.
+        throw Error(prefix(scene) + "the lights cast up to " + format_count(b.shadow_rays_per_hit) +
+                    " shadow rays per hit (1 per light, `samples` per area light) on up to " +
+                    format_count(b.rays_per_sample) + " hits per sample: " + format_count(b.total_rays_per_sample()) +
+                    " rays per sample" + limit);
+    }
     std::string why;
     if (!b.amplifier.empty()) {
         why = "dielectrics split a ray in two, and material '" + b.amplifier +
@@ -96,8 +108,7 @@ void check_work_bound(const Scene& scene) {
     }
     throw Error(prefix(scene) + "render.max_depth = " + std::to_string(rs.max_depth) + " with render.min_weight = " +
                 format_number(rs.min_weight) + " allows up to " + format_count(b.rays_per_sample) +
-                " rays per sample (" + why + "), more than the limit of " + std::to_string(rs.max_rays_per_sample) +
-                " (render.max_rays_per_sample or --max-rays-per-sample raise it)");
+                " rays per sample (" + why + ")" + limit);
 }
 
 MemoryNeed memory_need(const Scene& scene, const WorkBound& bound, Mode mode, int threads) {

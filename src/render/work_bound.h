@@ -15,15 +15,19 @@ namespace rt {
 /// min_weight cut. The bound depends on the scene alone, so it is the same for every mode.
 struct WorkBound {
     double rays_per_sample = 1;  ///< closest-hit rays (primary + reflect/refract) per sample; may be +inf
+    double shadow_rays_per_hit = 0;  ///< 1 per point, directional or spot light, `samples` per area light; 0 without shadows
     int depths = 1;              ///< depths 0 .. depths - 1 can hold a ray
     bool splits = false;         ///< an object is a dielectric: one ray can spawn two
     std::string amplifier;       ///< a material with a km channel > 1 (weights can grow), or empty
+    /// Every ray of the tree, shadow rays included: each closest-hit ray's hit casts at most
+    /// shadow_rays_per_hit of them. What render.max_rays_per_sample limits.
+    [[nodiscard]] double total_rays_per_sample() const { return rays_per_sample * (1 + shadow_rays_per_hit); }
 };
 
 [[nodiscard]] WorkBound work_bound(const Scene& scene);
 
-/// Throws rt::Error (exit 2) naming render.max_depth, render.min_weight and the bound when the
-/// bound exceeds scene.render.max_rays_per_sample.
+/// Throws rt::Error (exit 2) naming render.max_depth, render.min_weight, the lights and the bound
+/// when the bound (total_rays_per_sample) exceeds scene.render.max_rays_per_sample.
 void check_work_bound(const Scene& scene);
 
 /// A lower estimate of the memory a render allocates up front, by cause (bytes).
