@@ -1,14 +1,17 @@
-// The wavefront renderer: per tile, one SoA ray queue per bounce; each bounce intersects whole
-// queues in full packets, sorts hits by material, traces a shadow queue, and compacts the surviving
-// reflect/refract rays into the next queue, so lanes stay full (Laine, Karras, Aila 2013; pbrt-v4).
+// The wavefront renderer: per tile, one SoA ray queue per bounce; each bounce runs named stages
+// over a chunk of a queue (intersect in full packets, bin by material, shade, compact the surviving
+// reflect/refract rays into the next queue, trace the shadow queue), so lanes stay full
+// (Laine, Karras, Aila 2013; pbrt-v4 wavefront/integrator.cpp; docs/design-notes.md).
 #pragma once
 
 #include <algorithm>
 #include <chrono>
 #include <memory>
 
+#include "render/bin.h"
+#include "render/primary.h"
 #include "render/queue.h"
-#include "render/tile.h"
+#include "render/stats.h"
 
 namespace rt {
 RT_ISA_BEGIN
@@ -58,7 +61,8 @@ public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
         : scene_(scene), film_(film), counters_(counters), q_(q) {}
 
-    /// Camera rays for every sample of every pixel of the tile, queued a chunk at a time.
+    /// Generate: camera rays for every sample of every pixel of the tile, queued and traced a
+    /// chunk at a time.
     void render_tile() {
         RayQueue& primary = q_.at(0);
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
@@ -70,8 +74,18 @@ public:
     }
 
 private:
-    using Clock = std::chrono::steady_clock;
-    static double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+    static constexpr int w = simd::lanes<Float>;
+
+    /// Runs `stage()` and adds its wall time to `seconds` (a --stats stage time, docs/stats.md).
+    template <class Stage>
+    RT_INLINE static auto timed(double& seconds, Stage&& stage) {
+        struct Timer {
+            double& seconds;
+            std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+            ~Timer() { seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+        } timer{seconds};
+        return stage();
+    }
 
     /// Traces every ray queued at `depth`, chunk by chunk. Children go to depth + 1, which is
     /// flushed (depth first) whenever it holds more than a chunk: its size stays below 3 chunks.
@@ -85,94 +99,98 @@ private:
         if (depth < scene_.render.max_depth && q_.at(depth + 1).size > 0) flush(depth + 1);
     }
 
-    /// One bounce over rays [start, start + count) of `q`.
+    /// One bounce over rays [start, start + count) of `q`: the stages in order, each timed under
+    /// its --stats name (binning counts as compaction).
     void bounce(int depth, const RayQueue& q, int start, int count) {
-        constexpr int w = simd::lanes<Float>;
         BounceStats& stats = counters_.at(depth);
+        count_issued(stats, count);
+        timed(stats.seconds_intersect, [&] { intersect_chunk(q, start, count, depth, q_.hits); });
+        timed(stats.seconds_compact, [&] { bin_by_material(q, start, count, q_.hits, q_.sorted, q_.sorted_hits); });
+        const int staged = timed(stats.seconds_shade, [&] {
+            return shade_chunk(q_.sorted, q_.sorted_hits, depth, stats, q_.shadow, q_.staged, q_.staged_keep);
+        });
+        RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
+        timed(stats.seconds_compact, [&] { compact_spawned(q_.staged, q_.staged_keep, staged, next, counters_.at(depth + 1)); });
+        trace_shadows(q_.shadow, stats);
+    }
+
+    /// Rays searched at this depth and the lanes their packets issue (only the last one is partial).
+    RT_INLINE static void count_issued(BounceStats& stats, int count) {
         stats.rays += std::uint64_t(count);
         stats.lanes_live += std::uint64_t(count);
         stats.lanes_issued += std::uint64_t((count + w - 1) / w * w);
+    }
 
-        // Intersect: the whole chunk in full packets; only the last one is partial.
-        auto t0 = Clock::now();
+    /// Intersect: closest hits of rays [start, start + count) of `q` into hits[0 .. count).
+    RT_INLINE void intersect_chunk(const RayQueue& q, int start, int count, int depth, HitQueue& hits) const {
+        // SIMD: the whole chunk in full packets; only the last one runs with a partial mask.
         for (int i = 0; i < count; i += w) {
             const PathRay<Float> r = load_ray<Float>(q, start + i);
             if constexpr (counting<Counters>)
                 Counters::template trace<Float>(r.pixel, simd::first_lanes<Float>(count - i), depth);
             const Hit<Float> h = intersect_closest<Float, Counters>(scene_, r.ray, simd::first_lanes<Float>(count - i));
-            simd::store<Float>(q_.hits.t.data() + i, h.t);
-            simd::store<Float>(q_.hits.prim.data() + i, h.prim);
+            simd::store<Float>(hits.t.data() + i, h.t);
+            simd::store<Float>(hits.prim.data() + i, h.prim);
         }
-        stats.seconds_intersect += since(t0);
+    }
 
-        // Bin by material: a counting sort of the chunk by key = material + 1 (0 = escaped), so
-        // each material's rays are contiguous. Most packets then shade one material (fields
-        // broadcast, not gathered); a packet straddling two materials is shaded under both masks.
-        t0 = Clock::now();
+    /// Bin: the chunk and its hits sorted by key = material + 1 (0 = escaped) into `sorted`, so
+    /// each material's rays are contiguous (render/bin.h).
+    RT_INLINE void bin_by_material(const RayQueue& q, int start, int count, const HitQueue& hits, RayQueue& sorted,
+                         HitQueue& sorted_hits) {
+        // SIMD: most packets then shade one material (its fields broadcast, not gathered:
+        // MaterialLanes in render/path.h); a packet straddling two materials is shaded under both masks.
         for (int i = 0; i < count; i += w)
-            simd::store<Float>(q_.key.data() + i, material_key(simd::load<Float>(q_.hits.prim.data() + i)));
-        const std::size_t keys = scene_.materials.type.size() + 1;
-        q_.offsets.assign(keys + 1, 0);
-        for (int i = 0; i < count; ++i) ++q_.offsets[std::size_t(q_.key[std::size_t(i)]) + 1];
-        for (std::size_t k = 0; k < keys; ++k) q_.offsets[k + 1] += q_.offsets[k];
-        RayQueue& sorted = q_.sorted;
-        for (int i = 0; i < count; ++i) {
-            const int to = q_.offsets[std::size_t(q_.key[std::size_t(i)])]++;
-            copy_ray(q, start + i, sorted, to);
-            q_.sorted_hits.t[std::size_t(to)] = q_.hits.t[std::size_t(i)];
-            q_.sorted_hits.prim[std::size_t(to)] = q_.hits.prim[std::size_t(i)];
-        }
-        sorted.size = count;
-        stats.seconds_compact += since(t0);
+            simd::store<Float>(q_.key.data() + i, material_key(simd::load<Float>(hits.prim.data() + i)));
+        bin_by_key(q_.key.data(), scene_.materials.type.size() + 1, q, start, count, hits, q_.offsets, sorted,
+                   sorted_hits);
+    }
 
-        // Shade: shadow rays go to the shadow queue; reflect/refract rays are staged as they come
-        // out of the packets, with their masks (what packet mode would trace).
+    /// Shade: every sorted ray with its hit. Shadow rays go to `shadow` (traced whenever it is
+    /// full); reflect/refract rays are staged as they come out of the packets, two packets per
+    /// packet with their masks (what packet mode would trace). Returns the slots staged.
+    RT_INLINE int shade_chunk(const RayQueue& sorted, const HitQueue& hits, int depth, BounceStats& stats, ShadowQueue& shadow,
+                    RayQueue& staged, simd::AlignedArray<std::int32_t>& staged_keep) {
         // SIMD: no calls (timers included) inside the packet loops: every call spills the
-        // vector registers, as the ABI makes them caller-saved.
-        t0 = Clock::now();
-        int staged = 0;
+        // vector registers, as the ABI makes them caller-saved. So stages time whole loops.
+        int at = 0;
         for (int i = 0; i < sorted.size; i += w) {
             const simd::Mask<Float> live = simd::first_lanes<Float>(sorted.size - i);
             const PathRay<Float> r = load_ray<Float>(sorted, i);
             Hit<Float> h;
-            h.t = simd::load<Float>(q_.sorted_hits.t.data() + i);
-            h.prim = simd::load<Float>(q_.sorted_hits.prim.data() + i);
+            h.t = simd::load<Float>(hits.t.data() + i);
+            h.prim = simd::load<Float>(hits.prim.data() + i);
             const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
                 stats.shadow_rays += std::uint64_t(simd::popcount(lit));
-                push(q_.shadow, s, lit);
-                if (q_.shadow.size + w > q_.shadow.capacity) trace_shadows(stats);
+                push(shadow, s, lit);
+                if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats);
             };
             const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
-            stage(staged, spawned.reflect, spawned.reflect_active);
-            stage(staged + w, spawned.refract, spawned.refract_active);
-            staged += 2 * w;
+            stage(staged, staged_keep, at, spawned.reflect, spawned.reflect_active);
+            stage(staged, staged_keep, at + w, spawned.refract, spawned.refract_active);
+            at += 2 * w;
         }
-        stats.seconds_shade += since(t0);
+        return at;
+    }
 
-        // Compact the staged rays into the next queue: only live lanes survive.
-        t0 = Clock::now();
-        RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
-        BounceStats& child = counters_.at(depth + 1);
-        for (int i = 0; i < staged; i += w) {
-            const simd::Mask<Float> keep = simd::float_mask<Float>(simd::load<Float>(q_.staged_keep.data() + i) != simd::Int<Float>(0));
+    /// Compact: the live lanes of staged slots [0, count) appended to `next`, in order.
+    RT_INLINE static void compact_spawned(const RayQueue& staged, const simd::AlignedArray<std::int32_t>& staged_keep, int count,
+                                RayQueue& next, BounceStats& child) {
+        // SIMD: this is what keeps the next bounce's lanes full: the dead lanes of the staged
+        // packets are squeezed out by push's compress-stores (render/queue.h).
+        for (int i = 0; i < count; i += w) {
+            const simd::Mask<Float> keep = simd::float_mask<Float>(simd::load<Float>(staged_keep.data() + i) != simd::Int<Float>(0));
             // Before compaction each branch with a live lane occupies a packet of its own.
             if (simd::any(keep)) child.lanes_uncompacted += std::uint64_t(w);
-            push(next, load_ray<Float>(q_.staged, i), keep);
+            push(next, load_ray<Float>(staged, i), keep);
         }
-        stats.seconds_compact += since(t0);
-        trace_shadows(stats);
     }
 
     /// Stores a packet of spawned rays and its mask, uncompacted, at `at` in the staging queue.
-    void stage(int at, const PathRay<Float>& r, const simd::Mask<Float>& keep) {
-        RayQueue& q = q_.staged;
-        const auto put = [&](simd::AlignedArray<float>& a, const Float& v) { simd::store<Float>(a.data() + at, v); };
-        put(q.ox, r.ray.org.x); put(q.oy, r.ray.org.y); put(q.oz, r.ray.org.z);
-        put(q.dx, r.ray.dir.x); put(q.dy, r.ray.dir.y); put(q.dz, r.ray.dir.z);
-        put(q.wr, r.weight.x); put(q.wg, r.weight.y); put(q.wb, r.weight.z);
-        put(q.mr, r.medium.x); put(q.mg, r.medium.y); put(q.mb, r.medium.z);
-        simd::store<Float>(q.pixel.data() + at, r.pixel);
-        simd::store<Float>(q_.staged_keep.data() + at, simd::select(keep, simd::Int<Float>(1), simd::Int<Float>(0)));
+    RT_INLINE static void stage(RayQueue& staged, simd::AlignedArray<std::int32_t>& staged_keep, int at, const PathRay<Float>& r,
+                      const simd::Mask<Float>& keep) {
+        store_rays<Float>(staged, at, r);
+        simd::store<Float>(staged_keep.data() + at, simd::select(keep, simd::Int<Float>(1), simd::Int<Float>(0)));
     }
 
     /// Material hit plus one per lane; 0 for rays that escaped.
@@ -195,20 +213,19 @@ private:
         return simd::select(simd::float_mask<Float>(prim == none), Int(0), material + Int(1));
     }
 
-    /// Any-hit tests for every queued shadow ray; unblocked ones add their contribution.
-    void trace_shadows(BounceStats& stats) {
-        constexpr int w = simd::lanes<Float>;
-        const auto t0 = Clock::now();
-        ShadowQueue& sq = q_.shadow;
-        for (int i = 0; i < sq.size; i += w) {
-            const simd::Mask<Float> live = simd::first_lanes<Float>(sq.size - i);
-            const ShadowRay<Float> s = load_shadow<Float>(sq, i);
-            if constexpr (counting<Counters>) Counters::template shadow<Float>(s.pixel, live);
-            const simd::Mask<Float> blocked = occluded<Float, Counters>(scene_, s.ray, s.t_max, live);
-            deposit(film_, s.pixel, s.contribution, live && !blocked);
-        }
-        sq.size = 0;
-        stats.seconds_shadow += since(t0);
+    /// Trace shadows: any-hit tests for every ray queued in `sq`; unblocked ones add their
+    /// contribution to the film. Empties `sq`.
+    void trace_shadows(ShadowQueue& sq, BounceStats& stats) {
+        timed(stats.seconds_shadow, [&] {
+            for (int i = 0; i < sq.size; i += w) {
+                const simd::Mask<Float> live = simd::first_lanes<Float>(sq.size - i);
+                const ShadowRay<Float> s = load_shadow<Float>(sq, i);
+                if constexpr (counting<Counters>) Counters::template shadow<Float>(s.pixel, live);
+                const simd::Mask<Float> blocked = occluded<Float, Counters>(scene_, s.ray, s.t_max, live);
+                deposit(film_, s.pixel, s.contribution, live && !blocked);
+            }
+            sq.size = 0;
+        });
     }
 
     const SceneData& scene_;

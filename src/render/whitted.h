@@ -33,6 +33,8 @@ void trace_whitted(const SceneData& scene, const PathRay<Float>& rays, int depth
     };
     const Spawned<Float> next = shade<Observer>(scene, rays, hit, depth, film, cast_shadow, active);
     Observer::spawned(next);
+    // SIMD: each branch is traced under its own mask, so lanes whose ray does not take it sit
+    // idle down the whole subtree: what the wavefront's compaction (render/wavefront.h) avoids.
     if (simd::any(next.reflect_active))
         trace_whitted<Float, Counters, Observer>(scene, next.reflect, depth + 1, film, counters, next.reflect_active);
     if (simd::any(next.refract_active))
