@@ -29,8 +29,6 @@ struct WavefrontQueues {
     simd::AlignedArray<std::int32_t> key;          ///< material + 1 per ray (0: escaped)
     std::vector<int> offsets;
     ShadowQueue shadow;
-    RayQueue staged;                          ///< spawned rays of a chunk before compaction
-    simd::AlignedArray<std::int32_t> staged_keep;
     int lights = -1;
 
     RayQueue& at(int d) {
@@ -46,9 +44,6 @@ struct WavefrontQueues {
         sorted.reserve(wavefront_chunk);
         sorted_hits.reserve(wavefront_chunk);
         key.reset(wavefront_chunk);
-        // Each of the (at most chunk / lanes + 4) packets of the bins stages two packets.
-        staged.reserve(2 * (wavefront_chunk + 4 * simd::max_lanes));
-        staged_keep.reset(std::size_t(2 * (wavefront_chunk + 4 * simd::max_lanes)));
         shadow.reserve(wavefront_chunk);
         lights = light_count;
     }
@@ -100,17 +95,15 @@ private:
     }
 
     /// One bounce over rays [start, start + count) of `q`: the stages in order, each timed under
-    /// its --stats name (binning counts as compaction).
+    /// its --stats name (binning counts as compaction; compaction itself runs inside shading).
     void bounce(int depth, const RayQueue& q, int start, int count) {
         BounceStats& stats = counters_.at(depth);
         count_issued(stats, count);
         timed(stats.seconds_intersect, [&] { intersect_chunk(q, start, count, depth, q_.hits); });
         timed(stats.seconds_compact, [&] { bin_by_material(q, start, count, q_.hits, q_.sorted, q_.sorted_hits); });
-        const int staged = timed(stats.seconds_shade, [&] {
-            return shade_chunk(q_.sorted, q_.sorted_hits, depth, stats, q_.shadow, q_.staged, q_.staged_keep);
-        });
         RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
-        timed(stats.seconds_compact, [&] { compact_spawned(q_.staged, q_.staged_keep, staged, next, counters_.at(depth + 1)); });
+        BounceStats& child = counters_.at(depth + 1);
+        timed(stats.seconds_shade, [&] { shade_chunk(q_.sorted, q_.sorted_hits, depth, stats, q_.shadow, next, child); });
         trace_shadows(q_.shadow, stats);
     }
 
@@ -147,13 +140,11 @@ private:
     }
 
     /// Shade: every sorted ray with its hit. Shadow rays go to `shadow` (traced whenever it is
-    /// full); reflect/refract rays are staged as they come out of the packets, two packets per
-    /// packet with their masks (what packet mode would trace). Returns the slots staged.
-    RT_INLINE int shade_chunk(const RayQueue& sorted, const HitQueue& hits, int depth, BounceStats& stats, ShadowQueue& shadow,
-                    RayQueue& staged, simd::AlignedArray<std::int32_t>& staged_keep) {
+    /// full); the reflect/refract rays each packet spawns are compacted into `next` as they come.
+    RT_INLINE void shade_chunk(const RayQueue& sorted, const HitQueue& hits, int depth, BounceStats& stats,
+                               ShadowQueue& shadow, RayQueue& next, BounceStats& child) {
         // SIMD: no calls (timers included) inside the packet loops: every call spills the
         // vector registers, as the ABI makes them caller-saved. So stages time whole loops.
-        int at = 0;
         for (int i = 0; i < sorted.size; i += w) {
             const simd::Mask<Float> live = simd::first_lanes<Float>(sorted.size - i);
             const PathRay<Float> r = load_ray<Float>(sorted, i);
@@ -166,31 +157,19 @@ private:
                 if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats);
             };
             const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
-            stage(staged, staged_keep, at, spawned.reflect, spawned.reflect_active);
-            stage(staged, staged_keep, at + w, spawned.refract, spawned.refract_active);
-            at += 2 * w;
-        }
-        return at;
-    }
-
-    /// Compact: the live lanes of staged slots [0, count) appended to `next`, in order.
-    RT_INLINE static void compact_spawned(const RayQueue& staged, const simd::AlignedArray<std::int32_t>& staged_keep, int count,
-                                RayQueue& next, BounceStats& child) {
-        // SIMD: this is what keeps the next bounce's lanes full: the dead lanes of the staged
-        // packets are squeezed out by push's compress-stores (render/queue.h).
-        for (int i = 0; i < count; i += w) {
-            const simd::Mask<Float> keep = simd::float_mask<Float>(simd::load<Float>(staged_keep.data() + i) != simd::Int<Float>(0));
-            // Before compaction each branch with a live lane occupies a packet of its own.
-            if (simd::any(keep)) child.lanes_uncompacted += std::uint64_t(w);
-            push(next, load_ray<Float>(staged, i), keep);
+            compact(spawned.reflect, spawned.reflect_active, next, child);
+            compact(spawned.refract, spawned.refract_active, next, child);
         }
     }
 
-    /// Stores a packet of spawned rays and its mask, uncompacted, at `at` in the staging queue.
-    RT_INLINE static void stage(RayQueue& staged, simd::AlignedArray<std::int32_t>& staged_keep, int at, const PathRay<Float>& r,
-                      const simd::Mask<Float>& keep) {
-        store_rays<Float>(staged, at, r);
-        simd::store<Float>(staged_keep.data() + at, simd::select(keep, simd::Int<Float>(1), simd::Int<Float>(0)));
+    /// Compact: the live lanes of a packet of spawned rays appended to `next`, in lane order, so
+    /// the next bounce's packets are full; each ray is written once, straight from registers.
+    RT_INLINE static void compact(const PathRay<Float>& r, const simd::Mask<Float>& keep, RayQueue& next,
+                                  BounceStats& child) {
+        // SIMD: push's compress-stores squeeze out the dead lanes (render/queue.h). Before
+        // compaction each branch with a live lane would occupy a packet of its own.
+        if (simd::any(keep)) child.lanes_uncompacted += std::uint64_t(w);
+        push(next, r, keep);
     }
 
     /// Material hit plus one per lane; 0 for rays that escaped.
