@@ -103,7 +103,9 @@ private:
         timed(stats.seconds_compact, [&] { bin_by_material(q, start, count, q_.hits, q_.sorted, q_.sorted_hits); });
         RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
         BounceStats& child = counters_.at(depth + 1);
-        timed(stats.seconds_shade, [&] { shade_chunk(q_.sorted, q_.sorted_hits, depth, stats, q_.shadow, next, child); });
+        timed(stats.seconds_shade, [&] {
+            shade_chunk(q_.sorted, q_.sorted_hits, depth, stats, q_.shadow, next, child);
+        });
         trace_shadows(q_.shadow, stats);
     }
 
@@ -129,8 +131,8 @@ private:
 
     /// Bin: the chunk and its hits sorted by key = material + 1 (0 = escaped) into `sorted`, so
     /// each material's rays are contiguous (render/bin.h).
-    RT_INLINE void bin_by_material(const RayQueue& q, int start, int count, const HitQueue& hits, RayQueue& sorted,
-                         HitQueue& sorted_hits) {
+    RT_INLINE void bin_by_material(const RayQueue& q, int start, int count, const HitQueue& hits,
+                                   RayQueue& sorted, HitQueue& sorted_hits) {
         // SIMD: most packets then shade one material (its fields broadcast, not gathered:
         // MaterialLanes in render/path.h); a packet straddling two materials is shaded under both masks.
         for (int i = 0; i < count; i += w)
