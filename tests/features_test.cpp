@@ -244,7 +244,7 @@ TEST_CASE("OBJ vn: per-corner normal indices, quads split with their normals, mi
     CHECK(rt::parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//0 2 3\n", mesh) != "");
 }
 
-TEST_CASE("mesh vertex normals load rotated and unit; smooth false and missing normals stay flat", "[features][smooth][scene]") {
+TEST_CASE("mesh vertex normals load rotated and unit, smooth false and missing normals stay flat", "[features][smooth][scene]") {
     const fs::path dir = scratch("smooth_load");
     write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 2\nvn 1 0 1\nvn 0 0 0\n"
                                 "f 1//1 2//2 3//1\nf 1//1 2//2 4//3\nf 1 3 4\n");
@@ -406,7 +406,7 @@ TEST_CASE("a penumbra widens with the light: w h / (H - h) by similar triangles"
     CHECK(wide > narrow + 20);
 }
 
-TEST_CASE("area and spot light loader: samples a perfect square, edges non-zero, angle in (0, 180]", "[features][area][spot][scene]") {
+TEST_CASE("area and spot light loader: samples a perfect square, edges non-zero, angle above 0 and at most 180", "[features][area][spot][scene]") {
     const auto with_light = [](const std::string& light) { return scene_text("", grey, light, one_sphere); };
     const std::string area = R"({"type": "area", "corner": [0, 4, 0], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1], "intensity": [1, 1, 1], "samples": )";
     const rt::Scene s = rt::parse_scene(with_light(area + "9}"), "t.json");
