@@ -563,8 +563,8 @@ void BM_Build(benchmark::State& state, const SceneSpec& spec, bool embree, int t
         } else {
             // The binary SAH build and its collapse into the 8-wide tree the kernels traverse
             // (Embree's commit also builds its BVH8 from scratch).
-            const rt::Bvh bvh = rt::build_bvh(s.spheres, s.triangles, threads);
-            const rt::WideBvh wide = rt::collapse_bvh(bvh, s.spheres, s.triangles);
+            const rt::Bvh bvh = rt::build_bvh(s.primitives(), threads);
+            const rt::WideBvh wide = rt::collapse_bvh(bvh, s.primitives());
             stats = bvh.stats;
             benchmark::DoNotOptimize(wide.nodes.data());
         }

@@ -692,10 +692,12 @@ bool box_contains(const float lo[3], const float hi[3], const float in_lo[3], co
 void check_wide(const rt::WideBvh& w, const TestScene& s) {
     INFO("wide tree of scene " << s.name << ": " << w.nodes.size() << " nodes");
     const std::size_t n = s.size();
-    REQUIRE(w.triangles.size() >= 1);
-    REQUIRE(w.spheres.size() >= 1);
-    CHECK(w.triangles[0].count == 0);
-    CHECK(w.spheres[0].count == 0);
+    const auto& triangles = w.groups_of<rt::TriangleKind>();
+    const auto& spheres = w.groups_of<rt::SphereKind>();
+    REQUIRE(triangles.size() >= 1);
+    REQUIRE(spheres.size() >= 1);
+    CHECK(triangles[0].count == 0);
+    CHECK(spheres[0].count == 0);
     if (n == 0) {
         CHECK(w.nodes.empty());
         return;
@@ -759,13 +761,14 @@ void check_wide(const rt::WideBvh& w, const TestScene& s) {
                 for (int l = count; count > 0 && l < rt::wide_arity; ++l)
                     if (ids[l] != ids[count - 1]) p.add(std::string(kind) + " padding lane is not the last primitive");
             };
-            const auto tg = std::size_t(~node.child[k]), sg = std::size_t(node.spheres[k]);
-            if (tg >= w.triangles.size() || sg >= w.spheres.size()) {
+            const auto tg = std::size_t(~node.child[k]);
+            const auto sg = std::size_t(node.group[rt::kind_ordinal<rt::SphereKind>][k]);
+            if (tg >= triangles.size() || sg >= spheres.size()) {
                 p.add("leaf group index out of range");
                 continue;
             }
-            const rt::TriangleGroup& t = w.triangles[tg];
-            const rt::SphereGroup& b = w.spheres[sg];
+            const rt::TriangleGroup& t = triangles[tg];
+            const rt::SphereGroup& b = spheres[sg];
             if (t.count + b.count == 0) p.add("empty leaf");
             check_lanes(t.id, t.count, "triangle");
             check_lanes(b.id, b.count, "sphere");
@@ -1076,8 +1079,8 @@ TEST_CASE("BVH built on two threads is valid and traces like the one-thread buil
     Rng rng(s.seed);
     random_spheres(s, rng, 70000, 200.f, 0.1f, 2.f);
     random_triangles(s, rng, 30000, 200.f);
-    const rt::Bvh one = rt::build_bvh(s.scene.spheres, s.scene.triangles, 1);
-    const rt::Bvh two = rt::build_bvh(s.scene.spheres, s.scene.triangles, 2);
+    const rt::Bvh one = rt::build_bvh(s.scene.primitives(), 1);
+    const rt::Bvh two = rt::build_bvh(s.scene.primitives(), 2);
     const auto sets_one = check_tree(one, s);
     const auto sets_two = check_tree(two, s);
     // The build is deterministic per subtree, so both trees should have the same leaves (in a

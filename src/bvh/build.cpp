@@ -11,12 +11,10 @@
 #include <deque>
 #include <limits>
 #include <optional>
-#include <thread>
-#if defined(__linux__)
-#endif
 #include <utility>
 
 #include "bvh/memory.h"
+#include "core/parallel.h"
 #include "core/text.h"
 #include "simd/lanes.h"
 
@@ -25,8 +23,8 @@ namespace {
 
 constexpr float inf = std::numeric_limits<float>::infinity();
 
-/// A row of a box: x, y, z and a pad lane, one SSE register (baseline x86-64), so that growing a
-/// box is one minps and one maxps. The pad lane means nothing.
+/// SIMD: a row of a box is x, y, z and a pad lane, one SSE register (baseline x86-64), so that
+/// growing a box is one minps and one maxps. The pad lane means nothing.
 using Row = simd::Batch<xsimd::sse2>;
 
 /// `simd::fast_min(x, acc)` is `x < acc ? x : acc`, which is `std::min(acc, x)` bit for bit (NaN
@@ -44,18 +42,11 @@ struct Box {
     }
     void grow(const Box& b) { grow(Row::load_aligned(b.lo), Row::load_aligned(b.hi)); }
     void grow(const Row& p) { grow(p, p); }
-    /// Surface area in double, for the statistics.
-    [[nodiscard]] double area() const {
-        if (!(hi[0] >= lo[0])) return 0;
-        const double x = double(hi[0]) - lo[0], y = double(hi[1]) - lo[1], z = double(hi[2]) - lo[2];
-        return 2 * (x * y + y * z + z * x);
-    }
     /// Half the surface area of the box scaled by `s`, in float, for comparing splits of one node
     /// (`s` keeps huge and tiny scenes away from overflow and underflow); 0 for an empty box.
     [[nodiscard]] float half_area(float s) const {
         if (!(hi[0] >= lo[0])) return 0;
-        const float x = (hi[0] - lo[0]) * s, y = (hi[1] - lo[1]) * s, z = (hi[2] - lo[2]) * s;
-        return x * y + y * z + z * x;
+        return rt::half_area((hi[0] - lo[0]) * s, (hi[1] - lo[1]) * s, (hi[2] - lo[2]) * s);
     }
 };
 
@@ -97,7 +88,7 @@ struct alignas(16) Ref {
     float hi[3];
     std::int32_t bin;
 
-    // Copies move the two rows as two 16-byte moves: the row loads that follow a swap or a
+    // SIMD: copies move the two rows as two 16-byte moves: the row loads that follow a swap or a
     // shift (partition, insertion sort) then forward from the stores instead of stalling on
     // several narrower ones.
     Ref() = default;
@@ -220,7 +211,8 @@ struct Binning {
 
 /// Sets the centroid bounds of `b` to twice its box, which contains its doubled centroids: enough
 /// for the sides of a small node (their axis and the sweep's check for coincident centroids), not
-/// for bins (a large primitive would stretch them over empty space: SAH cost +15% on bunny_field).
+/// for bins (a large primitive would stretch them over empty space and raise the SAH cost:
+/// docs/benchmarks.md, "Build: centroid bounds").
 void approximate_centres(Bounds& b) {
     for (int a = 0; a < 3; ++a) {
         b.centres.lo[a] = 2 * b.box.lo[a];
@@ -292,11 +284,8 @@ struct Builder {
         Split split;
         const Binning* child_bins[2] = {};
         if (!(b.centres.hi[axis] - b.centres.lo[axis] > 0)) {
-            // All centroids coincide: no plane separates them; split the id range if too many.
             if (count <= max_leaf) return 1;
-            split.mid = begin + count / 2;
-            split.left = bounds_of(refs, begin, split.mid);
-            split.right = bounds_of(refs, split.mid, end);
+            split = halve(begin, end);
         } else if (count <= small_node) {
             split = sweep(begin, end, b, axis);
             // A leaf when splitting costs more than testing everything (one traversal step
@@ -324,14 +313,17 @@ struct Builder {
             left.reserve(2 * std::size_t(split.mid - begin));
             prefer_huge_pages(left.data(), left.capacity() * sizeof(BvhNode));
             left.resize(1);
-            int depth_left = 0;
-            std::thread t([&] {
-                Builder sub{refs};
-                depth_left = sub.build(left, 0, begin, split.mid, split.left, child_bins[0], depth + 1, threads / 2);
-            });
-            const int depth_right =
-                build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, threads - threads / 2);
-            t.join();
+            int depth_left = 0, depth_right = 0;
+            fork_join(
+                true,
+                [&] {
+                    Builder sub{refs};
+                    depth_left = sub.build(left, 0, begin, split.mid, split.left, child_bins[0], depth + 1, threads / 2);
+                },
+                [&] {
+                    depth_right = build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1,
+                                        threads - threads / 2);
+                });
             const auto base = std::int32_t(nodes.size() - 1);  // left[k] goes to base + k for k >= 1
             for (BvhNode& n : left)
                 if (n.count == 0) n.first += base;
@@ -429,14 +421,7 @@ struct Builder {
             r[m] = key;
         }
         Split split;
-        if (r[0].centre(axis) == r[n - 1].centre(axis)) {
-            // All centroids coincide on the longest axis of the box: as when they coincide.
-            if (n <= max_leaf) return split;
-            split.mid = begin + n / 2;
-            split.left = bounds_of(refs, begin, split.mid);
-            split.right = bounds_of(refs, split.mid, end);
-            return split;
-        }
+        if (r[0].centre(axis) == r[n - 1].centre(axis)) return n <= max_leaf ? split : halve(begin, end);
         const float s = area_scale(b.box);
         float right_area[small_node];
         Box right_box[small_node];
@@ -468,12 +453,18 @@ struct Builder {
 
     /// The median split along `axis` (ties by id): when no bin plane separates anything.
     Split median(std::int32_t begin, std::int32_t end, int axis) {
-        Split split;
-        split.mid = begin + (end - begin) / 2;
-        std::nth_element(refs + begin, refs + split.mid, refs + end, [axis](const Ref& p, const Ref& q) {
+        std::nth_element(refs + begin, refs + begin + (end - begin) / 2, refs + end, [axis](const Ref& p, const Ref& q) {
             const float cp = p.centre(axis), cq = q.centre(axis);
             return cp < cq || (cp == cq && p.id < q.id);
         });
+        return halve(begin, end);
+    }
+
+    /// refs[begin, end) cut in the middle of its order, for a node whose centroids all coincide
+    /// on its longest axis (no plane separates them) and, after sorting, for `median`.
+    Split halve(std::int32_t begin, std::int32_t end) const {
+        Split split;
+        split.mid = begin + (end - begin) / 2;
         split.left = bounds_of(refs, begin, split.mid);
         split.right = bounds_of(refs, split.mid, end);
         return split;
@@ -481,46 +472,30 @@ struct Builder {
 
 };
 
-/// Runs `f(begin, end)` over [0, n) in `threads` contiguous chunks (the last on this thread).
-template <class F>
-void parallel_chunks(std::size_t n, int threads, F&& f) {
-    std::vector<std::thread> pool;
-    const std::size_t chunk = (n + std::size_t(threads) - 1) / std::size_t(threads);
-    for (int t = 0; t + 1 < threads; ++t)
-        pool.emplace_back(f, t, std::min(n, t * chunk), std::min(n, (t + 1) * chunk));
-    f(threads - 1, std::min(n, std::size_t(threads - 1) * chunk), n);
-    for (std::thread& t : pool) t.join();
-}
-
-/// Fills `refs` with the padded boxes of all primitives; returns their bounds.
-Bounds make_refs(const Spheres& spheres, const Triangles& triangles, std::vector<Ref>& refs, int threads) {
-    const std::size_t ns = spheres.size(), n = refs.size();
+/// Fills `refs` with the padded boxes of all primitives; returns their bounds. The boxes come
+/// from `boxes` a block at a time, so they are padded while still in cache.
+Bounds make_refs(const BoxSource& boxes, std::vector<Ref>& refs, int threads) {
+    const std::size_t n = refs.size();
     std::vector<Bounds> part(std::size_t(threads), Bounds{});
     parallel_chunks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
+        constexpr std::size_t block = 256;
+        std::vector<Box3> in(block);
         Bounds b;
-        for (std::size_t i = begin; i < end; ++i) {
-            Box box;
-            if (i < ns) {
-                const float c[3] = {spheres.cx[i], spheres.cy[i], spheres.cz[i]}, r = spheres.radius[i];
+        for (std::size_t i0 = begin; i0 < end; i0 += block) {
+            const std::size_t i1 = std::min(end, i0 + block);
+            boxes(i0, i1, in.data());
+            for (std::size_t i = i0; i < i1; ++i) {
+                Box box;
                 for (int a = 0; a < 3; ++a) {
-                    box.lo[a] = c[a] - r;
-                    box.hi[a] = c[a] + r;
+                    box.lo[a] = in[i - i0].lo[a];
+                    box.hi[a] = in[i - i0].hi[a];
                 }
-            } else {
-                const std::size_t j = i - ns;
-                alignas(16) const float vb[4] = {triangles.bx[j], triangles.by[j], triangles.bz[j], 0.f};
-                alignas(16) const float vc[4] = {triangles.cx[j], triangles.cy[j], triangles.cz[j], 0.f};
-                box.lo[0] = box.hi[0] = triangles.ax[j];
-                box.lo[1] = box.hi[1] = triangles.ay[j];
-                box.lo[2] = box.hi[2] = triangles.az[j];
-                box.grow(Row::load_aligned(vb));
-                box.grow(Row::load_aligned(vc));
+                box = padded(box);
+                refs[i].set_box(box);
+                refs[i].id = std::int32_t(i);
+                refs[i].bin = 0;
+                b.grow(xyz(Row::load_aligned(box.lo)), xyz(Row::load_aligned(box.hi)));
             }
-            box = padded(box);
-            refs[i].set_box(box);
-            refs[i].id = std::int32_t(i);
-            refs[i].bin = 0;
-            b.grow(xyz(Row::load_aligned(box.lo)), xyz(Row::load_aligned(box.hi)));
         }
         part[std::size_t(t)] = b;
     });
@@ -531,14 +506,7 @@ Bounds make_refs(const Spheres& spheres, const Triangles& triangles, std::vector
 /// Leaf count, largest leaf and SAH cost (node areas relative to the root's). Two fixed halves
 /// of the nodes, on two threads if `threads` > 1, summed in order: the same figures either way.
 void gather_stats(const Bvh& bvh, int threads, BvhStats& s) {
-    const auto area = [](const BvhNode& n) {
-        Box b;
-        for (int a = 0; a < 3; ++a) {
-            b.lo[a] = n.lo[a];
-            b.hi[a] = n.hi[a];
-        }
-        return b.area();
-    };
+    const auto area = [](const BvhNode& n) { return box_area(n.lo, n.hi); };
     struct Part {
         std::size_t leaves = 0, max_leaf = 0;
         double weighted = 0;  // sum of node area times (leaf: primitives; inner: 1)
@@ -556,14 +524,8 @@ void gather_stats(const Bvh& bvh, int threads, BvhStats& s) {
         }
     };
     const std::size_t half = bvh.nodes.size() / 2;
-    if (threads > 1 && half > std::size_t(parallel_node)) {
-        std::thread t(sum, 1, half, bvh.nodes.size());
-        sum(0, 0, half);
-        t.join();
-    } else {
-        sum(0, 0, half);
-        sum(1, half, bvh.nodes.size());
-    }
+    fork_join(threads > 1 && half > std::size_t(parallel_node), [&] { sum(1, half, bvh.nodes.size()); },
+              [&] { sum(0, 0, half); });
     s.leaves = part[0].leaves + part[1].leaves;
     s.max_leaf = std::max(part[0].max_leaf, part[1].max_leaf);
     const double root_area = area(bvh.nodes[0]), weighted = part[0].weighted + part[1].weighted;
@@ -572,10 +534,9 @@ void gather_stats(const Bvh& bvh, int threads, BvhStats& s) {
 
 }  // namespace
 
-Bvh build_bvh(const Spheres& spheres, const Triangles& triangles, int threads) {
+Bvh build_bvh(std::size_t n, const BoxSource& boxes, int threads) {
     const auto t0 = std::chrono::steady_clock::now();
     Bvh bvh;
-    const std::size_t n = spheres.size() + triangles.size();
     if (n > 0) {
         // Setup and the root's binning (a pass over everything each) in parallel too; the bins
         // merge exactly, so the tree does not depend on `threads`.
@@ -584,7 +545,7 @@ Bvh build_bvh(const Spheres& spheres, const Triangles& triangles, int threads) {
         refs.reserve(n);
         prefer_huge_pages(refs.data(), n * sizeof(Ref));
         refs.resize(n);
-        const Bounds root = make_refs(spheres, triangles, refs, setup_threads);
+        const Bounds root = make_refs(boxes, refs, setup_threads);
         Builder b{refs.data()};
         std::optional<Binning> bins;
         if (binned_node(std::int32_t(n), root)) {

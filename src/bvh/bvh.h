@@ -2,11 +2,13 @@
 // (Wald 2007, "On fast construction of SAH-based bounding volume hierarchies"; PBRT 4e, 7.3).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
-#include "scene/scene.h"
+#include "geometry/box.h"
 
 namespace rt {
 
@@ -26,9 +28,9 @@ struct BvhStats {
     double mean_leaf = 0, sah_cost = 0, build_seconds = 0;
 };
 
-/// One tree over spheres and triangles together (one mixed tree: a scene of spheres on a
-/// triangle floor needs both in every query, and one traversal is cheaper than two).
-/// Primitive ids are global: sphere i is i, triangle j is (sphere count + j).
+/// One tree over the primitives of every kind together (one mixed tree: a scene of spheres on
+/// a triangle floor needs both in every query, and one traversal is cheaper than two). The
+/// tree sees only boxes: primitive i is the i-th box it was built from, its id (geometry/prim_id.h).
 /// Boxes are padded outward slightly so that the box test is conservative: any ray a primitive
 /// test accepts (in float) also passes the box tests above it, at every width.
 struct Bvh {
@@ -37,8 +39,14 @@ struct Bvh {
     BvhStats stats;
 };
 
-/// Builds the tree (both cores for large scenes). Leaves hold at most 8 primitives.
-[[nodiscard]] Bvh build_bvh(const Spheres& spheres, const Triangles& triangles, int threads = 2);
+/// Where a build gets its input: boxes(begin, end, out) writes the boxes of primitives
+/// [begin, end) to out[0 .. end - begin). Called from several threads at once.
+using BoxSource = std::function<void(std::size_t begin, std::size_t end, Box3* out)>;
+
+/// Builds the tree over `count` primitives from their boxes, splitting by the boxes' centres
+/// (both cores for large scenes). Leaves hold at most 8 primitives. bvh/wide.h builds one
+/// over a scene's primitives.
+[[nodiscard]] Bvh build_bvh(std::size_t count, const BoxSource& boxes, int threads = 2);
 
 /// Human-readable statistics (one line per figure).
 [[nodiscard]] std::string describe_bvh(const BvhStats& stats);

@@ -3,6 +3,8 @@
 
 #include "bvh/memory.h"
 #include "core/text.h"
+#include "geometry/prim_id.h"
+#include "geometry/primitives.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -12,104 +14,77 @@
 namespace rt {
 namespace {
 
-double area(const BvhNode& n) {
-    const double x = double(n.hi[0]) - n.lo[0], y = double(n.hi[1]) - n.lo[1], z = double(n.hi[2]) - n.lo[2];
-    return 2 * (x * y + y * z + z * x);
-}
+using KindCounts = std::array<std::int32_t, kind_count>;
+constexpr int last_kind = kind_count - 1;
 
 struct Collapser {
     const Bvh& bvh;
-    const Spheres& spheres;
-    const Triangles& triangles;
+    const PrimitiveSet& set;
+    const PrimIds ids;
     WideBvh& out;
-    std::size_t tri_lanes = 0, sphere_lanes = 0, children = 0;
+    std::array<std::size_t, kind_count> lanes{};
+    std::size_t children = 0;
 
-    std::vector<std::int32_t> spheres_below{}, triangles_below{};  // per binary node
-    std::vector<std::int32_t> scratch{};                           // a leaf's primitive ids
+    std::vector<KindCounts> below{};      // per binary node: its primitives of each kind
+    std::vector<std::int32_t> scratch{};  // a leaf's primitive ids
 
-    /// Counts the spheres and triangles of binary subtree `i`.
+    /// Counts the primitives of each kind in binary subtree `i`.
     void count_below(std::size_t i) {
         const BvhNode& n = bvh.nodes[i];
         if (n.count > 0) {
-            const auto n_spheres = std::int32_t(spheres.size());
-            for (int k = 0; k < n.count; ++k)
-                ++(bvh.prims[std::size_t(n.first + k)] < n_spheres ? spheres_below : triangles_below)[i];
-            if (spheres_below[i] > wide_arity || triangles_below[i] > wide_arity)
+            for (int k = 0; k < n.count; ++k) ++below[i][std::size_t(ids.decode(bvh.prims[std::size_t(n.first + k)]).kind)];
+            if (!fits(below[i]))
                 throw std::logic_error("collapse_bvh: a binary leaf holds more than 8 primitives of a kind");
             return;
         }
         const auto c = std::size_t(n.first);
         count_below(c);
         count_below(c + 1);
-        spheres_below[i] = spheres_below[c] + spheres_below[c + 1];
-        triangles_below[i] = triangles_below[c] + triangles_below[c + 1];
+        for (int k = 0; k < kind_count; ++k) below[i][std::size_t(k)] = below[c][std::size_t(k)] + below[c + 1][std::size_t(k)];
+    }
+
+    [[nodiscard]] static bool fits(const KindCounts& counts) {
+        return std::all_of(counts.begin(), counts.end(), [](std::int32_t c) { return c <= wide_arity; });
     }
 
     /// True if the whole subtree fits one leaf: testing up to 8 primitives of a kind in one
     /// SIMD group costs about what one of them does, less than any node below it.
-    [[nodiscard]] bool fits_leaf(std::size_t b) const {
-        return spheres_below[b] <= wide_arity && triangles_below[b] <= wide_arity;
-    }
+    [[nodiscard]] bool fits_leaf(std::size_t b) const { return fits(below[b]); }
 
     /// Appends the primitive ids of subtree `b`, in leaf order.
-    void gather(std::size_t b, std::vector<std::int32_t>& ids) const {
+    void gather(std::size_t b, std::vector<std::int32_t>& out_ids) const {
         const BvhNode& n = bvh.nodes[b];
         if (n.count > 0) {
-            for (int k = 0; k < n.count; ++k) ids.push_back(bvh.prims[std::size_t(n.first + k)]);
+            for (int k = 0; k < n.count; ++k) out_ids.push_back(bvh.prims[std::size_t(n.first + k)]);
         } else {
-            gather(std::size_t(n.first), ids);
-            gather(std::size_t(n.first) + 1, ids);
+            gather(std::size_t(n.first), out_ids);
+            gather(std::size_t(n.first) + 1, out_ids);
         }
     }
 
-    /// The primitives of subtree `b` as (at most) one triangle group and one sphere group.
-    void make_leaf(std::size_t b, std::int32_t& child, std::int32_t& sphere_group) {
-        const auto n_spheres = std::int32_t(spheres.size());
-        std::vector<std::int32_t>& ids = scratch;
-        ids.clear();
-        gather(b, ids);
-        TriangleGroup tg;
-        SphereGroup sg;
-        tg.count = sg.count = 0;
-        for (const std::int32_t id : ids) {
-            if (id < n_spheres) {
-                if (sg.count == wide_arity) throw std::logic_error("collapse_bvh: a leaf holds more than 8 spheres");
-                const auto i = std::size_t(id);
-                const float row[4] = {spheres.cx[i], spheres.cy[i], spheres.cz[i], spheres.radius[i]};
-                for (int r = 0; r < 4; ++r) sg.v[r][sg.count] = row[r];
-                sg.id[sg.count++] = id;
-            } else {
-                if (tg.count == wide_arity) throw std::logic_error("collapse_bvh: a leaf holds more than 8 triangles");
-                const auto j = std::size_t(id - n_spheres);
-                const float row[9] = {triangles.ax[j], triangles.ay[j], triangles.az[j],
-                                      triangles.bx[j], triangles.by[j], triangles.bz[j],
-                                      triangles.cx[j], triangles.cy[j], triangles.cz[j]};
-                for (int r = 0; r < 9; ++r) tg.v[r][tg.count] = row[r];
-                tg.id[tg.count++] = id;
+    /// The primitives of subtree `b` as (at most) one group per kind; returns the group indices.
+    LeafGroups make_leaf(std::size_t b) {
+        scratch.clear();
+        gather(b, scratch);
+        LeafGroups made{};
+        for_each_kind([&](auto kind) {
+            using K = decltype(kind);
+            LeafGroup<K> g;
+            for (const std::int32_t id : scratch) {
+                const PrimId p = ids.decode(id);
+                if (p.kind != kind_ordinal<K>) continue;
+                if (g.count == wide_arity) throw std::logic_error("collapse_bvh: a leaf holds more than 8 of a kind");
+                add_to_group(g, arrays_of<K>(set), std::size_t(p.index), id);
             }
-        }
-        // Padding lanes repeat the last primitive: the same (t, id) twice changes no answer.
-        for (int k = tg.count; k > 0 && k < wide_arity; ++k) {
-            for (auto& r : tg.v) r[k] = r[tg.count - 1];
-            tg.id[k] = tg.id[tg.count - 1];
-        }
-        for (int k = sg.count; k > 0 && k < wide_arity; ++k) {
-            for (auto& r : sg.v) r[k] = r[sg.count - 1];
-            sg.id[k] = sg.id[sg.count - 1];
-        }
-        child = ~std::int32_t(0);
-        sphere_group = 0;
-        if (tg.count > 0) {
-            child = ~std::int32_t(out.triangles.size());
-            out.triangles.push_back(tg);
-            tri_lanes += std::size_t(tg.count);
-        }
-        if (sg.count > 0) {
-            sphere_group = std::int32_t(out.spheres.size());
-            out.spheres.push_back(sg);
-            sphere_lanes += std::size_t(sg.count);
-        }
+            if (g.count == 0) return;
+            pad_group(g);
+            auto& groups = std::get<kind_ordinal<K>>(out.groups);
+            made[kind_ordinal<K>] = std::int32_t(groups.size());
+            groups.push_back(g);
+            lanes[kind_ordinal<K>] += std::size_t(g.count);
+        });
         ++out.stats.leaves;
+        return made;
     }
 
     /// The wide node for binary node `b` (a leaf becomes a node with one leaf child).
@@ -118,6 +93,7 @@ struct Collapser {
         std::size_t kids[wide_arity];
         int n = 0;
         const BvhNode& top = bvh.nodes[b];
+        const auto area = [&](std::size_t k) { return box_area(bvh.nodes[k].lo, bvh.nodes[k].hi); };
         if (fits_leaf(b)) {
             kids[n++] = b;
         } else {
@@ -129,9 +105,8 @@ struct Collapser {
                 int best = -1;
                 double best_area = -1;
                 for (int k = 0; k < n; ++k) {
-                    const BvhNode& c = bvh.nodes[kids[k]];
-                    if (!fits_leaf(kids[k]) && area(c) > best_area) {
-                        best_area = area(c);
+                    if (!fits_leaf(kids[k]) && area(kids[k]) > best_area) {
+                        best_area = area(kids[k]);
                         best = k;
                     }
                 }
@@ -148,14 +123,16 @@ struct Collapser {
             w.x[k] = w.y[k] = w.z[k] = 1e30f;
             w.x[k + wide_arity] = w.y[k + wide_arity] = w.z[k + wide_arity] = -1e30f;
             w.child[k] = wide_empty;
-            w.spheres[k] = 0;
+            for (auto& g : w.group) g[k] = 0;
         }
         for (int k = 0; k < n; ++k) {
             const BvhNode& c = bvh.nodes[kids[k]];
             w.x[k] = c.lo[0], w.y[k] = c.lo[1], w.z[k] = c.lo[2];
             w.x[k + wide_arity] = c.hi[0], w.y[k + wide_arity] = c.hi[1], w.z[k + wide_arity] = c.hi[2];
             if (fits_leaf(kids[k])) {
-                make_leaf(kids[k], w.child[k], w.spheres[k]);
+                const LeafGroups made = make_leaf(kids[k]);
+                w.child[k] = ~made[last_kind];
+                for (int j = 0; j < last_kind; ++j) w.group[j][k] = made[std::size_t(j)];
             } else {
                 w.child[k] = node(kids[k], depth + 1);
             }
@@ -168,23 +145,30 @@ struct Collapser {
 
 }  // namespace
 
-WideBvh collapse_bvh(const Bvh& bvh, const Spheres& spheres, const Triangles& triangles) {
+Bvh build_bvh(const PrimitiveSet& set, int threads) {
+    const PrimIds ids(set);
+    return build_bvh(
+        std::size_t(ids.count()),
+        [&](std::size_t begin, std::size_t end, Box3* out) { primitive_boxes(set, ids, begin, end, out); }, threads);
+}
+
+WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set) {
     WideBvh out;
-    out.triangles.emplace_back();  // group 0: none
-    out.spheres.emplace_back();
+    for_each_kind([&](auto kind) { std::get<kind_ordinal<decltype(kind)>>(out.groups).emplace_back(); });  // group 0: none
     if (bvh.nodes.empty()) return out;
     // Upper bounds: every wide leaf holds at least one binary leaf, every wide node at least
     // one binary inner node (or is the root); huge pages spare the fresh memory's page faults.
     const std::size_t binary_leaves = bvh.stats.leaves > 0 ? bvh.stats.leaves : bvh.nodes.size();
     out.nodes.reserve(bvh.nodes.size() - binary_leaves + 1);
-    out.triangles.reserve(std::min(binary_leaves, triangles.size()) + 1);
-    out.spheres.reserve(std::min(binary_leaves, spheres.size()) + 1);
     prefer_huge_pages(out.nodes.data(), out.nodes.capacity() * sizeof(WideNode));
-    prefer_huge_pages(out.triangles.data(), out.triangles.capacity() * sizeof(TriangleGroup));
-    prefer_huge_pages(out.spheres.data(), out.spheres.capacity() * sizeof(SphereGroup));
-    Collapser c{bvh, spheres, triangles, out};
-    c.spheres_below.assign(bvh.nodes.size(), 0);
-    c.triangles_below.assign(bvh.nodes.size(), 0);
+    for_each_kind([&](auto kind) {
+        using K = decltype(kind);
+        auto& groups = std::get<kind_ordinal<K>>(out.groups);
+        groups.reserve(std::min(binary_leaves, K::size(arrays_of<K>(set))) + 1);
+        prefer_huge_pages(groups.data(), groups.capacity() * sizeof(LeafGroup<K>));
+    });
+    Collapser c{bvh, set, PrimIds(set), out};
+    c.below.assign(bvh.nodes.size(), KindCounts{});
     c.count_below(0);
     (void)c.node(0, 1);
     out.stack_size = int(7 * out.stats.depth + 1);
@@ -192,22 +176,29 @@ WideBvh collapse_bvh(const Bvh& bvh, const Spheres& spheres, const Triangles& tr
     out.extent = (root.hi[0] - root.lo[0]) + (root.hi[1] - root.lo[1]) + (root.hi[2] - root.lo[2]);
     out.stats.nodes = out.nodes.size();
     out.stats.mean_children = double(c.children) / double(out.nodes.size());
-    const auto lanes = [](std::size_t used, std::size_t groups) {
-        return groups > 1 ? double(used) / double((groups - 1) * wide_arity) : 0.0;
-    };
-    out.stats.triangle_lanes_used = lanes(c.tri_lanes, out.triangles.size());
-    out.stats.sphere_lanes_used = lanes(c.sphere_lanes, out.spheres.size());
+    for_each_kind([&](auto kind) {
+        constexpr int k = kind_ordinal<decltype(kind)>;
+        const std::size_t groups = std::get<k>(out.groups).size();
+        out.stats.lanes_used[k] = groups > 1 ? double(c.lanes[k]) / double((groups - 1) * wide_arity) : 0.0;
+    });
     return out;
 }
 
 std::string describe_wide(const WideStats& s) {
     char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "wide bvh: %s, %s, depth %zu, %.2f children per node, "
-                  "leaf group lanes used: triangles %.0f%%, spheres %.0f%%\n",
+    std::snprintf(buf, sizeof buf, "wide bvh: %s, %s, depth %zu, %.2f children per node, leaf group lanes used:",
                   count_of(s.nodes, "8-wide node", "8-wide nodes").c_str(), count_of(s.leaves, "leaf", "leaves").c_str(),
-                  s.depth, s.mean_children, 100 * s.triangle_lanes_used, 100 * s.sphere_lanes_used);
-    return buf;
+                  s.depth, s.mean_children);
+    std::string line = buf;
+    const char* separator = " ";
+    // The last kind first, as leaves test their groups (bvh/leaf.h).
+    for_each_kind_reversed([&](auto kind) {
+        using K = decltype(kind);
+        std::snprintf(buf, sizeof buf, "%s%s %.0f%%", separator, K::plural, 100 * s.lanes_used[kind_ordinal<K>]);
+        line += buf;
+        separator = ", ";
+    });
+    return line + "\n";
 }
 
 }  // namespace rt

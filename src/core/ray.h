@@ -16,7 +16,7 @@ struct Ray {
     Float t_min = Float(0.f);
 };
 
-/// Primitive ids: spheres first, then triangles offset by the sphere count.
+/// The id of no primitive (ids of primitives: geometry/prim_id.h).
 inline constexpr std::int32_t no_hit = -1;
 
 /// Closest hit so far, per lane. `prim` is no_hit while nothing is hit; `t` starts at t_max.
@@ -28,14 +28,24 @@ struct Hit {
     simd::Int<Float> prim = simd::Int<Float>(no_hit);
 };
 
-/// Lanes where a candidate at distance `t` with id `prim` beats `hit`: nearer, or as near with
-/// a lower id. SIMD: the compare against the current best comes last in the mask chain.
+/// The tie rule of every closest-hit query, the one place it is written: a candidate at
+/// distance `t` with id `id` beats the best so far (best_t, best_id) if it is nearer, or as
+/// near with a lower id. Per lane for lanes, or for one candidate at width 1.
+/// SIMD: the id compare is made first, so the compare against the current best distance comes
+/// last in the mask chain.
+template <class Float>
+[[nodiscard]] inline simd::Mask<Float> beats(const Float& t, const simd::Int<Float>& id, const Float& best_t,
+                                             const simd::Int<Float>& best_id) {
+    const simd::Mask<Float> lower_id = simd::float_mask<Float>(id < best_id);
+    return (t < best_t) || ((t == best_t) && lower_id);
+}
+
+/// Lanes where a candidate at distance `t` with id `prim` beats `hit` (the rule of `beats`).
 template <class Float>
 [[nodiscard]] inline simd::Mask<Float> closer(const Hit<Float>& hit, const Float& t, std::int32_t prim) {
     // A lane with no hit yet has prim == no_hit (-1), which no id is below: a candidate
     // exactly at t_max is rejected, as (t_min, t_max) is open.
-    const simd::Mask<Float> lower_id = simd::float_mask<Float>(simd::Int<Float>(prim) < hit.prim);
-    return (t < hit.t) || ((t == hit.t) && lower_id);
+    return beats(t, simd::Int<Float>(prim), hit.t, hit.prim);
 }
 
 RT_ISA_END

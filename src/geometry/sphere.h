@@ -1,7 +1,9 @@
-// Ray-sphere intersection, one ray per lane against one broadcast sphere (FoCG 4.4.1).
+// Ray-sphere intersection (FoCG 4.4.1): rays in lanes against one broadcast sphere, and one ray
+// against a leaf group of spheres in lanes (the sphere kind's tests; its data: geometry/spheres.h).
 #pragma once
 
-#include "core/ray.h"
+#include "geometry/kind_tests.h"
+#include "geometry/spheres.h"
 
 namespace rt {
 RT_ISA_BEGIN
@@ -33,7 +35,7 @@ RT_INLINE simd::Mask<Float> sphere_t(const Vec3<Float>& center, const Float& rad
     return meets;
 }
 
-/// The same with one sphere broadcast to every lane (rays in lanes). The BVH's leaf groups
+/// The same with one sphere broadcast to every lane (rays in lanes). SIMD: the BVH's leaf groups
 /// call the form above with spheres in lanes and the ray broadcast: the same operations on
 /// the same values, so both give the same bits.
 template <class Float>
@@ -65,6 +67,46 @@ template <class Float>
     if (simd::none(active)) return active;
     return active && t > ray.t_min && t < t_max;
 }
+
+[[nodiscard]] inline SphereData sphere_at(const Spheres& s, std::size_t i) {
+    return {Float3{s.cx[i], s.cy[i], s.cz[i]}, s.radius[i]};
+}
+
+template <>
+struct KindTests<SphereKind> {
+    /// One ray for group tests: its origin, direction and t_min.
+    struct One {
+        float org[3], dir[3], t_min;
+    };
+    [[nodiscard]] static One one(const Ray<float>& ray) {
+        return {{ray.org.x, ray.org.y, ray.org.z}, {ray.dir.x, ray.dir.y, ray.dir.z}, ray.t_min};
+    }
+
+    /// SIMD: the ray broadcast, spheres c .. c + width of the group in lanes.
+    template <class Float>
+    [[nodiscard]] RT_INLINE static LaneHits<Float> group(const SphereGroup& g, int c, const One& r,
+                                                         const simd::Mask<Float>& /*live*/) {
+        const Vec3<Float> center{simd::load_row<Float>(g.v[0] + c), simd::load_row<Float>(g.v[1] + c),
+                                 simd::load_row<Float>(g.v[2] + c)};
+        const Float radius = simd::load_row<Float>(g.v[3] + c);
+        const Vec3<Float> org{Float(r.org[0]), Float(r.org[1]), Float(r.org[2])};
+        const Vec3<Float> dir{Float(r.dir[0]), Float(r.dir[1]), Float(r.dir[2])};
+        LaneHits<Float> h;
+        h.t = Float(0.f);
+        h.valid = sphere_t(center, radius * radius, org, dir, Float(r.t_min), h.t);
+        return h;
+    }
+
+    /// Rays in lanes need no preparation for spheres.
+    template <class Float>
+    [[nodiscard]] static const Ray<Float>& packet(const Ray<Float>& ray) {
+        return ray;
+    }
+    [[nodiscard]] static SphereData in_group(const SphereGroup& g, int k) {
+        return {{g.v[0][k], g.v[1][k], g.v[2][k]}, g.v[3][k]};
+    }
+    [[nodiscard]] static SphereData at(const Spheres& s, std::size_t i) { return sphere_at(s, i); }
+};
 
 /// Outward unit normal at a point p on the sphere: normalize(p - center).
 template <class Float>

@@ -1,10 +1,13 @@
-// Ray-triangle intersection, one ray per lane: Cramer's rule on the barycentric system as the
-// assignment derives it (FoCG 4.4.2), and the watertight test the renderer uses (Woop et al. 2013).
+// Ray-triangle intersection: Cramer's rule on the barycentric system as the assignment derives it
+// (FoCG 4.4.2), and the watertight test the renderer uses (Woop et al. 2013), rays in lanes against
+// one broadcast triangle and one ray against a leaf group of triangles in lanes (the triangle
+// kind's tests; its data: geometry/triangles.h).
 #pragma once
 
 #include <utility>
 
-#include "core/ray.h"
+#include "geometry/kind_tests.h"
+#include "geometry/triangles.h"
 
 namespace rt {
 RT_ISA_BEGIN
@@ -60,8 +63,8 @@ struct TriangleRay {
     Float t_min;
     simd::Mask<Float> kz_is_x, kz_is_y, swap;  ///< kz == x / y (else z); swap kx, ky (d[kz] < 0)
     Float sx, sy, sz;
-    /// Every lane has the same permutation (kx, ky, kz), the common case for coherent packets:
-    /// then vertices are permuted by index, not per lane by selects; `org_k` is org permuted.
+    /// Every lane has the same permutation (kx, ky, kz), the common case for coherent packets.
+    /// SIMD: then vertices are permuted by index, not per lane by selects; `org_k` is org permuted.
     bool uniform = false;
     int kx = 0, ky = 1, kz = 2;
     Vec3<Float> org_k;
@@ -112,10 +115,7 @@ template <class Float>
 /// value (up to sign) from both, so it is never rejected by both. Edges inclusive (docs/scene-format.md).
 /// Solves for t by barycentric interpolation of the sheared z (the division only at the end).
 template <class Float>
-struct Watertight {
-    Float t;
-    simd::Mask<Float> valid;
-};
+using Watertight = LaneHits<Float>;
 
 /// U, V, W of the lanes in `lanes` recomputed from the sheared vertices in double precision
 /// (products of floats are exact in double, so the sign is right), then rounded back to float.
@@ -216,6 +216,48 @@ template <class Float>
                                                 simd::Mask<Float> active) {
     return occludes(tri, prepare_triangle_ray(ray), t_max, active);
 }
+
+[[nodiscard]] inline TriangleData triangle_at(const Triangles& t, std::size_t i) {
+    return {Float3{t.ax[i], t.ay[i], t.az[i]}, Float3{t.bx[i], t.by[i], t.bz[i]}, Float3{t.cx[i], t.cy[i], t.cz[i]}};
+}
+
+template <>
+struct KindTests<TriangleKind> {
+    /// One ray for group tests: its origin and the watertight test's axes and shear, as
+    /// prepare_triangle_ray chooses them at width 1.
+    struct One {
+        float org[3];
+        int kx, ky, kz;
+        float sx, sy, sz;
+    };
+    [[nodiscard]] static One one(const Ray<float>& ray) {
+        const TriangleRay<float> t = prepare_triangle_ray(ray);  // one lane: always uniform
+        return {{ray.org.x, ray.org.y, ray.org.z}, t.kx, t.ky, t.kz, t.sx, t.sy, t.sz};
+    }
+
+    /// SIMD: the ray broadcast, triangles c .. c + width of the group in lanes; the vertices
+    /// are permuted by row index (one permutation for the one ray).
+    template <class Float>
+    [[nodiscard]] RT_INLINE static LaneHits<Float> group(const TriangleGroup& g, int c, const One& r,
+                                                         const simd::Mask<Float>& live) {
+        const auto vertex = [&](int v) {
+            return Vec3<Float>{simd::load_row<Float>(g.v[3 * v + r.kx] + c) - Float(r.org[r.kx]),
+                               simd::load_row<Float>(g.v[3 * v + r.ky] + c) - Float(r.org[r.ky]),
+                               simd::load_row<Float>(g.v[3 * v + r.kz] + c) - Float(r.org[r.kz])};
+        };
+        return watertight_sheared(vertex(0), vertex(1), vertex(2), Float(r.sx), Float(r.sy), Float(r.sz), live);
+    }
+
+    /// SIMD: the permutation and shear once per packet, not once per triangle.
+    template <class Float>
+    [[nodiscard]] static TriangleRay<Float> packet(const Ray<Float>& ray) {
+        return prepare_triangle_ray(ray);
+    }
+    [[nodiscard]] static TriangleData in_group(const TriangleGroup& g, int k) {
+        return {{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]}, {g.v[6][k], g.v[7][k], g.v[8][k]}};
+    }
+    [[nodiscard]] static TriangleData at(const Triangles& t, std::size_t i) { return triangle_at(t, i); }
+};
 
 RT_ISA_END
 }  // namespace rt

@@ -8,7 +8,7 @@ namespace rt {
 RT_ISA_BEGIN
 
 /// The closest hit of each ray in `active`; lanes outside `active` come back as misses.
-/// Primitive ids: sphere i is i, triangle j is (sphere count + j).
+/// Primitive ids: geometry/prim_id.h.
 /// `Counters`: NoCounters, or the AOV counters (render/aov_counters.h).
 template <class Float, class Counters = NoCounters>
 [[nodiscard]] inline Hit<Float> intersect_closest(const SceneData& scene, const Ray<Float>& ray,
@@ -30,14 +30,7 @@ template <class Float, class Counters = NoCounters>
 template <class Float>
 [[nodiscard]] inline Hit<Float> brute_force_closest(const SceneData& scene, const Ray<Float>& ray,
                                                     simd::Mask<Float> active) {
-    Hit<Float> hit;
-    const Spheres& s = *scene.spheres;
-    for (std::size_t i = 0; i < s.size(); ++i) (void)intersect(sphere_at(s, i), std::int32_t(i), ray, hit, active);
-    const Triangles& t = *scene.triangles;
-    const auto first = std::int32_t(s.size());
-    for (std::size_t j = 0; j < t.size(); ++j)
-        (void)intersect(triangle_at(t, j), first + std::int32_t(j), ray, hit, active);
-    return hit;
+    return brute_force_closest(scene.primitives, scene.ids, ray, active);
 }
 
 RT_ISA_END

@@ -51,10 +51,9 @@ template <class Float>
 void closest_hits(const SceneData& scene, const ProbeRays& rays, const std::int32_t* active, ProbeHits hits) {
     probe_hits<Float>(rays, active, hits, [&](const Ray<Float>& ray, Hit<Float>& hit, simd::Mask<Float> m) {
         const Hit<Float> h = intersect_closest(scene, ray, m);
-        // Nearer, or as near with a lower id (the tie rule of `closer`, with lane ids).
+        // The tie rule (core/ray.h), with lane ids.
         const simd::Mask<Float> better =
-            m && simd::float_mask<Float>(h.prim != simd::Int<Float>(no_hit)) &&
-            (h.t < hit.t || (h.t == hit.t && simd::float_mask<Float>(h.prim < hit.prim)));
+            m && simd::float_mask<Float>(h.prim != simd::Int<Float>(no_hit)) && beats(h.t, h.prim, hit.t, hit.prim);
         hit.t = simd::select(better, h.t, hit.t);
         hit.prim = simd::select(better, h.prim, hit.prim);
     });

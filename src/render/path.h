@@ -116,11 +116,10 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     const V& d = in.ray.dir;
     const V p = in.ray.org + d * hit.t;
 
-    // Surface: spheres have ids below the sphere count, triangles above.
-    const auto n_spheres = Int(std::int32_t(scene.spheres->size()));
-    const simd::Mask<Float> on_sphere = simd::float_mask<Float>(hit.prim < n_spheres);
-    const Int sphere_id = simd::select(on_sphere && active, hit.prim, Int(0));
-    const Int tri_id = simd::select(!on_sphere && active, hit.prim - n_spheres, Int(0));
+    // Surface: the kind of each lane's primitive and its index among that kind (geometry/prim_id.h).
+    const simd::Mask<Float> on_sphere = is_kind<SphereKind, Float>(scene.ids, hit.prim);
+    const Int sphere_id = simd::select(on_sphere && active, index_in_kind<SphereKind, Float>(scene.ids, hit.prim), Int(0));
+    const Int tri_id = simd::select(!on_sphere && active, index_in_kind<TriangleKind, Float>(scene.ids, hit.prim), Int(0));
     V n = zero3;
     Int material(0);
     if (simd::any(on_sphere && active)) {

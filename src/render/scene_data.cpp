@@ -20,6 +20,8 @@ SceneData make_scene_data(const Scene& scene, int threads) {
     SceneData data;
     data.spheres = &scene.spheres;
     data.triangles = &scene.triangles;
+    data.primitives = scene.primitives();
+    data.ids = PrimIds(data.primitives);
     data.sphere_material.assign(scene.spheres.material.begin(), scene.spheres.material.end());
     data.triangle_material.assign(scene.triangles.material.begin(), scene.triangles.material.end());
     MaterialTable& t = data.materials;
@@ -50,9 +52,9 @@ SceneData make_scene_data(const Scene& scene, int threads) {
     f.width = c.width;
     f.height = c.height;
 
-    data.bvh = build_bvh(scene.spheres, scene.triangles, threads);
+    data.bvh = build_bvh(data.primitives, threads);
     const auto t0 = std::chrono::steady_clock::now();
-    data.wide = collapse_bvh(data.bvh, scene.spheres, scene.triangles);
+    data.wide = collapse_bvh(data.bvh, data.primitives);
     data.bvh.stats.build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     data.render = scene.render;
     data.sampler.kind = int(scene.render.sampler);

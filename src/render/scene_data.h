@@ -7,6 +7,7 @@
 #include "bvh/bvh.h"
 #include "bvh/wide.h"
 #include "core/camera.h"
+#include "geometry/prim_id.h"
 #include "scene/scene.h"
 
 namespace rt {
@@ -23,6 +24,8 @@ struct MaterialTable {
 struct SceneData {
     const Spheres* spheres = nullptr;
     const Triangles* triangles = nullptr;
+    PrimitiveSet primitives;  ///< the arrays of every kind (the two above among them)
+    PrimIds ids;              ///< how hit ids map to (kind, index)
     std::vector<std::int32_t> sphere_material, triangle_material;
     MaterialTable materials;
     std::vector<Light> lights;

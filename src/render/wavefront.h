@@ -178,20 +178,22 @@ private:
     /// Material hit plus one per lane; 0 for rays that escaped.
     [[nodiscard]] simd::Int<Float> material_key(const simd::Int<Float>& prim) const {
         using Int = simd::Int<Float>;
-        const Int n_spheres(std::int32_t(scene_.spheres->size()));
         const Int none(no_hit);
         const Int max_sphere(std::max<std::int32_t>(std::int32_t(scene_.spheres->size()) - 1, 0));
         const Int max_tri(std::max<std::int32_t>(std::int32_t(scene_.triangles->size()) - 1, 0));
-        const auto on_sphere = prim < n_spheres;
+        const simd::Mask<Float> on_sphere = is_kind<SphereKind, Float>(scene_.ids, prim);  // geometry/prim_id.h
         Int material(0);
         if (!scene_.sphere_material.empty())
-            material = simd::gather<Float>(scene_.sphere_material.data(),
-                                           simd::select(simd::float_mask<Float>(on_sphere && prim != none),
-                                                        simd::min(prim, max_sphere), Int(0)));
+            material = simd::gather<Float>(
+                scene_.sphere_material.data(),
+                simd::select(on_sphere && simd::float_mask<Float>(prim != none),
+                             simd::min(index_in_kind<SphereKind, Float>(scene_.ids, prim), max_sphere), Int(0)));
         if (!scene_.triangle_material.empty())
-            material = simd::select(simd::float_mask<Float>(on_sphere), material,
-                                    simd::gather<Float>(scene_.triangle_material.data(),
-                                                        simd::max(simd::min(prim - n_spheres, max_tri), Int(0))));
+            material = simd::select(
+                on_sphere, material,
+                simd::gather<Float>(scene_.triangle_material.data(),
+                                    simd::max(simd::min(index_in_kind<TriangleKind, Float>(scene_.ids, prim), max_tri),
+                                              Int(0))));
         return simd::select(simd::float_mask<Float>(prim == none), Int(0), material + Int(1));
     }
 

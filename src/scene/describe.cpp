@@ -6,6 +6,8 @@
 #include <sstream>
 #include <string>
 
+#include "geometry/primitives.h"
+
 namespace rt {
 
 namespace {
@@ -44,29 +46,12 @@ const char* name(Sampler s) {
     return "?";
 }
 
-void grow(SceneBounds& b, float x, float y, float z, float r) {
-    const Float3 lo{x - r, y - r, z - r}, hi{x + r, y + r, z + r};
-    if (b.empty) {
-        b = {lo, hi, false};
-        return;
-    }
-    b.min = {std::min(b.min.x, lo.x), std::min(b.min.y, lo.y), std::min(b.min.z, lo.z)};
-    b.max = {std::max(b.max.x, hi.x), std::max(b.max.y, hi.y), std::max(b.max.z, hi.z)};
-}
-
 }  // namespace
 
 SceneBounds scene_bounds(const Scene& scene) {
-    SceneBounds b;
-    const Spheres& s = scene.spheres;
-    for (std::size_t i = 0; i < s.size(); ++i) grow(b, s.cx[i], s.cy[i], s.cz[i], s.radius[i]);
-    const Triangles& t = scene.triangles;
-    for (std::size_t i = 0; i < t.size(); ++i) {
-        grow(b, t.ax[i], t.ay[i], t.az[i], 0.f);
-        grow(b, t.bx[i], t.by[i], t.bz[i], 0.f);
-        grow(b, t.cx[i], t.cy[i], t.cz[i], 0.f);
-    }
-    return b;
+    const Box3 box = primitive_bounds(scene.primitives());
+    if (box.empty()) return {};
+    return {{box.lo[0], box.lo[1], box.lo[2]}, {box.hi[0], box.hi[1], box.hi[2]}, false};
 }
 
 void describe_scene(const Scene& scene, std::ostream& out) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/float3.h"
+#include "geometry/kinds.h"
 
 namespace rt {
 
@@ -59,21 +60,6 @@ struct RenderSettings {
     std::uint64_t max_rays_per_sample = std::uint64_t{1} << 16;
 };
 
-/// Spheres, one array per field (SoA). Index i of every array is sphere i.
-struct Spheres {
-    std::vector<float> cx, cy, cz, radius;
-    std::vector<std::uint32_t> material;  ///< index into Scene::materials
-    [[nodiscard]] std::size_t size() const { return radius.size(); }
-};
-
-/// Triangles, one array per field (SoA): vertices a, b, c and the unit geometric normal
-/// n = normalize((b-a) x (c-a)), precomputed at load time.
-struct Triangles {
-    std::vector<float> ax, ay, az, bx, by, bz, cx, cy, cz, nx, ny, nz;
-    std::vector<std::uint32_t> material;
-    [[nodiscard]] std::size_t size() const { return material.size(); }
-};
-
 struct Scene {
     std::string path;  ///< the scene file as given ("<default>" for the built-in scene)
     CameraSpec camera;
@@ -83,6 +69,9 @@ struct Scene {
     Spheres spheres;
     Triangles triangles;
     std::size_t degenerate_triangles_skipped = 0;
+
+    /// The primitive arrays of every kind, for the BVH and the id space (geometry/kinds.h).
+    [[nodiscard]] PrimitiveSet primitives() const { return {&spheres, &triangles}; }
 };
 
 }  // namespace rt

@@ -1,0 +1,115 @@
+// The node test: which children of a wide node a ray, or a packet of rays, may reach (slab test).
+#pragma once
+
+#include "bvh/wide.h"
+#include "core/ray.h"
+
+namespace rt {
+RT_ISA_BEGIN
+
+/// Far distances are widened by 1 + 2 gamma(3) so that the slab test never rejects a ray that
+/// meets the box (Ize 2013, "Robust BVH ray traversal").
+inline constexpr float slab_widening = 1.00000036f;
+
+/// 1 / d per component; a (near) zero component becomes +-1e38, so that 0 * inv is 0, not NaN,
+/// and any slab the origin is not inside ends beyond the float range of distances that matter
+/// (|lo - o| * 1e38 overflows to inf above 3.4; below, it still exceeds 1e38 * |lo - o|).
+template <class Float>
+[[nodiscard]] inline Vec3<Float> safe_inverse(const Vec3<Float>& d) {
+    const auto inv = [](const Float& c) {
+        const Float big = simd::select(c < Float(0.f), Float(-1e38f), Float(1e38f));
+        return simd::select(simd::abs(c) < Float(1e-38f), big, Float(1.f) / c);
+    };
+    return {inv(d.x), inv(d.y), inv(d.z)};
+}
+
+/// The slab test, the one body for every case: per lane, the ray meets the box between planes
+/// p0 and p1 (per axis) within (t_min, t_far), widened as above; `near` is its entry
+/// distance. If `ordered`, p0 is every lane's near plane (the direction's sign is known per
+/// axis: Williams et al. 2005, "An efficient and robust ray-box intersection algorithm");
+/// else each lane takes the nearer of the two planes, for lanes whose signs differ.
+/// SIMD: lanes are either 8 children against one ray, or one child against a packet of rays.
+template <class Float>
+[[nodiscard]] RT_INLINE simd::Mask<Float> slab_test(bool ordered, const Vec3<Float>& p0, const Vec3<Float>& p1,
+                                                    const Vec3<Float>& org, const Vec3<Float>& inv, const Float& t_min,
+                                                    const Float& t_far, Float& near) {
+    using simd::fast_max, simd::fast_min;
+    const Float x0 = (p0.x - org.x) * inv.x, x1 = (p1.x - org.x) * inv.x;
+    const Float y0 = (p0.y - org.y) * inv.y, y1 = (p1.y - org.y) * inv.y;
+    const Float z0 = (p0.z - org.z) * inv.z, z1 = (p1.z - org.z) * inv.z;
+    Float exit;
+    if (ordered) {
+        near = fast_max(fast_max(x0, y0), fast_max(z0, t_min));
+        exit = fast_min(fast_min(x1, y1), fast_min(z1, t_far));
+    } else {
+        near = fast_max(fast_max(fast_min(x0, x1), fast_min(y0, y1)), fast_max(fast_min(z0, z1), t_min));
+        exit = fast_min(fast_min(fast_max(x0, x1), fast_max(y0, y1)), fast_min(fast_max(z0, z1), t_far));
+    }
+    return near <= exit * Float(slab_widening);
+}
+
+/// One ray prepared for node tests: reciprocal direction and the offset of each axis's near
+/// plane row in a node (0: lo, 8: hi).
+struct NodeRay {
+    float org[3], inv[3], t_min;
+    int near_row[3];
+};
+
+[[nodiscard]] inline NodeRay prepare_node_ray(const Ray<float>& ray) {
+    NodeRay r;
+    const float o[3] = {ray.org.x, ray.org.y, ray.org.z};
+    const Vec3<float> inv = safe_inverse(ray.dir);
+    const float iv[3] = {inv.x, inv.y, inv.z};
+    for (int a = 0; a < 3; ++a) {
+        r.org[a] = o[a];
+        r.inv[a] = iv[a];
+        r.near_row[a] = iv[a] < 0.f ? wide_arity : 0;
+    }
+    r.t_min = ray.t_min;
+    return r;
+}
+
+/// SIMD: children per chunk of a node or leaf group: 8, or 4 on SSE, or 1 at width 1.
+template <class Float>
+inline constexpr int row_lanes = simd::lanes<Float> < wide_arity ? simd::lanes<Float> : wide_arity;
+
+/// One ray, children in lanes: bit k set for each child k of `node` that `r` may reach before
+/// `t_far`; near[k] is its entry distance. SIMD: an AVX-512 register tests the 8 children in its
+/// low half.
+template <class Float>
+[[nodiscard]] RT_INLINE std::uint32_t hit_children(const WideNode& node, const NodeRay& r, float t_far,
+                                                   float* near /* 16, aligned 64 */) {
+    constexpr int step = row_lanes<Float>;
+    const int n[3] = {r.near_row[0], r.near_row[1], r.near_row[2]};
+    const Vec3<Float> org{Float(r.org[0]), Float(r.org[1]), Float(r.org[2])};
+    const Vec3<Float> inv{Float(r.inv[0]), Float(r.inv[1]), Float(r.inv[2])};
+    std::uint32_t hits = 0;
+    for (int c = 0; c < wide_arity; c += step) {
+        const Vec3<Float> p0{simd::load_row<Float>(node.x + n[0] + c), simd::load_row<Float>(node.y + n[1] + c),
+                             simd::load_row<Float>(node.z + n[2] + c)};
+        const Vec3<Float> p1{simd::load_row<Float>(node.x + (wide_arity - n[0]) + c),
+                             simd::load_row<Float>(node.y + (wide_arity - n[1]) + c),
+                             simd::load_row<Float>(node.z + (wide_arity - n[2]) + c)};
+        Float t_near;
+        const simd::Mask<Float> m = slab_test(true, p0, p1, org, inv, Float(r.t_min), Float(t_far), t_near);
+        simd::store<Float>(near + c, t_near);
+        hits |= simd::bitmask(m) << c;
+    }
+    return hits & ((1u << wide_arity) - 1);
+}
+
+/// A packet, rays in lanes: the lanes that may reach child k of `node` before `t_far`, and
+/// their entry distances. If `ordered`, near_row holds the near plane rows all lanes share.
+template <class Float>
+[[nodiscard]] RT_INLINE simd::Mask<Float> child_hits(const WideNode& node, int k, bool ordered, const int near_row[3],
+                                                     const Ray<Float>& ray, const Vec3<Float>& inv, const Float& t_far,
+                                                     Float& near) {
+    const int nx = ordered ? near_row[0] : 0, ny = ordered ? near_row[1] : 0, nz = ordered ? near_row[2] : 0;
+    const Vec3<Float> p0{Float(node.x[nx + k]), Float(node.y[ny + k]), Float(node.z[nz + k])};
+    const Vec3<Float> p1{Float(node.x[wide_arity - nx + k]), Float(node.y[wide_arity - ny + k]),
+                         Float(node.z[wide_arity - nz + k])};
+    return slab_test(ordered, p0, p1, ray.org, inv, ray.t_min, t_far, near);
+}
+
+RT_ISA_END
+}  // namespace rt

@@ -1,0 +1,30 @@
+// Every primitive kind's tests, per ISA (the kinds themselves: geometry/kinds.h), and the
+// reference closest hit by testing every primitive of every kind.
+#pragma once
+
+#include "geometry/prim_id.h"
+// One include per kind of PrimitiveKinds:
+#include "geometry/sphere.h"
+#include "geometry/triangle.h"
+
+namespace rt {
+RT_ISA_BEGIN
+
+/// The closest hit of each ray in `active` by testing every primitive, kind by kind in id
+/// order: the reference the BVH's answers are checked against (same primitive, same t bits).
+template <class Float>
+[[nodiscard]] inline Hit<Float> brute_force_closest(const PrimitiveSet& set, const PrimIds& ids,
+                                                    const Ray<Float>& ray, simd::Mask<Float> active) {
+    Hit<Float> hit;
+    for_each_kind([&](auto kind) {
+        using K = decltype(kind);
+        const auto& arrays = arrays_of<K>(set);
+        const auto& prepared = KindTests<K>::packet(ray);
+        for (std::size_t i = 0; i < K::size(arrays); ++i)
+            (void)intersect(KindTests<K>::at(arrays, i), ids.encode<K>(i), prepared, hit, active);
+    });
+    return hit;
+}
+
+RT_ISA_END
+}  // namespace rt
