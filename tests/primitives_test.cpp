@@ -181,18 +181,19 @@ TEST_CASE("a kind's group test and its broadcast test give the same bits", "[pri
     const TT::One tr = TT::one(ray);
     int hits = 0;
     for (int k = 0; k < 3; ++k) {
-        const rt::LaneHits<float> lane = ST::group<float>(sg, k, sr, true);
-        float t = 0.f;
+        float lane_t = 0.f, t = 0.f;
+        const bool lane = ST::group<float>(sg, k, sr, true, lane_t);
         const bool meets = rt::sphere_t(ST::at(s.spheres, std::size_t(k)), ray, t);
-        CHECK(lane.valid == meets);
-        if (meets) CHECK(lane.t == t);
+        CHECK(lane == meets);
+        if (meets) CHECK(lane_t == t);
         hits += meets;
     }
     for (int k = 0; k < 2; ++k) {
-        const rt::LaneHits<float> lane = TT::group<float>(tg, k, tr, true);
+        float lane_t = 0.f;
+        const bool lane = TT::group<float>(tg, k, tr, true, lane_t);
         const rt::Watertight<float> w = rt::solve_watertight(TT::at(s.triangles, std::size_t(k)), TT::packet(ray));
-        CHECK(lane.valid == w.valid);
-        if (w.valid) CHECK(lane.t == w.t);
+        CHECK(lane == w.valid);
+        if (w.valid) CHECK(lane_t == w.t);
         hits += w.valid;
     }
     CHECK(hits == 2);  // sphere 0 (through its centre's column) and triangle 0

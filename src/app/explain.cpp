@@ -11,6 +11,7 @@
 
 #include "app/usage.h"
 #include "core/error.h"
+#include "geometry/prim_id.h"
 #include "render/explain.h"
 #include "render/scene_data.h"
 #include "scene/load.h"
@@ -120,8 +121,8 @@ const char* material_type(MaterialType t) {
 }
 
 std::string primitive(const Scene& scene, std::int32_t prim) {
-    const auto spheres = std::int32_t(scene.spheres.size());
-    return prim < spheres ? "sphere " + std::to_string(prim) : "triangle " + std::to_string(prim - spheres);
+    const PrimId p = PrimIds(scene.primitives()).decode(prim);
+    return std::string(p.kind_name()) + " " + std::to_string(p.index);
 }
 
 void print_node(const Scene& scene, const PixelTrace& tr, int index, std::ostream& out) {
@@ -245,9 +246,8 @@ nlohmann::json json_node(const Scene& scene, const PixelTrace& tr, int index) {
                                  {"blocked", l.blocked}};
             lj["distance"] = std::isinf(l.distance) ? nlohmann::json(nullptr) : nlohmann::json(l.distance);
             if (l.blocker >= 0) {
-                const auto spheres = std::int32_t(scene.spheres.size());
-                lj["blocked_by"] = {{"kind", l.blocker < spheres ? "sphere" : "triangle"},
-                                    {"index", l.blocker < spheres ? l.blocker : l.blocker - spheres}};
+                const PrimId p = PrimIds(scene.primitives()).decode(l.blocker);
+                lj["blocked_by"] = {{"kind", p.kind_name()}, {"index", p.index}};
             }
             lights.push_back(lj);
         }

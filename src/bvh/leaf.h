@@ -66,10 +66,11 @@ RT_INLINE bool one_ray_leaf(const WideBvh& bvh, const LeafGroups& leaf, const On
         const auto& ray = std::get<kind_ordinal<K>>(rays);
         for (int c = 0; c < g.count && !blocked; c += step) {
             if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
-            const LaneHits<Float> h = KindTests<K>::template group<Float>(g, c, ray, live);
-            const simd::Mask<Float> ahead = live && h.valid && h.t > Float(t_min);
-            if constexpr (any_hit) blocked = simd::any(ahead && h.t < Float(t));
-            else merge_closest<Float>(ahead && h.t <= Float(t), h.t, g.id + c, t, id);
+            Float t_hit;
+            const simd::Mask<Float> hits = KindTests<K>::template group<Float>(g, c, ray, live, t_hit);
+            const simd::Mask<Float> ahead = live && hits && t_hit > Float(t_min);
+            if constexpr (any_hit) blocked = simd::any(ahead && t_hit < Float(t));
+            else merge_closest<Float>(ahead && t_hit <= Float(t), t_hit, g.id + c, t, id);
         }
     });
     return blocked;

@@ -99,12 +99,12 @@ template <class Float>
 }
 
 /// A packet, rays in lanes: the lanes that may reach child k of `node` before `t_far`, and
-/// their entry distances. If `ordered`, near_row holds the near plane rows all lanes share.
+/// their entry distances. If `ordered`, (nx, ny, nz) are the near plane rows all lanes share,
+/// else 0 (each lane then takes the nearer plane of each pair).
 template <class Float>
-[[nodiscard]] RT_INLINE simd::Mask<Float> child_hits(const WideNode& node, int k, bool ordered, const int near_row[3],
+[[nodiscard]] RT_INLINE simd::Mask<Float> child_hits(const WideNode& node, int k, bool ordered, int nx, int ny, int nz,
                                                      const Ray<Float>& ray, const Vec3<Float>& inv, const Float& t_far,
                                                      Float& near) {
-    const int nx = ordered ? near_row[0] : 0, ny = ordered ? near_row[1] : 0, nz = ordered ? near_row[2] : 0;
     const Vec3<Float> p0{Float(node.x[nx + k]), Float(node.y[ny + k]), Float(node.z[nz + k])};
     const Vec3<Float> p1{Float(node.x[wide_arity - nx + k]), Float(node.y[wide_arity - ny + k]),
                          Float(node.z[wide_arity - nz + k])};

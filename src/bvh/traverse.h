@@ -42,8 +42,8 @@ inline bool query_one(const WideBvh& bvh, const Ray<float>& ray, float& t, std::
 /// of the one-ray walk; wider traversal counts nothing (its work per ray depends on the packet:
 /// see render/aov.h).
 template <class Float, bool any_hit, class Counters = NoCounters>
-inline simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray, Hit<Float>& hit,
-                                   const simd::Mask<Float>& active) {
+RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray, Hit<Float>& hit,
+                                      simd::Mask<Float> active) {
     if constexpr (simd::is_scalar<Float>) {
         return query_one<float, any_hit, Counters>(bvh, ray, hit.t, hit.prim);
     } else {

@@ -132,6 +132,7 @@ RT_INLINE void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const 
     int top = 0;
     stack[top++] = {ray.t_min, {0, {}}};
     const Float inf(std::numeric_limits<float>::infinity());
+    const int nx = ordered ? near_row[0] : 0, ny = ordered ? near_row[1] : 0, nz = ordered ? near_row[2] : 0;
     while (top > 0) {
         const PacketEntry<Float> e = stack[--top];
         const simd::Mask<Float> reach = live() && e.near <= far() * Float(slab_widening);
@@ -147,7 +148,7 @@ RT_INLINE void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const 
         float keys[wide_arity];
         for (int k = 0; k < wide_arity && node.child[k] != wide_empty; ++k) {
             Float near;
-            const simd::Mask<Float> m = reach && child_hits(node, k, ordered, near_row, ray, inv, t_far, near);
+            const simd::Mask<Float> m = reach && child_hits(node, k, ordered, nx, ny, nz, ray, inv, t_far, near);
             if (simd::none(m)) continue;
             // Sorted far to near by the lead lane's entry distance (the nearest is popped first).
             const PacketEntry<Float> n{simd::select(m, near, inf), ChildRef::of(node, k)};

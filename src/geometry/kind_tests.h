@@ -17,9 +17,11 @@ struct LaneHits {
 /// A kind's tests, specialised in the kind's own file. Each specialisation provides:
 /// - `One` and `static One one(const Ray<float>&)`: one ray, prepared once per traversal for
 ///   tests against leaf groups;
-/// - `template <class Float> static LaneHits<Float> group(const LeafGroup<K>&, int c, const One&,
-///   const simd::Mask<Float>& live)`: that ray against lanes c .. c + width of a group
-///   (primitives in lanes; `live` the lanes that hold one, the others' answers are ignored);
+/// - `template <class Float> static simd::Mask<Float> group(const LeafGroup<K>&, int c, const One&,
+///   const simd::Mask<Float>& live, Float& t)`: that ray against lanes c .. c + width of a group
+///   (primitives in lanes; `live` the lanes that hold one, the others' answers are ignored):
+///   the lanes it hits and their ray parameters t (a mask and an out-parameter, not a struct:
+///   at width 1 GCC packs such a struct into one register and unpacks it in the leaf loop);
 /// - `template <class Float> static P packet(const Ray<Float>&)`: rays in lanes prepared once per
 ///   packet for `intersect` / `occludes` against one broadcast primitive;
 /// - `static Data in_group(const LeafGroup<K>&, int k)` and `static Data at(const K::Arrays&,

@@ -15,6 +15,16 @@ struct PrimId {
     int kind = 0;
     std::int32_t index = 0;
     friend bool operator==(const PrimId&, const PrimId&) = default;
+
+    /// The kind's name in the singular ("sphere", "triangle").
+    [[nodiscard]] const char* kind_name() const {
+        const char* name = "?";
+        int k = 0;
+        for_each_kind([&](auto kind) {
+            if (k++ == this->kind) name = decltype(kind)::name;
+        });
+        return name;
+    }
 };
 
 /// The id space of one scene: primitive i of kind k has id first(k) + i, kinds in the order

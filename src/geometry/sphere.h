@@ -78,31 +78,29 @@ struct KindTests<SphereKind> {
     struct One {
         float org[3], dir[3], t_min;
     };
-    [[nodiscard]] static One one(const Ray<float>& ray) {
+    [[nodiscard]] RT_INLINE static One one(const Ray<float>& ray) {
         return {{ray.org.x, ray.org.y, ray.org.z}, {ray.dir.x, ray.dir.y, ray.dir.z}, ray.t_min};
     }
 
     /// SIMD: the ray broadcast, spheres c .. c + width of the group in lanes.
     template <class Float>
-    [[nodiscard]] RT_INLINE static LaneHits<Float> group(const SphereGroup& g, int c, const One& r,
-                                                         const simd::Mask<Float>& /*live*/) {
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> group(const SphereGroup& g, int c, const One& r,
+                                                           const simd::Mask<Float>& /*live*/, Float& t) {
         const Vec3<Float> center{simd::load_row<Float>(g.v[0] + c), simd::load_row<Float>(g.v[1] + c),
                                  simd::load_row<Float>(g.v[2] + c)};
         const Float radius = simd::load_row<Float>(g.v[3] + c);
         const Vec3<Float> org{Float(r.org[0]), Float(r.org[1]), Float(r.org[2])};
         const Vec3<Float> dir{Float(r.dir[0]), Float(r.dir[1]), Float(r.dir[2])};
-        LaneHits<Float> h;
-        h.t = Float(0.f);
-        h.valid = sphere_t(center, radius * radius, org, dir, Float(r.t_min), h.t);
-        return h;
+        t = Float(0.f);
+        return sphere_t(center, radius * radius, org, dir, Float(r.t_min), t);
     }
 
     /// Rays in lanes need no preparation for spheres.
     template <class Float>
-    [[nodiscard]] static const Ray<Float>& packet(const Ray<Float>& ray) {
+    [[nodiscard]] RT_INLINE static const Ray<Float>& packet(const Ray<Float>& ray) {
         return ray;
     }
-    [[nodiscard]] static SphereData in_group(const SphereGroup& g, int k) {
+    [[nodiscard]] RT_INLINE static SphereData in_group(const SphereGroup& g, int k) {
         return {{g.v[0][k], g.v[1][k], g.v[2][k]}, g.v[3][k]};
     }
     [[nodiscard]] static SphereData at(const Spheres& s, std::size_t i) { return sphere_at(s, i); }

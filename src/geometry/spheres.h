@@ -20,6 +20,7 @@ struct Spheres {
 /// The sphere kind's traits (geometry/kinds.h lists the kinds).
 struct SphereKind {
     using Arrays = Spheres;
+    static constexpr const char* name = "sphere";
     static constexpr const char* plural = "spheres";
     /// Rows of a leaf group: cx, cy, cz, radius.
     static constexpr int rows = 4;

@@ -230,7 +230,7 @@ struct KindTests<TriangleKind> {
         int kx, ky, kz;
         float sx, sy, sz;
     };
-    [[nodiscard]] static One one(const Ray<float>& ray) {
+    [[nodiscard]] RT_INLINE static One one(const Ray<float>& ray) {
         const TriangleRay<float> t = prepare_triangle_ray(ray);  // one lane: always uniform
         return {{ray.org.x, ray.org.y, ray.org.z}, t.kx, t.ky, t.kz, t.sx, t.sy, t.sz};
     }
@@ -238,22 +238,25 @@ struct KindTests<TriangleKind> {
     /// SIMD: the ray broadcast, triangles c .. c + width of the group in lanes; the vertices
     /// are permuted by row index (one permutation for the one ray).
     template <class Float>
-    [[nodiscard]] RT_INLINE static LaneHits<Float> group(const TriangleGroup& g, int c, const One& r,
-                                                         const simd::Mask<Float>& live) {
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> group(const TriangleGroup& g, int c, const One& r,
+                                                           const simd::Mask<Float>& live, Float& t) {
         const auto vertex = [&](int v) {
             return Vec3<Float>{simd::load_row<Float>(g.v[3 * v + r.kx] + c) - Float(r.org[r.kx]),
                                simd::load_row<Float>(g.v[3 * v + r.ky] + c) - Float(r.org[r.ky]),
                                simd::load_row<Float>(g.v[3 * v + r.kz] + c) - Float(r.org[r.kz])};
         };
-        return watertight_sheared(vertex(0), vertex(1), vertex(2), Float(r.sx), Float(r.sy), Float(r.sz), live);
+        const Watertight<Float> w =
+            watertight_sheared(vertex(0), vertex(1), vertex(2), Float(r.sx), Float(r.sy), Float(r.sz), live);
+        t = w.t;
+        return w.valid;
     }
 
     /// SIMD: the permutation and shear once per packet, not once per triangle.
     template <class Float>
-    [[nodiscard]] static TriangleRay<Float> packet(const Ray<Float>& ray) {
+    [[nodiscard]] RT_INLINE static TriangleRay<Float> packet(const Ray<Float>& ray) {
         return prepare_triangle_ray(ray);
     }
-    [[nodiscard]] static TriangleData in_group(const TriangleGroup& g, int k) {
+    [[nodiscard]] RT_INLINE static TriangleData in_group(const TriangleGroup& g, int k) {
         return {{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]}, {g.v[6][k], g.v[7][k], g.v[8][k]}};
     }
     [[nodiscard]] static TriangleData at(const Triangles& t, std::size_t i) { return triangle_at(t, i); }

@@ -22,6 +22,7 @@ struct Triangles {
 /// The triangle kind's traits (geometry/kinds.h lists the kinds).
 struct TriangleKind {
     using Arrays = Triangles;
+    static constexpr const char* name = "triangle";
     static constexpr const char* plural = "triangles";
     /// Rows of a leaf group: ax, ay, az, bx, by, bz, cx, cy, cz (FoCG's a, b, c).
     static constexpr int rows = 9;

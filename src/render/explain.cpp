@@ -87,9 +87,9 @@ struct Recorder {
         n.prim = hit.prim;
         n.hit = hit.prim != no_hit;
         if (n.hit) {
-            const auto spheres = std::int32_t(rec->data->spheres->size());
-            n.on_sphere = hit.prim < spheres;
-            n.index = n.on_sphere ? hit.prim : hit.prim - spheres;
+            const PrimId p = rec->data->ids.decode(hit.prim);
+            n.on_sphere = p.kind == kind_ordinal<SphereKind>;
+            n.index = p.index;
             n.beer = f3(beer(Vec3<float>(n.medium), hit.t));  // the factor shade() applies (shading/dielectric.h)
         }
         if (rec->open.size() <= std::size_t(depth)) rec->open.resize(std::size_t(depth) + 1);
