@@ -35,17 +35,35 @@ template <class Float>
     else return simd::Mask<Float>(true);
 }
 
+/// The value of kind K in a PerKind.
+template <class K, class T>
+struct KindSlot {
+    T value;
+};
+
+/// One value per kind, an aggregate of KindSlots, so that each value is built in place from
+/// its kind's preparation (a std::tuple's constructor would copy it: a TriangleRay is
+/// hundreds of bytes at AVX2, copied once per packet).
+template <class... Slots>
+struct PerKind : Slots... {};
+
+/// The value of kind `K` in `values`.
+template <class K, class T>
+[[nodiscard]] RT_INLINE const T& slot(const KindSlot<K, T>& values) {
+    return values.value;
+}
+
 /// One ray prepared for the group tests of every kind.
 template <class... K>
-[[nodiscard]] inline auto one_rays(const Ray<float>& ray, KindList<K...>) {
-    return std::tuple<typename KindTests<K>::One...>(KindTests<K>::one(ray)...);
+[[nodiscard]] RT_INLINE auto one_rays(const Ray<float>& ray, KindList<K...>) {
+    return PerKind<KindSlot<K, typename KindTests<K>::One>...>{{KindTests<K>::one(ray)}...};
 }
 using OneRays = decltype(one_rays(Ray<float>{}, PrimitiveKinds{}));
 
 /// Rays in lanes prepared for the broadcast tests of every kind.
 template <class Float, class... K>
-[[nodiscard]] inline auto packet_rays(const Ray<Float>& ray, KindList<K...>) {
-    return std::tuple<decltype(KindTests<K>::packet(ray))...>(KindTests<K>::packet(ray)...);
+[[nodiscard]] RT_INLINE auto packet_rays(const Ray<Float>& ray, KindList<K...>) {
+    return PerKind<KindSlot<K, decltype(KindTests<K>::packet(ray))>...>{{KindTests<K>::packet(ray)}...};
 }
 
 /// One ray against the groups of a leaf (SIMD: primitives in lanes), the last kind first. Closest hit
@@ -63,7 +81,7 @@ RT_INLINE bool one_ray_leaf(const WideBvh& bvh, const LeafGroups& leaf, const On
         const std::int32_t gi = leaf[kind_ordinal<K>];
         if (gi == 0 || blocked) return;
         const LeafGroup<K>& g = bvh.groups_of<K>()[std::size_t(gi)];
-        const auto& ray = std::get<kind_ordinal<K>>(rays);
+        const auto& ray = slot<K>(rays);
         for (int c = 0; c < g.count && !blocked; c += step) {
             if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
             Float t_hit;
@@ -85,7 +103,7 @@ RT_INLINE void packet_leaf(const WideBvh& bvh, const LeafGroups& leaf, const Ray
     for_each_kind_reversed([&](auto kind) RT_INLINE_LAMBDA {
         using K = decltype(kind);
         const LeafGroup<K>& g = bvh.groups_of<K>()[std::size_t(leaf[kind_ordinal<K>])];
-        const auto& ray = std::get<kind_ordinal<K>>(rays);
+        const auto& ray = slot<K>(rays);
         for (int k = 0; k < g.count; ++k) {
             if constexpr (any_hit)
                 blocked = blocked || occludes(KindTests<K>::in_group(g, k), ray, hit.t, reach && !blocked);
