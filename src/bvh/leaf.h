@@ -1,6 +1,6 @@
-// Leaf intersectors: a leaf's groups of every kind tested against one ray or a packet, for a
-// closest-hit or an any-hit query. The kinds come from the registration list (geometry/kinds.h)
-// and their tests from their own files; nothing here names a kind.
+// Leaf intersectors: a leaf's groups of every kind against one ray or a packet, closest or any hit.
+// The kinds come from the registration list (geometry/kinds.h) and their tests from their own
+// files; nothing here names a kind.
 #pragma once
 
 #include <algorithm>

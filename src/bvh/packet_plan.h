@@ -1,5 +1,4 @@
-// Packet planning: whether a packet is traversed together (shared or per-lane planes) or one
-// ray at a time.
+// Packet planning: whether a packet walks the tree together or one ray at a time.
 #pragma once
 
 #include <algorithm>

@@ -1,5 +1,5 @@
-// The BVH queries: closest hit and any hit through the 8-wide BVH (bvh/wide.h), for one ray or a
-// packet of rays, one body for both with a compile-time flag.
+// The BVH queries: closest hit and any hit through the 8-wide BVH (bvh/wide.h), one ray or a packet.
+// Both queries are one body with a compile-time flag.
 //
 // SIMD: one ray: the 8 child boxes of a node are tested together, one child per lane (one slab
 // test, bvh/node_test.h), the children hit are visited nearest first, and a leaf's groups are

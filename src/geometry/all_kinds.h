@@ -1,5 +1,5 @@
-// Every primitive kind's tests, per ISA (the kinds themselves: geometry/kinds.h), and the
-// reference closest hit by testing every primitive of every kind.
+// Every primitive kind's tests in one include, and the brute-force closest hit over all kinds.
+// (The kinds themselves are listed in geometry/kinds.h.)
 #pragma once
 
 #include "geometry/prim_id.h"
