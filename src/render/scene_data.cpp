@@ -27,6 +27,8 @@ SceneData make_scene_data(const Scene& scene, int threads) {
     data.spheres = &scene.spheres;
     data.triangles = &scene.triangles;
     data.shading_normals = &scene.shading_normals;
+    data.primitives = scene.primitives();
+    data.ids = PrimIds(data.primitives);
     data.sphere_material.assign(scene.spheres.material.begin(), scene.spheres.material.end());
     data.triangle_material.assign(scene.triangles.material.begin(), scene.triangles.material.end());
     MaterialTable& t = data.materials;
@@ -61,9 +63,9 @@ SceneData make_scene_data(const Scene& scene, int threads) {
     f.aperture = c.aperture;
     f.focus_distance = c.focus_distance > 0.f ? c.focus_distance : 1.f;
 
-    data.bvh = build_bvh(scene.spheres, scene.triangles, threads);
+    data.bvh = build_bvh(data.primitives, threads);
     const auto t0 = std::chrono::steady_clock::now();
-    data.wide = collapse_bvh(data.bvh, scene.spheres, scene.triangles);
+    data.wide = collapse_bvh(data.bvh, data.primitives);
     data.bvh.stats.build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     data.render = scene.render;
     data.sampler.kind = int(scene.render.sampler);
