@@ -320,6 +320,13 @@ TEST_CASE("explain CLI: help and usage errors", "[explain][cli]") {
         {scene + " --pixel 1,1 --mode packet",
          "raylanes: error: explain: unknown option '--mode' (see raylanes explain --help)\n"},
         {scene + " --pixel 5,5 --width 4", "raylanes: error: --pixel 5,5: outside the 4x3 image\n"},
+        // The same overrides and checks as render (app/overrides.h).
+        {scene + " --pixel 1,1 --sampler jittered --samples 3",
+         "raylanes: error: --sampler jittered: the jittered sampler needs a perfect square (n x n strata) of samples, got 3\n"},
+        {scene + " --pixel 1,1 --sampler stratified",
+         "raylanes: error: --sampler: expected center, jittered or random, got 'stratified'\n"},
+        {scene + " --pixel 1,1 --max-rays-per-sample 0",
+         "raylanes: error: --max-rays-per-sample: expected an integer in 1..9007199254740992, got '0'\n"},
     };
     for (const auto& [args, message] : cases) {
         const Run r = raylanes("explain " + args, "errors");
@@ -330,4 +337,7 @@ TEST_CASE("explain CLI: help and usage errors", "[explain][cli]") {
     }
     // The overrides apply: a larger image has the pixel.
     CHECK(raylanes("explain " + scene + " --pixel 5,5 --width 8 --height 8", "errors").exit_code == 0);
+    const Run jittered = raylanes("explain " + scene + " --pixel 1,1 --sampler jittered --samples 4", "errors");
+    CHECK(jittered.exit_code == 0);
+    CHECK(jittered.out.find("average of 4 samples") != std::string::npos);
 }

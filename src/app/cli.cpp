@@ -16,6 +16,7 @@
 
 #include "app/distributed.h"
 #include "app/explain.h"
+#include "app/overrides.h"
 #include "app/report.h"
 #include "app/stats_json.h"
 #include "app/usage.h"
@@ -106,11 +107,8 @@ struct RenderArgs {
     std::string scene_path;
     bool use_default_scene = false;
     std::string output;
-    std::optional<int> width, height, samples, max_depth;
-    std::optional<std::uint32_t> seed;
-    std::optional<Sampler> sampler;
+    SceneOverrides overrides;
     std::optional<PixelWindow> crop;
-    std::optional<std::uint64_t> max_rays_per_sample;
     Mode mode = Mode::wavefront;
     std::string isa = "auto";
     int threads = 0;
@@ -135,28 +133,12 @@ RenderArgs parse_render(Args& args) {
         if (a == "-o" || a == "--output") {
             r.output = args.value(a, inline_value);
             if (r.output.empty()) throw Error(a + ": expected an image file name, got ''");
-        } else if (a == "--width") {
-            r.width = int(parse_integer(a, args.value(a, inline_value), 1, 65536));
-        } else if (a == "--height") {
-            r.height = int(parse_integer(a, args.value(a, inline_value), 1, 65536));
-        } else if (a == "--samples") {
-            r.samples = int(parse_integer(a, args.value(a, inline_value), 1, 1 << 20));
-        } else if (a == "--max-depth") {
-            r.max_depth = int(parse_integer(a, args.value(a, inline_value), 0, 1000));
-        } else if (a == "--seed") {
-            r.seed = std::uint32_t(parse_integer(a, args.value(a, inline_value), 0, 4294967295LL));
-        } else if (a == "--max-rays-per-sample") {
-            r.max_rays_per_sample = std::uint64_t(parse_integer(a, args.value(a, inline_value), 1, 1LL << 53));
+        } else if (parse_override(a, [&] { return args.value(a, inline_value); }, r.overrides)) {
+            // --width, --height, --samples, --max-depth, --seed, --sampler, --max-rays-per-sample
         } else if (a == "--threads") {
             r.threads = int(parse_integer(a, args.value(a, inline_value), 0, 1024));
         } else if (a == "--crop") {
             r.crop = parse_window(a, args.value(a, inline_value));
-        } else if (a == "--sampler") {
-            const std::string m = args.value(a, inline_value);
-            if (m == "center") r.sampler = Sampler::center;
-            else if (m == "jittered") r.sampler = Sampler::jittered;
-            else if (m == "random") r.sampler = Sampler::random;
-            else throw Error("--sampler: expected center, jittered or random, got '" + m + "'");
         } else if (a == "--mode") {
             const std::string m = args.value(a, inline_value);
             if (m == "scalar") r.mode = Mode::scalar;
@@ -208,27 +190,6 @@ simd::Isa resolve_isa(const std::string& name) {
                     have + ")");
     }
     return *isa;
-}
-
-/// Applies command-line overrides and checks them as the scene loader would.
-void apply_overrides(const RenderArgs& r, Scene& scene) {
-    if (r.width) scene.camera.width = *r.width;
-    if (r.height) scene.camera.height = *r.height;
-    if (r.samples) scene.render.samples = *r.samples;
-    if (r.max_depth) scene.render.max_depth = *r.max_depth;
-    if (r.seed) scene.render.seed = *r.seed;
-    if (r.sampler) scene.render.sampler = *r.sampler;
-    if (r.max_rays_per_sample) scene.render.max_rays_per_sample = *r.max_rays_per_sample;
-    if (std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height) > (std::uint64_t(1) << 28))
-        throw Error("--width/--height: " + std::to_string(scene.camera.width) + "x" +
-                    std::to_string(scene.camera.height) + " is more than 2^28 pixels");
-    if (scene.render.sampler == Sampler::jittered) {
-        const int n = int(std::lround(std::sqrt(double(scene.render.samples))));
-        if (n * n != scene.render.samples)
-            throw Error(std::string(r.sampler ? "--sampler jittered" : "--samples") +
-                        ": the jittered sampler needs a perfect square (n x n strata) of samples, got " +
-                        std::to_string(scene.render.samples));
-    }
 }
 
 /// Checks every output destination before any work is spent (image/atomic_file.h).
@@ -302,7 +263,7 @@ int cmd_render(RenderArgs r) {
         throw Error((r.use_default_scene ? "<default scene>" : r.scene_path) + ": out of memory while loading the scene");
     }
     const double load_s = seconds_since(t_load);
-    apply_overrides(r, scene);
+    apply_overrides(r.overrides, scene);
     if (r.crop) {
         const PixelWindow& w = *r.crop;
         if (!(w.x0 < w.x1 && w.y0 < w.y1 && w.x1 <= scene.camera.width && w.y1 <= scene.camera.height))

@@ -9,6 +9,7 @@
 #include <string>
 #include <thread>
 
+#include "app/overrides.h"
 #include "app/usage.h"
 #include "core/error.h"
 #include "geometry/prim_id.h"
@@ -21,8 +22,8 @@ namespace {
 
 struct ExplainArgs {
     std::string scene_path;
-    std::optional<int> x, y, sample, width, height, samples, max_depth;
-    std::optional<std::uint32_t> seed;
+    std::optional<int> x, y, sample;
+    SceneOverrides overrides;
     bool json = false, help = false;
 };
 
@@ -53,16 +54,8 @@ ExplainArgs parse(const std::vector<std::string>& argv) {
             e.y = int(parse_integer("--pixel", v.substr(comma + 1), 0, 65535));
         } else if (a == "--sample") {
             e.sample = int(parse_integer(a, value(), 0, (1 << 20) - 1));
-        } else if (a == "--width") {
-            e.width = int(parse_integer(a, value(), 1, 65536));
-        } else if (a == "--height") {
-            e.height = int(parse_integer(a, value(), 1, 65536));
-        } else if (a == "--samples") {
-            e.samples = int(parse_integer(a, value(), 1, 1 << 20));
-        } else if (a == "--max-depth") {
-            e.max_depth = int(parse_integer(a, value(), 0, 1000));
-        } else if (a == "--seed") {
-            e.seed = std::uint32_t(parse_integer(a, value(), 0, 4294967295LL));
+        } else if (parse_override(a, value, e.overrides)) {
+            // the overrides render takes (app/overrides.h)
         } else if (!a.empty() && a[0] == '-') {
             throw unknown_option("explain", a);
         } else if (e.scene_path.empty()) {
@@ -74,23 +67,6 @@ ExplainArgs parse(const std::vector<std::string>& argv) {
     return e;
 }
 
-/// The overrides `render` takes, with its checks (app/cli.cpp, apply_overrides).
-void apply(const ExplainArgs& e, Scene& scene) {
-    if (e.width) scene.camera.width = *e.width;
-    if (e.height) scene.camera.height = *e.height;
-    if (e.samples) scene.render.samples = *e.samples;
-    if (e.max_depth) scene.render.max_depth = *e.max_depth;
-    if (e.seed) scene.render.seed = *e.seed;
-    if (std::uint64_t(scene.camera.width) * std::uint64_t(scene.camera.height) > (std::uint64_t(1) << 28))
-        throw Error("--width/--height: " + std::to_string(scene.camera.width) + "x" +
-                    std::to_string(scene.camera.height) + " is more than 2^28 pixels");
-    if (scene.render.sampler == Sampler::jittered) {
-        const int n = int(std::lround(std::sqrt(double(scene.render.samples))));
-        if (n * n != scene.render.samples)
-            throw Error("--samples: the jittered sampler needs a perfect square (n x n strata), got " +
-                        std::to_string(scene.render.samples));
-    }
-}
 
 // ---- text ---------------------------------------------------------------------------------
 
@@ -317,7 +293,7 @@ int cmd_explain(const std::vector<std::string>& args) {
     if (e.scene_path.empty()) throw Error("explain: missing SCENE.json (see raylanes explain --help)");
     if (!e.x) throw Error("explain: missing --pixel X,Y (see raylanes explain --help)");
     Scene scene = load_scene_file(e.scene_path);
-    apply(e, scene);
+    apply_overrides(e.overrides, scene);
     if (*e.x >= scene.camera.width || *e.y >= scene.camera.height)
         throw Error("--pixel " + std::to_string(*e.x) + "," + std::to_string(*e.y) + ": outside the " +
                     std::to_string(scene.camera.width) + "x" + std::to_string(scene.camera.height) + " image");

@@ -83,6 +83,8 @@ const std::vector<Command>& commands() {
           {"--samples", "N", "as for render"},
           {"--max-depth", "D", "as for render"},
           {"--seed", "S", "as for render"},
+          {"--sampler", "center|jittered|random", "as for render"},
+          {"--max-rays-per-sample", "N", "as for render"},
           max_input_option,
           help_option}},
         {"diff",
