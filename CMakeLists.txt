@@ -19,7 +19,6 @@ option(RAYLANES_FUZZ "Build the libFuzzer targets and their ctests (clang; the f
 find_package(Threads REQUIRED)
 find_package(xsimd REQUIRED)            # Debian 12: xsimd 8.1, target `xsimd`
 find_package(nlohmann_json 3.10 REQUIRED)
-find_package(tinyobjloader REQUIRED)    # Debian 12: libtinyobjloader-dev ships a compiled libtinyobjloader.so (float)
 find_package(ZLIB REQUIRED)              # the PNG writer (src/image/png.cpp)
 find_package(OpenEXR 3 QUIET)            # optional: `-o out.exr` (src/image/exr.cpp)
 find_package(PkgConfig REQUIRED)
@@ -34,14 +33,163 @@ target_compile_options(rt_warnings INTERFACE -Wall -Wextra -Wpedantic)
 add_library(rt_fp INTERFACE)
 target_compile_options(rt_fp INTERFACE -ffp-contract=off -fno-fast-math)
 
+# xsimd is header-only, and Debian's xsimd target lists `xtl` as a link library without providing
+# it: take only its include directory.
+get_target_property(RT_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
+add_library(rt_xsimd INTERFACE)
+target_include_directories(rt_xsimd SYSTEM INTERFACE ${RT_XSIMD_INCLUDE})
+# Code outside the layers (tests, benchmarks, fuzzers): every header as "layer/file.h" from src/,
+# "simd/file.h" and "bench/file.h" from the repository root.
 add_library(rt_simd INTERFACE)
 target_include_directories(rt_simd INTERFACE ${PROJECT_SOURCE_DIR})
-# Debian's xsimd target lists `xtl` as a link library without providing it; xsimd is
-# header-only, so take only its include directory.
-get_target_property(RT_XSIMD_INCLUDE xsimd INTERFACE_INCLUDE_DIRECTORIES)
-target_include_directories(rt_simd SYSTEM INTERFACE ${RT_XSIMD_INCLUDE})
+target_link_libraries(rt_simd INTERFACE rt_xsimd)
+add_library(rt_src INTERFACE)
+target_include_directories(rt_src INTERFACE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(rt_src INTERFACE rt_simd)
 
-# ---- per-ISA kernels: one OBJECT library per ISA, each in namespace rt::<isa> -------------
+# ---- the layers: one library per folder, each seeing only the layers below it ----------------
+# RT_LAYER_DEPS_<layer> lists the layers a layer uses directly (each must come earlier in
+# RT_LAYERS); it sees those, their own, and so on. A layer's sources and headers are compiled with
+# an include root of its own, build/layers/<layer>/, holding symlinks to the folders it sees and
+# nothing else, so that an include of a layer it does not see fails to build. Every header is also
+# compiled alone, with its layer's root (rt_<layer>_headers): header-only layers are checked too,
+# and every header must be self-contained. docs/design-notes.md, "How the layers are enforced".
+set(RT_LAYERS lanes core geometry bvh shading scene image render app)
+set(RT_LAYER_DEPS_lanes)
+set(RT_LAYER_DEPS_core lanes)
+set(RT_LAYER_DEPS_geometry core)
+set(RT_LAYER_DEPS_bvh geometry)
+set(RT_LAYER_DEPS_shading geometry)
+set(RT_LAYER_DEPS_scene shading)
+set(RT_LAYER_DEPS_image core)
+set(RT_LAYER_DEPS_render bvh scene image)
+set(RT_LAYER_DEPS_app render)
+# TEMPORARY (issue 9): bvh/bvh.h and bvh/wide.h still include scene/scene.h for Spheres and
+# Triangles, which the "prim" branch moves to geometry/. Until it is merged the bvh layer sees that
+# one header of scene/ (only it). Delete this line at that merge.
+set(RT_LAYER_EXTRA_HEADERS_bvh scene/scene.h)
+
+# Third-party libraries whose headers a layer's headers include (usage requirements of the layer).
+set(RT_LAYER_LIBS_lanes rt_xsimd rt_fp)
+set(RT_LAYER_LIBS_bvh Threads::Threads)
+set(RT_LAYER_LIBS_scene nlohmann_json::nlohmann_json)
+set(RT_LAYER_LIBS_app nlohmann_json::nlohmann_json)
+
+set(RT_LAYER_DIR_lanes simd)
+foreach(layer IN LISTS RT_LAYERS)
+  if(NOT layer STREQUAL "lanes")
+    set(RT_LAYER_DIR_${layer} src/${layer})
+  endif()
+  get_filename_component(RT_LAYER_FOLDER_${layer} ${RT_LAYER_DIR_${layer}} NAME)  # as in "simd/lanes.h"
+  set(RT_LAYER_OF_${RT_LAYER_FOLDER_${layer}} ${layer})
+  # What the layer sees: itself and, recursively, its dependencies (all defined before it).
+  set(RT_LAYER_SEES_${layer} ${layer})
+  foreach(dep IN LISTS RT_LAYER_DEPS_${layer})
+    if(NOT DEFINED RT_LAYER_SEES_${dep})
+      message(FATAL_ERROR "raylanes: layer ${layer} depends on ${dep}, which is not below it in RT_LAYERS")
+    endif()
+    list(APPEND RT_LAYER_SEES_${layer} ${RT_LAYER_SEES_${dep}})
+  endforeach()
+  list(REMOVE_DUPLICATES RT_LAYER_SEES_${layer})
+endforeach()
+
+set(RT_LAYER_ROOTS ${PROJECT_BINARY_DIR}/layers)
+foreach(layer IN LISTS RT_LAYERS)
+  set(root ${RT_LAYER_ROOTS}/${layer})
+  file(REMOVE_RECURSE ${root} ${root}.denied)
+  file(MAKE_DIRECTORY ${root})
+  set(seen_folders)
+  foreach(seen IN LISTS RT_LAYER_SEES_${layer})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${RT_LAYER_DIR_${seen}} ${root}/${RT_LAYER_FOLDER_${seen}} SYMBOLIC)
+    list(APPEND seen_folders ${RT_LAYER_FOLDER_${seen}}/)
+  endforeach()
+  foreach(header IN LISTS RT_LAYER_EXTRA_HEADERS_${layer})
+    string(REGEX REPLACE "/.*" "" folder ${header})
+    get_filename_component(name ${header} NAME)
+    file(MAKE_DIRECTORY ${root}/${folder})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${RT_LAYER_DIR_${RT_LAYER_OF_${folder}}}/${name} ${root}/${header} SYMBOLIC)
+  endforeach()
+  # Searched after the root (-idirafter): one stub per header the layer may not include, so that
+  # such an include stops with a message saying why rather than "No such file or directory".
+  string(REPLACE ";" " " seen_text "${seen_folders}")
+  foreach(other IN LISTS RT_LAYERS)
+    if(other IN_LIST RT_LAYER_SEES_${layer})
+      continue()
+    endif()
+    file(GLOB other_headers RELATIVE ${PROJECT_SOURCE_DIR}/${RT_LAYER_DIR_${other}} ${PROJECT_SOURCE_DIR}/${RT_LAYER_DIR_${other}}/*.h)
+    foreach(header IN LISTS other_headers)
+      file(WRITE ${root}.denied/${RT_LAYER_FOLDER_${other}}/${header}
+           "#error \"layers: ${RT_LAYER_FOLDER_${layer}}/ (layer ${layer}) may not include ${RT_LAYER_FOLDER_${other}}/${header}: layer ${other} is not below it; it sees ${seen_text} (CMakeLists.txt, RT_LAYER_DEPS_*; docs/design-notes.md, How the layers are enforced)\"\n")
+    endforeach()
+  endforeach()
+endforeach()
+
+# `target` is compiled with the include root of `layer`.
+function(rt_use_layer_root target layer)
+  target_include_directories(${target} PRIVATE ${RT_LAYER_ROOTS}/${layer})
+  target_compile_options(${target} PRIVATE -idirafter ${RT_LAYER_ROOTS}/${layer}.denied)
+endfunction()
+
+# rt_<layer>: a static library of the layer's sources (RT_LAYER_SOURCES_<layer>), or an interface
+# library for a header-only layer, linking the layers it uses; rt_<layer>_headers: one generated
+# translation unit per header of the layer (minus RT_LAYER_UNCHECKED_<layer>), built with the
+# layer and never linked.
+function(rt_add_layer layer)
+  set(deps)
+  set(libs ${RT_LAYER_LIBS_${layer}})
+  foreach(dep IN LISTS RT_LAYER_DEPS_${layer})
+    list(APPEND deps rt_${dep})
+  endforeach()
+  foreach(seen IN LISTS RT_LAYER_SEES_${layer})
+    list(APPEND libs ${RT_LAYER_LIBS_${seen}})
+  endforeach()
+  list(REMOVE_DUPLICATES libs)
+  if(RT_LAYER_SOURCES_${layer})
+    add_library(rt_${layer} STATIC ${RT_LAYER_SOURCES_${layer}})
+    rt_use_layer_root(rt_${layer} ${layer})
+    target_link_libraries(rt_${layer} PUBLIC ${deps} ${RT_LAYER_LIBS_${layer}} PRIVATE rt_warnings rt_fp)
+  else()
+    add_library(rt_${layer} INTERFACE)
+    target_link_libraries(rt_${layer} INTERFACE ${deps} ${RT_LAYER_LIBS_${layer}})
+  endif()
+  file(GLOB headers CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/${RT_LAYER_DIR_${layer}}
+       ${PROJECT_SOURCE_DIR}/${RT_LAYER_DIR_${layer}}/*.h)
+  set(checks)
+  foreach(header IN LISTS headers)
+    if(NOT header IN_LIST RT_LAYER_UNCHECKED_${layer})
+      set(check ${RT_LAYER_ROOTS}/check/${layer}/${header}.cpp)
+      file(CONFIGURE OUTPUT ${check} CONTENT
+           "// Generated by CMakeLists.txt: ${RT_LAYER_FOLDER_${layer}}/${header} compiles alone with the include root of layer ${layer}.\n#include \"${RT_LAYER_FOLDER_${layer}}/${header}\"\n")
+      list(APPEND checks ${check})
+    endif()
+  endforeach()
+  add_library(rt_${layer}_headers OBJECT ${checks})
+  rt_use_layer_root(rt_${layer}_headers ${layer})
+  # Only declarations and uninstantiated templates: no need to optimise them.
+  target_compile_options(rt_${layer}_headers PRIVATE -O0)
+  target_link_libraries(rt_${layer}_headers PRIVATE ${libs} rt_warnings rt_fp)
+  add_dependencies(rt_${layer} rt_${layer}_headers)
+endfunction()
+
+# ---- the layers' sources ------------------------------------------------------------------------
+file(GLOB RT_LAYER_SOURCES_lanes CONFIGURE_DEPENDS simd/*.cpp)
+file(GLOB RT_LAYER_SOURCES_core CONFIGURE_DEPENDS src/core/*.cpp)
+file(GLOB RT_LAYER_SOURCES_geometry CONFIGURE_DEPENDS src/geometry/*.cpp)
+file(GLOB RT_LAYER_SOURCES_bvh CONFIGURE_DEPENDS src/bvh/*.cpp)
+file(GLOB RT_LAYER_SOURCES_shading CONFIGURE_DEPENDS src/shading/*.cpp)
+file(GLOB RT_LAYER_SOURCES_image CONFIGURE_DEPENDS src/image/*.cpp)
+
+# The built-in default scene is scenes/showcase.json, embedded at build time.
+file(READ ${PROJECT_SOURCE_DIR}/scenes/showcase.json RT_SHOWCASE_JSON)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS scenes/showcase.json)
+configure_file(src/scene/default_scene.cpp.in ${PROJECT_BINARY_DIR}/generated/default_scene.cpp @ONLY)
+file(GLOB RT_LAYER_SOURCES_scene CONFIGURE_DEPENDS src/scene/*.cpp)
+list(APPEND RT_LAYER_SOURCES_scene ${PROJECT_BINARY_DIR}/generated/default_scene.cpp)
+
+# The render layer: its sources, the kernels of every ISA and the counted (AOV) renderers.
+file(GLOB RT_LAYER_SOURCES_render CONFIGURE_DEPENDS src/render/*.cpp)
+list(FILTER RT_LAYER_SOURCES_render EXCLUDE REGEX "/isa_[a-z0-9_]+\\.cpp$")
+# The per-ISA kernels: one OBJECT library per ISA, each in namespace rt::<isa>.
 set(RT_ISAS sse42 avx2 avx512)
 set(RT_ISA_FLAGS_sse42 -msse4.2 -mpopcnt)
 set(RT_ISA_FLAGS_avx2 -mavx2 -mfma -mbmi -mbmi2 -mpopcnt)
@@ -51,45 +199,65 @@ set(RT_ISA_FLAGS_avx2 -mavx2 -mfma -mbmi -mbmi2 -mpopcnt)
 # -Wmaybe-uninitialized.)
 set(RT_ISA_FLAGS_avx512 -mavx512f -mavx512cd -mavx512dq -mavx512bw -mavx2 -mfma -mbmi -mbmi2 -mpopcnt
     $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> -Wno-uninitialized)
+# An OBJECT library `target` of `source` compiled for `isa` (RT_ISA_NAME=<isa>, RT_ISA_FLAGS_<isa>):
+# the product's kernels below, the tests' and benchmarks' probe kernels (tests/probes/).
+function(rt_add_isa_object target isa source)
+  add_library(${target} OBJECT ${source})
+  target_compile_definitions(${target} PRIVATE RT_ISA_NAME=${isa})
+  target_compile_options(${target} PRIVATE ${RT_ISA_FLAGS_${isa}})
+  target_link_libraries(${target} PRIVATE rt_xsimd rt_warnings rt_fp)
+endfunction()
 # rt_isa_<isa>_aov: the same ISA's renderers with AOV counters (render/kernels_counted.h), in their
 # own objects so that the product's kernels compile exactly as without them.
+set(RT_ISA_OBJECTS)
 foreach(isa IN LISTS RT_ISAS)
   foreach(part IN ITEMS "" "_aov")
-    add_library(rt_isa_${isa}${part} OBJECT src/render/isa_${isa}${part}.cpp)
-    target_include_directories(rt_isa_${isa}${part} PRIVATE ${PROJECT_SOURCE_DIR}/src)
-    target_compile_definitions(rt_isa_${isa}${part} PRIVATE RT_ISA_NAME=${isa})
-    target_compile_options(rt_isa_${isa}${part} PRIVATE ${RT_ISA_FLAGS_${isa}})
-    target_link_libraries(rt_isa_${isa}${part} PRIVATE rt_simd rt_warnings rt_fp)
+    rt_add_isa_object(rt_isa_${isa}${part} ${isa} src/render/isa_${isa}${part}.cpp)
+    rt_use_layer_root(rt_isa_${isa}${part} render)
+    list(APPEND RT_LAYER_SOURCES_render $<TARGET_OBJECTS:rt_isa_${isa}${part}>)
+    list(APPEND RT_ISA_OBJECTS $<TARGET_OBJECTS:rt_isa_${isa}${part}>)
   endforeach()
 endforeach()
 
-# ---- the core library: everything but main ----------------------------------------------
-file(GLOB RT_CORE_SOURCES CONFIGURE_DEPENDS
-  src/core/*.cpp src/geometry/*.cpp src/bvh/*.cpp src/shading/*.cpp src/render/*.cpp
-  src/scene/*.cpp src/image/*.cpp simd/*.cpp)
-list(FILTER RT_CORE_SOURCES EXCLUDE REGEX "isa_[a-z0-9_]+\\.cpp$")
+# The app layer: everything of the raylanes executable but main().
+file(GLOB RT_LAYER_SOURCES_app CONFIGURE_DEPENDS src/app/*.cpp)
+list(FILTER RT_LAYER_SOURCES_app EXCLUDE REGEX "/(main|distributed_mpi|distributed_none)\\.cpp$")
 
-# The built-in default scene is scenes/showcase.json, embedded at build time.
-file(READ ${PROJECT_SOURCE_DIR}/scenes/showcase.json RT_SHOWCASE_JSON)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS scenes/showcase.json)
-configure_file(src/scene/default_scene.cpp.in ${PROJECT_BINARY_DIR}/generated/default_scene.cpp @ONLY)
-
-add_library(rt_core STATIC ${RT_CORE_SOURCES} ${PROJECT_BINARY_DIR}/generated/default_scene.cpp
-  $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>
-  $<TARGET_OBJECTS:rt_isa_sse42_aov> $<TARGET_OBJECTS:rt_isa_avx2_aov> $<TARGET_OBJECTS:rt_isa_avx512_aov>)
-target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR})
-target_link_libraries(rt_core PUBLIC rt_simd rt_fp Threads::Threads
-  PRIVATE rt_warnings nlohmann_json::nlohmann_json PkgConfig::STB tinyobjloader::tinyobjloader ZLIB::ZLIB)
-target_compile_definitions(rt_core PUBLIC RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-if(OpenEXR_FOUND)
-  target_link_libraries(rt_core PRIVATE OpenEXR::OpenEXR)
-  set_property(SOURCE src/image/exr.cpp APPEND PROPERTY COMPILE_DEFINITIONS RT_HAVE_OPENEXR=1)
+# ---- MPI: one frame over the ranks of an mpirun job (docs/distributed.md) ------------------
+# Optional: without MPI (Debian: openmpi-bin, libopenmpi-dev) raylanes renders in one process.
+# FindMPI's C component needs the C language (only to probe the MPI library; no C sources).
+include(CheckLanguage)
+check_language(C)
+if(CMAKE_C_COMPILER)
+  enable_language(C)
+  find_package(MPI COMPONENTS C QUIET)
+endif()
+if(MPI_C_FOUND)
+  list(APPEND RT_LAYER_SOURCES_app src/app/distributed_mpi.cpp)
+  list(APPEND RT_LAYER_LIBS_app MPI::MPI_C)
+else()
+  list(APPEND RT_LAYER_SOURCES_app src/app/distributed_none.cpp)
+  set(RT_LAYER_UNCHECKED_app mpi_tile_counter.h)  # it includes <mpi.h>
 endif()
 
-file(GLOB RT_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
-list(FILTER RT_APP_SOURCES EXCLUDE REGEX "/distributed_(mpi|none)\\.cpp$")
-add_executable(raylanes ${RT_APP_SOURCES})
-target_link_libraries(raylanes PRIVATE rt_core rt_warnings nlohmann_json::nlohmann_json)
+foreach(layer IN LISTS RT_LAYERS)
+  rt_add_layer(${layer})
+endforeach()
+target_link_libraries(rt_core PRIVATE Threads::Threads)
+target_link_libraries(rt_image PRIVATE PkgConfig::STB ZLIB::ZLIB)
+if(OpenEXR_FOUND)
+  target_link_libraries(rt_image PRIVATE OpenEXR::OpenEXR)
+  set_property(SOURCE src/image/exr.cpp APPEND PROPERTY COMPILE_DEFINITIONS RT_HAVE_OPENEXR=1)
+endif()
+if(MPI_C_FOUND)
+  # The C API from C++: no deprecated C++ bindings (Open MPI: OMPI_SKIP_MPICXX, MPICH: MPICH_SKIP_MPICXX).
+  target_compile_definitions(rt_app PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  target_compile_definitions(rt_app_headers PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+endif()
+
+add_executable(raylanes src/app/main.cpp)
+rt_use_layer_root(raylanes app)
+target_link_libraries(raylanes PRIVATE rt_app rt_warnings)
 # The machine block of --stats and --report (src/app/machine.cpp): version, build type, commit.
 find_package(Git QUIET)
 set(RT_GIT_COMMIT unknown)
@@ -103,20 +271,7 @@ endif()
 set_source_files_properties(src/app/machine.cpp PROPERTIES COMPILE_DEFINITIONS
   "RT_VERSION=\"${PROJECT_VERSION}\";RT_GIT_COMMIT=\"${RT_GIT_COMMIT}\";RT_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
 
-# ---- MPI: one frame over the ranks of an mpirun job (docs/distributed.md) ------------------
-# Optional: without MPI (Debian: openmpi-bin, libopenmpi-dev) raylanes renders in one process.
-# FindMPI's C component needs the C language (only to probe the MPI library; no C sources).
-include(CheckLanguage)
-check_language(C)
-if(CMAKE_C_COMPILER)
-  enable_language(C)
-  find_package(MPI COMPONENTS C QUIET)
-endif()
 if(MPI_C_FOUND)
-  target_sources(raylanes PRIVATE src/app/distributed_mpi.cpp)
-  target_link_libraries(raylanes PRIVATE MPI::MPI_C)
-  # The C API from C++: no deprecated C++ bindings (Open MPI: OMPI_SKIP_MPICXX, MPICH: MPICH_SKIP_MPICXX).
-  target_compile_definitions(raylanes PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
   message(STATUS "raylanes: MPI ${MPI_C_VERSION} found, mpirun renders one frame over many ranks")
   if(RAYLANES_BENCH)
     # Tile requests per second of the dispenser (docs/distributed.md); not part of bench_smoke.
@@ -126,7 +281,6 @@ if(MPI_C_FOUND)
     target_compile_definitions(raylanes_mpi_dispatch_bench PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
   endif()
 else()
-  target_sources(raylanes PRIVATE src/app/distributed_none.cpp)
   message(STATUS "raylanes: MPI not found, raylanes renders in one process")
 endif()
 
@@ -148,13 +302,32 @@ if(RAYLANES_BENCH)
   endif()
 endif()
 
+# ---- the probe kernels of the tests and benchmarks (tests/probes/) ----------------------------
+# The renderer's lane kernels and queries, exposed per ISA for the lane-equivalence tests and the
+# kernel benchmarks; compiled with the product's flags for each ISA (rt_add_isa_object), in objects
+# of their own: the shipped kernel table (render/kernels.h) holds only what the renderer calls.
+if(RAYLANES_TESTS OR RAYLANES_BENCH)
+  set(RT_PROBE_OBJECTS)
+  foreach(isa IN LISTS RT_ISAS)
+    rt_add_isa_object(rt_probes_${isa} ${isa} tests/probes/isa_${isa}.cpp)
+    target_include_directories(rt_probes_${isa} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+    target_link_libraries(rt_probes_${isa} PRIVATE rt_src)
+    list(APPEND RT_PROBE_OBJECTS $<TARGET_OBJECTS:rt_probes_${isa}>)
+  endforeach()
+  add_library(rt_probes STATIC tests/probes/probes_scalar.cpp ${RT_PROBE_OBJECTS})
+  target_include_directories(rt_probes PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(rt_probes PUBLIC rt_render rt_src PRIVATE rt_warnings rt_fp)
+endif()
+
 if(RAYLANES_TESTS)
   enable_testing()
   include(Catch)
+  find_package(tinyobjloader REQUIRED)  # the reference reader of tests/obj_strict_test.cpp (Debian: libtinyobjloader-dev)
   file(GLOB RT_TEST_SOURCES CONFIGURE_DEPENDS tests/*.cpp)
   add_executable(raylanes_tests ${RT_TEST_SOURCES})
-  target_link_libraries(raylanes_tests PRIVATE rt_core rt_warnings Catch2::Catch2 nlohmann_json::nlohmann_json PkgConfig::STB ZLIB::ZLIB)
-  target_compile_definitions(raylanes_tests PRIVATE
+  target_link_libraries(raylanes_tests PRIVATE rt_render rt_probes rt_src rt_warnings Catch2::Catch2
+    nlohmann_json::nlohmann_json PkgConfig::STB ZLIB::ZLIB tinyobjloader::tinyobjloader)
+  target_compile_definitions(raylanes_tests PRIVATE RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RT_RAYLANES_EXE="$<TARGET_FILE:raylanes>" RT_TEST_TMP="${PROJECT_BINARY_DIR}/test-tmp"
     RT_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
   add_dependencies(raylanes_tests raylanes)
@@ -164,11 +337,11 @@ if(RAYLANES_TESTS)
   endif()
   # Test names become CMake list items: no ";" in a name, and none may start with "-".
   catch_discover_tests(raylanes_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  # One binary for every x86-64 CPU: no per-ISA start-up code; runs where AVX-512 is missing.
+  # One binary for every x86-64 CPU: no per-ISA start-up code; runs where AVX-512 is missing. The
+  # probe objects too: the tests must start on such a CPU.
   add_test(NAME portability_without_avx512
-           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/portability.sh $<TARGET_FILE:raylanes>
-                   $<TARGET_OBJECTS:rt_isa_sse42> $<TARGET_OBJECTS:rt_isa_avx2> $<TARGET_OBJECTS:rt_isa_avx512>
-                   $<TARGET_OBJECTS:rt_isa_sse42_aov> $<TARGET_OBJECTS:rt_isa_avx2_aov> $<TARGET_OBJECTS:rt_isa_avx512_aov>
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/portability.sh $<TARGET_FILE:raylanes> ${RT_ISA_OBJECTS}
+                   ${RT_PROBE_OBJECTS}
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   # Exit 77: skipped (the valgrind part, on objects built with AddressSanitizer).
   set_tests_properties(portability_without_avx512 PROPERTIES COMMAND_EXPAND_LISTS TRUE SKIP_RETURN_CODE 77)
@@ -189,7 +362,8 @@ if(RAYLANES_BENCH)
   list(FILTER RT_BENCH_SOURCES EXCLUDE REGEX "/embree_bench\\.cpp$")
   find_package(embree 3 QUIET)
   add_executable(raylanes_bench ${RT_BENCH_SOURCES})
-  target_link_libraries(raylanes_bench PRIVATE rt_core rt_warnings benchmark::benchmark)
+  target_link_libraries(raylanes_bench PRIVATE rt_render rt_probes rt_src rt_warnings benchmark::benchmark)
+  target_compile_definitions(raylanes_bench PRIVATE RT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(embree_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/bench/embree_bench.cpp)
     target_sources(raylanes_bench PRIVATE bench/embree_bench.cpp)
     target_link_libraries(raylanes_bench PRIVATE embree)

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "core/camera.h"
-#include "render/kernels.h"
+#include "probes/probes.h"
 #include "scene/append_triangle.h"
 #include "scene/scene.h"
 #include "simd/aligned.h"

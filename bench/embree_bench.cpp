@@ -5,7 +5,7 @@
 // BM_Agree/<scene>/<rays>         once: hit counts of raylanes (best ISA) and Embree, rays where they
 //                                 disagree (and who is right, by a double-precision referee), mean
 //                                 |t difference|; fails if > 0.01% of rays disagree
-// BM_Trace/<scene>/<rays>/<who>   rays/s; raylanes_<isa> is Kernels::closest_hits / any_hits,
+// BM_Trace/<scene>/<rays>/<who>   rays/s; raylanes_<isa> is ProbeKernels::closest_hits / any_hits,
 //                                 embree_rtcIntersect1 / rtcOccluded1 one ray per call,
 //                                 embree_rtcIntersect16 / rtcOccluded16 packets of 16 (4x4 pixels)
 //   .../2threads                  the rays split in two halves on two std::threads (real time)
@@ -43,7 +43,7 @@
 
 #include "bench/bench_common.h"
 #include "bench/bench_scenes.h"
-#include "render/kernels.h"
+#include "probes/probes.h"
 #include "render/scene_data.h"
 
 namespace {
@@ -189,7 +189,7 @@ struct Workload {
             r.t[std::size_t(i)] = p.t_max[std::size_t(i)];
             r.prim[std::size_t(i)] = -1;
         }
-        rt::kernels_for(rt::simd::best_isa()).closest_hits(data, p.probe(0, p.count), active.data(),
+        rt::probe_kernels(rt::simd::best_isa()).closest_hits(data, p.probe(0, p.count), active.data(),
                                                            {r.t.data(), r.prim.data()});
     }
     [[nodiscard]] const RaySet& set(Rays r) const { return rays[int(r)]; }
@@ -210,7 +210,7 @@ Workload& workload(const SceneSpec& spec) {
 
 // ---- tracing one range of rays --------------------------------------------------------------
 
-void raylanes_trace(const rt::Kernels& k, const Workload& w, Rays which, int first, int n, Results& out) {
+void raylanes_trace(const rt::ProbeKernels& k, const Workload& w, Rays which, int first, int n, Results& out) {
     const RaySet& r = w.set(which);
     const rt::ProbeRays rays = r.probe(first, n);
     const auto f = std::size_t(first);
@@ -318,7 +318,7 @@ void trace(Api api, Isa isa, const Workload& w, Rays which, int first, int n, Re
     std::optional<EmbreeFpMode> fp;
     if (api != Api::raylanes) fp.emplace();
     switch (api) {
-        case Api::raylanes: raylanes_trace(rt::kernels_for(isa), w, which, first, n, out); break;
+        case Api::raylanes: raylanes_trace(rt::probe_kernels(isa), w, which, first, n, out); break;
         case Api::embree1: embree1_trace(w, which, first, n, out); break;
         case Api::embree16: embree16_trace(w, which, first, n, out); break;
     }
@@ -386,7 +386,7 @@ void BM_Trace(benchmark::State& state, const SceneSpec& spec, Rays which, Api ap
     state.counters["rays"] = count;
     state.counters["hits"] = hits;
     std::string who = api == Api::raylanes ? std::string(rt::simd::isa_name(isa)) + " x" +
-                                                 std::to_string(rt::kernels_for(isa).lanes)
+                                                 std::to_string(rt::probe_kernels(isa).lanes)
                                            : api_name(api, which);
     state.SetLabel(who + ", " + std::to_string(hits) + (which == Rays::shadow ? " occluded" : " hits") + ", rays/s");
 }

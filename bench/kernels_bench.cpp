@@ -1,10 +1,10 @@
 // Kernel throughput per ISA, data in L1, one thread: ray-sphere and ray-triangle tests/s through
-// the probe entry points (Kernels::sphere_hits, Kernels::triangle_hits), and closest-hit rays/s
-// against a whole scene (Kernels::closest_hits).
+// the probe entry points (ProbeKernels::sphere_hits, ProbeKernels::triangle_hits), and closest-hit rays/s
+// against a whole scene (ProbeKernels::closest_hits).
 //
 // Each sphere/triangle iteration is one call: 1024 rays (SoA, 64-byte aligned, padded to 16)
 // against one primitive. About half the rays hit, in random order, so no packet is all-miss
-// and the kernels' early exit never fires. The probe loop loads the hit record (t, prim) and
+// and the kernels' early exit never fires. SIMD: the probe loop loads the hit record (t, prim) and
 // the active flags of every packet and stores the hit record back: that memory traffic is part
 // of what these numbers measure (see docs/benchmarks.md). The *_sorted variants put the same
 // rays in hit-first order: branches become predictable and all-miss packets take the kernels'
@@ -22,7 +22,7 @@
 #include <vector>
 
 #include "bench/bench_common.h"
-#include "render/kernels.h"
+#include "probes/probes.h"
 #include "render/scene_data.h"
 #include "scene/load.h"
 #include "simd/aligned.h"
@@ -88,7 +88,7 @@ const rt::Float3 tri_a{-1.f, -1.f, -5.f}, tri_b{1.f, -1.f, -5.f}, tri_c{0.f, 1.f
 /// The same rays reordered hits first (by one scalar pass of `test`), hit record reset.
 template <class Test>
 void sort_hits_first(RaySet& r, Test&& test) {
-    test(rt::kernels_for(Isa::scalar), r);
+    test(rt::probe_kernels(Isa::scalar), r);
     std::vector<int> order(ray_count);
     for (int i = 0; i < ray_count; ++i) order[std::size_t(i)] = i;
     std::stable_partition(order.begin(), order.end(), [&](int i) { return r.prim[std::size_t(i)] == 0; });
@@ -103,14 +103,14 @@ void sort_hits_first(RaySet& r, Test&& test) {
     r = std::move(sorted);
 }
 
-void call_sphere(const rt::Kernels& k, RaySet& r) {
+void call_sphere(const rt::ProbeKernels& k, RaySet& r) {
     k.sphere_hits(sphere_center, sphere_radius, r.rays(), r.active.data(), r.hits());
 }
-void call_triangle(const rt::Kernels& k, RaySet& r) {
+void call_triangle(const rt::ProbeKernels& k, RaySet& r) {
     k.triangle_hits(tri_a, tri_b, tri_c, r.rays(), r.active.data(), r.hits());
 }
 
-void set_kernel_counters(benchmark::State& state, const rt::Kernels& k, double hit_share) {
+void set_kernel_counters(benchmark::State& state, const rt::ProbeKernels& k, double hit_share) {
     state.SetItemsProcessed(std::int64_t(state.iterations()) * ray_count);
     state.SetLabel(std::string(rt::simd::isa_name(k.isa)) + " x" + std::to_string(k.lanes) + ", tests/s");
     state.counters["lanes"] = k.lanes;
@@ -120,7 +120,7 @@ void set_kernel_counters(benchmark::State& state, const rt::Kernels& k, double h
 /// One primitive against 1024 rays per iteration; `sorted`: hits first (see the top of the file).
 void BM_primitive(benchmark::State& state, Isa isa, bool triangle, bool sorted) {
     if (!rt::bench::isa_available(state, isa)) return;
-    const rt::Kernels& k = rt::kernels_for(isa);
+    const rt::ProbeKernels& k = rt::probe_kernels(isa);
     const auto call = triangle ? &call_triangle : &call_sphere;
     RaySet r = triangle ? make_rays(1.f, 2) : make_rays(sphere_square, 1);
     if (sorted) sort_hits_first(r, call);
@@ -131,12 +131,12 @@ void BM_primitive(benchmark::State& state, Isa isa, bool triangle, bool sorted) 
     set_kernel_counters(state, k, r.hit_share());
 }
 
-/// 1024 rays against a list of 64 primitives per iteration, the hit record in registers across
-/// the list (Kernels::sphere_list_hits / triangle_list_hits: what a BVH leaf loop runs).
-/// items = ray-primitive tests.
+/// 1024 rays against a list of 64 primitives per iteration (ProbeKernels::sphere_list_hits /
+/// triangle_list_hits: what a BVH leaf loop runs). items = ray-primitive tests.
+// SIMD: the hit record stays in registers across the list.
 void BM_primitive_list(benchmark::State& state, Isa isa, bool triangle) {
     if (!rt::bench::isa_available(state, isa)) return;
-    const rt::Kernels& k = rt::kernels_for(isa);
+    const rt::ProbeKernels& k = rt::probe_kernels(isa);
     constexpr int count = 64;
     rt::Spheres spheres;
     rt::Triangles tris;
@@ -164,7 +164,7 @@ void BM_primitive_list(benchmark::State& state, Isa isa, bool triangle) {
 }
 
 /// Closest hit of 1024 coherent camera rays against a whole scene file, through the same query
-/// the renderer uses (Kernels::closest_hits: BVH traversal or brute force, whichever the build
+/// the renderer uses (ProbeKernels::closest_hits: BVH traversal or brute force, whichever the build
 /// has): items = closest-hit queries (rays), not ray-primitive tests.
 void BM_closest(benchmark::State& state, Isa isa, const char* file) {
     if (!rt::bench::isa_available(state, isa)) return;
@@ -188,7 +188,7 @@ void BM_closest(benchmark::State& state, Isa isa, const char* file) {
     }
     const rt::Scene& scene = loaded.scene;
     const rt::SceneData data = rt::make_scene_data(scene);
-    const rt::Kernels& k = rt::kernels_for(isa);
+    const rt::ProbeKernels& k = rt::probe_kernels(isa);
     // Rays from the scene's eye through a 32x32 grid of image points: coherent, like primary rays.
     RaySet r;
     const rt::CameraFrame& cam = data.camera;

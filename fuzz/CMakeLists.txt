@@ -5,9 +5,9 @@ endif()
 
 set(RAYLANES_FUZZ_SECONDS 45 CACHE STRING "How long each fuzz ctest runs its fuzzer, in seconds")
 
-# stb_image and tinyobjloader come from Debian as prebuilt (uninstrumented) shared libraries;
-# compiling their implementations into each fuzz executable overrides those symbols, so the
-# fuzzers get coverage feedback and sanitizer checks inside the decoders too.
+# stb_image comes from Debian as a prebuilt (uninstrumented) shared library; compiling its
+# implementation into each fuzz executable overrides those symbols, so the fuzzers get coverage
+# feedback and sanitizer checks inside the decoder too.
 add_library(rt_fuzz_deps OBJECT instrumented_deps.cpp)
 target_link_libraries(rt_fuzz_deps PRIVATE PkgConfig::STB)
 # stb_image calls memcpy(NULL, src, 0) for empty PNG chunks (UB by the letter, harmless; found by
@@ -30,7 +30,7 @@ set(RT_FUZZ_SEEDS_image ${CMAKE_CURRENT_SOURCE_DIR}/corpus/image=*)
 
 foreach(target IN LISTS RT_FUZZ_TARGETS)
   add_executable(fuzz_${target} fuzz_${target}.cpp $<TARGET_OBJECTS:rt_fuzz_deps>)
-  target_link_libraries(fuzz_${target} PRIVATE rt_core rt_warnings)
+  target_link_libraries(fuzz_${target} PRIVATE rt_scene rt_image rt_src rt_warnings)
   target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   add_test(NAME fuzz_${target}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzzer.sh $<TARGET_FILE:fuzz_${target}>

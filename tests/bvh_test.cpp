@@ -17,8 +17,8 @@
 #include "bvh/bvh.h"
 #include "bvh/wide.h"
 #include "core/vec3.h"
+#include "probes/probes.h"
 #include "render/intersect.h"
-#include "render/kernels.h"
 #include "render/scene_data.h"
 #include "scene/append_triangle.h"
 #include "scene/scene.h"
@@ -642,7 +642,7 @@ void check_traversal(const TestScene& s, const rt::SceneData& data, int ray_coun
         want_masked.prim[k] = sentinel_prim;
     }
     for (Isa isa : isas_to_check()) {
-        const rt::Kernels& k = rt::kernels_for(isa);
+        const rt::ProbeKernels& k = rt::probe_kernels(isa);
         const std::string name = std::string(rt::simd::isa_name(isa)) + " closest_hits";
         AlignedArray<float> t(count);
         AlignedArray<std::int32_t> prim(count);
@@ -854,7 +854,7 @@ void check_packet_plans(const TestScene& s, const rt::SceneData& data, const Ray
         AlignedArray<std::int32_t> active(count);
         for (std::size_t k = 0; k < count; ++k) active[k] = 1;
         for (Isa isa : isas_to_check()) {
-            const rt::Kernels& k = rt::kernels_for(isa);
+            const rt::ProbeKernels& k = rt::probe_kernels(isa);
             AlignedArray<float> t(count);
             AlignedArray<std::int32_t> prim(count), occ(count);
             for (std::size_t j = 0; j < count; ++j) t[j] = inf, prim[j] = rt::no_hit;

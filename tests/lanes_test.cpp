@@ -16,7 +16,7 @@
 #include "core/vec3.h"
 #include "geometry/sphere.h"
 #include "geometry/triangle.h"
-#include "render/kernels.h"
+#include "probes/probes.h"
 #include "render/scene_data.h"
 #include "scene/scene.h"
 #include "simd/aligned.h"
@@ -166,7 +166,7 @@ void check_probe(const ProbeSpec& spec, std::uint32_t seed, const Columns& in, c
             for (std::size_t j = 0; j < out.back().capacity(); ++j) out.back()[j] = rt::test::from_bits(sentinel_bits);
             ptrs.push_back(out.back().data());
         }
-        rt::kernels_for(isa).probe(spec.kernel, ain.ptrs.data(), ptrs.data(), active.data(), count);
+        rt::probe_kernels(isa).probe(spec.kernel, ain.ptrs.data(), ptrs.data(), active.data(), count);
         return out;
     };
     const std::vector<AlignedArray<float>> ref = run(Isa::scalar);
@@ -391,7 +391,7 @@ TEST_CASE("probe kernels are bit-equal at every width", "[lanes]") {
             const Columns rows = build_rows(spec, rng);
             const AlignedArray<std::int32_t> active = make_active(rng, rows.size());
             check_probe(spec, seed, rows, active, rows.size(), isas);
-            // Short runs: every count up to two AVX-512 packets, so the partial masks of every
+            // SIMD: short runs, every count up to two AVX-512 packets, so the partial masks of every
             // width are exercised with all lanes active and the rest of the array untouched.
             AlignedArray<std::int32_t> all(std::size_t(rows.size()));
             for (std::size_t i = 0; i < std::size_t(rows.size()); ++i) all[i] = 1;
@@ -456,7 +456,7 @@ void vary_hits(Rng& rng, RaySet& set, const std::function<float(int)>& exact_t, 
 /// 0..33 rays (every partial packet of every width, with the rest of the arrays untouched).
 void check_hits(const char* kernel, std::uint32_t seed, const RaySet& set, const AlignedArray<std::int32_t>& active,
                 const std::vector<Isa>& isas,
-                const std::function<void(const rt::Kernels&, const rt::ProbeRays&, const std::int32_t*, rt::ProbeHits)>&
+                const std::function<void(const rt::ProbeKernels&, const rt::ProbeRays&, const std::int32_t*, rt::ProbeHits)>&
                     hits_of,
                 const std::function<void(const float*, const std::int32_t*)>& check_reference = {}) {
     const AlignedColumns cols(set.rays);
@@ -477,7 +477,7 @@ void check_hits(const char* kernel, std::uint32_t seed, const RaySet& set, const
                 out.t[j] = in_range ? set.t[j] : rt::test::from_bits(sentinel_bits);
                 out.prim[j] = in_range ? set.prim[j] : sentinel_prim;
             }
-            hits_of(rt::kernels_for(isa), rays, active.data(), rt::ProbeHits{out.t.data(), out.prim.data()});
+            hits_of(rt::probe_kernels(isa), rays, active.data(), rt::ProbeHits{out.t.data(), out.prim.data()});
             return out;
         };
         const Out ref = run(Isa::scalar);
@@ -507,7 +507,7 @@ void pad_partial(RaySet& set, const std::function<void()>& more) {
     while (set.size() % 16 != 11) more();
 }
 
-using HitsKernel = std::function<void(const rt::Kernels&, const rt::ProbeRays&, const std::int32_t*, rt::ProbeHits)>;
+using HitsKernel = std::function<void(const rt::ProbeKernels&, const rt::ProbeRays&, const std::int32_t*, rt::ProbeHits)>;
 
 /// At every width, width 1 included: `whole_scene` (closest_hits through the BVH of a
 /// one-primitive scene) must return exactly what `one_primitive` (sphere_hits or triangle_hits)
@@ -526,7 +526,7 @@ void check_same_answers(const char* what, std::uint32_t seed, const RaySet& set,
             t[j] = j < set.t.size() ? set.t[j] : rt::test::from_bits(sentinel_bits);
             prim[j] = j < set.prim.size() ? set.prim[j] : sentinel_prim;
         }
-        kernel(rt::kernels_for(isa), rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+        kernel(rt::probe_kernels(isa), rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
     };
     const auto inputs = [&](int i) {
         if (i >= count) return std::string("(padding)");
@@ -646,13 +646,13 @@ TEST_CASE("sphere_hits is bit-equal at every width", "[lanes]") {
                   },
                   r, active);
         total_rays += set.size();
-        const HitsKernel one = [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
+        const HitsKernel one = [&](const rt::ProbeKernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
                                    rt::ProbeHits hits) { k.sphere_hits(s.center, s.radius, rays, act, hits); };
         check_hits("sphere_hits", seed, set, active, isas, one);
         const rt::Scene scene = scene_of({s}, {});
         const rt::SceneData data = rt::make_scene_data(scene);
         check_same_answers("closest_hits vs sphere_hits", seed, set, active, isas, one,
-                           [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
+                           [&](const rt::ProbeKernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
                                rt::ProbeHits hits) { k.closest_hits(data, rays, act, hits); });
     }
     CHECK(total_rays >= 10000);
@@ -728,13 +728,13 @@ TEST_CASE("triangle_hits is bit-equal at every width", "[lanes]") {
                   },
                   size, active);
         total_rays += set.size();
-        const HitsKernel one = [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
+        const HitsKernel one = [&](const rt::ProbeKernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
                                    rt::ProbeHits hits) { k.triangle_hits(tri.a, tri.b, tri.c, rays, act, hits); };
         check_hits("triangle_hits", seed, set, active, isas, one);
         const rt::Scene scene = scene_of({}, {tri});
         const rt::SceneData data = rt::make_scene_data(scene);
         check_same_answers("closest_hits vs triangle_hits", seed, set, active, isas, one,
-                           [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
+                           [&](const rt::ProbeKernels& k, const rt::ProbeRays& rays, const std::int32_t* act,
                                rt::ProbeHits hits) { k.closest_hits(data, rays, act, hits); });
     }
     CHECK(total_rays >= 10000);
@@ -826,7 +826,7 @@ TEST_CASE("closest_hits on a small random scene is bit-equal at every width", "[
     }
     int hits_found = 0;
     check_hits("closest_hits", seed, set, active, isas,
-               [&](const rt::Kernels& k, const rt::ProbeRays& rays, const std::int32_t* act, rt::ProbeHits hits) {
+               [&](const rt::ProbeKernels& k, const rt::ProbeRays& rays, const std::int32_t* act, rt::ProbeHits hits) {
                    k.closest_hits(data, rays, act, hits);
                },
                [&](const float*, const std::int32_t* prim) {
@@ -872,25 +872,25 @@ TEST_CASE("closest_hits keeps the lower-id tie rule against an incoming hit", "[
         t[0] = 4.f;
         prim[0] = 2;
         const rt::ProbeRays rays{ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), 1};
-        rt::kernels_for(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+        rt::probe_kernels(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
         CHECK(t[0] == 4.f);
         CHECK(prim[0] == 2);
         // Held by prim 7 (> 5): sphere 5 takes over.
         t[0] = 4.f;
         prim[0] = 7;
-        rt::kernels_for(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+        rt::probe_kernels(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
         CHECK(prim[0] == 5);
         // Incoming t = 4 held by no primitive: that is t_max = 4, and (t_min, t_max) is open, so
         // the sphere exactly at t = 4 is not a hit (as `closer` and sphere_hits decide).
         t[0] = 4.f;
         prim[0] = rt::no_hit;
-        rt::kernels_for(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+        rt::probe_kernels(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
         CHECK(t[0] == 4.f);
         CHECK(prim[0] == rt::no_hit);
         // No incoming hit: sphere 5 at t = 4.
         t[0] = inf;
         prim[0] = rt::no_hit;
-        rt::kernels_for(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+        rt::probe_kernels(isa).closest_hits(data, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
         CHECK(t[0] == 4.f);
         CHECK(prim[0] == 5);
     }

@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "render/kernels.h"
+#include "probes/probes.h"
 #include "simd/aligned.h"
 #include "simd/compact.h"
 #include "simd/lanes.h"
@@ -36,10 +36,10 @@ float compact_input(int i) {
     }
 }
 
-/// Checks kernels_for(isa).compact for every keep mask of its lane count (plus the same masks
+/// Checks probe_kernels(isa).compact for every keep mask of its lane count (plus the same masks
 /// with garbage above the lane count, which must be ignored); returns the patterns checked.
 int check_all_masks(Isa isa) {
-    const rt::Kernels& k = rt::kernels_for(isa);
+    const rt::ProbeKernels& k = rt::probe_kernels(isa);
     const int w = k.lanes;
     REQUIRE(w == rt::simd::isa_lanes(isa));
     alignas(64) float in[16];

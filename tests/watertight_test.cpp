@@ -15,8 +15,8 @@
 
 #include "core/vec3.h"
 #include "geometry/triangle.h"
+#include "probes/probes.h"
 #include "render/intersect.h"
-#include "render/kernels.h"
 #include "render/scene_data.h"
 #include "scene/append_triangle.h"
 #include "scene/scene.h"
@@ -272,7 +272,7 @@ void check_no_escapes(const std::string& name, const Mesh& mesh, const Rays& ray
     }
     const rt::ProbeRays probe{ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), n};
     for (Isa isa : isas_to_check()) {
-        const rt::Kernels& k = rt::kernels_for(isa);
+        const rt::ProbeKernels& k = rt::probe_kernels(isa);
         AlignedArray<float> t(count);
         AlignedArray<std::int32_t> prim(count), occluded(count);
         for (std::size_t i = 0; i < count; ++i) {
@@ -431,7 +431,7 @@ TEST_CASE("The watertight test rejects a tiny far-off triangle whose edge functi
             prim[0] = rt::no_hit;
             active[0] = 1;
             const rt::ProbeRays rays{ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), 1};
-            rt::kernels_for(isa).triangle_hits(tri.a, tri.b, tri.c, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
+            rt::probe_kernels(isa).triangle_hits(tri.a, tri.b, tri.c, rays, active.data(), rt::ProbeHits{t.data(), prim.data()});
             INFO(rt::simd::isa_name(isa) << " triangle_hits: prim " << prim[0] << " t " << show(t[0]));
             CHECK(prim[0] == rt::no_hit);
         }

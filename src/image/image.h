@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "scene/scene.h"
+#include "core/tonemap.h"
 
 namespace rt {
 

@@ -48,8 +48,8 @@ inline void add_saturated(std::int64_t& sum, std::int64_t v) {
 
 /// Adds `color` of each lane in `active` to that lane's pixel (an index into `film`).
 template <class Float>
-inline void deposit(FilmTile& film, const simd::Int<Float>& pixel, const Vec3<Float>& color,
-                    const simd::Mask<Float>& active) {
+RT_INLINE void deposit(FilmTile& film, const simd::Int<Float>& pixel, const Vec3<Float>& color,
+                       const simd::Mask<Float>& active) {
     if (simd::none(active)) return;
     constexpr int w = simd::lanes<Float>;
     alignas(64) float r[w], g[w], b[w];

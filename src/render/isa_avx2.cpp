@@ -1,5 +1,5 @@
-// Kernels compiled for AVX2 + FMA (8 lanes), namespace rt::avx2. FMA is available but never
-// contracted into (-ffp-contract=off): identical images across widths.
+// Kernels compiled for AVX2 + FMA (8 lanes), namespace rt::avx2.
+// SIMD: FMA is available but never contracted into (-ffp-contract=off): identical images across widths.
 #include "render/kernels_impl.h"
 
 namespace rt {

@@ -1,5 +1,5 @@
 // Kernels compiled for AVX-512 F/CD/DQ/BW (16 lanes), namespace rt::avx512.
-// The lane type is xsimd's avx512dq: 8.1's avx512bw integer select does not compile (it
+// SIMD: the lane type is xsimd's avx512dq: 8.1's avx512bw integer select does not compile (it
 // instantiates the 8- and 16-bit blends for 32-bit lanes); BW is still required and enabled.
 #include "render/kernels_impl.h"
 

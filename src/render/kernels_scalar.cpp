@@ -7,19 +7,6 @@ extern const Kernels kernels_sse42;
 extern const Kernels kernels_avx2;
 extern const Kernels kernels_avx512;
 
-CameraFrame probe_camera() {
-    CameraFrame f;
-    f.eye = {0, 0, 5};
-    f.forward = {0, 0, -1};
-    f.right = {1, 0, 0};
-    f.up = {0, 1, 0};
-    f.half_h = 0.57735026f;  // tan(30 degrees)
-    f.half_w = f.half_h * 64.f / 48.f;
-    f.width = 64;
-    f.height = 48;
-    return f;
-}
-
 const Kernels& kernels_for(simd::Isa isa) {
     static constinit const Kernels scalar = make_kernels<float>(simd::Isa::scalar);
     switch (isa) {

@@ -55,14 +55,14 @@ public:
         first_ = bits ? simd::lane(index, __builtin_ctz(bits)) : 0;
         uniform_ = simd::all(!active || simd::float_mask<Float>(index == simd::Int<Float>(first_)));
     }
-    [[nodiscard]] Float operator()(const std::vector<float>& column) const {
+    [[nodiscard]] RT_INLINE Float operator()(const std::vector<float>& column) const {
         return uniform_ ? Float(column[std::size_t(first_)]) : simd::gather<Float>(column.data(), index_);
     }
-    [[nodiscard]] simd::Int<Float> operator()(const std::vector<std::int32_t>& column) const {
+    [[nodiscard]] RT_INLINE simd::Int<Float> operator()(const std::vector<std::int32_t>& column) const {
         return uniform_ ? simd::Int<Float>(column[std::size_t(first_)]) : simd::gather<Float>(column.data(), index_);
     }
-    [[nodiscard]] Vec3<Float> operator()(const std::vector<float>& x, const std::vector<float>& y,
-                                         const std::vector<float>& z) const {
+    [[nodiscard]] RT_INLINE Vec3<Float> operator()(const std::vector<float>& x, const std::vector<float>& y,
+                                                   const std::vector<float>& z) const {
         return {(*this)(x), (*this)(y), (*this)(z)};
     }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/float3.h"
+#include "core/tonemap.h"
 
 namespace rt {
 
@@ -43,7 +44,6 @@ struct CameraSpec {
 
 enum class Sampler : std::uint8_t { center, jittered, random };
 enum class Shading : std::uint8_t { blinn_phong, flat };
-enum class Tonemap : std::uint8_t { clamp, srgb };
 
 struct RenderSettings {
     int samples = 1;
