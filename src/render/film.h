@@ -47,6 +47,8 @@ inline void add_saturated(std::int64_t& sum, std::int64_t v) {
 }
 
 /// Adds `color` of each lane in `active` to that lane's pixel (an index into `film`).
+// SIMD: RT_INLINE: left to GCC, whether shade() inlines it depends on what else its translation unit
+// holds (docs/benchmarks.md, "The kernel table without the probes").
 template <class Float>
 RT_INLINE void deposit(FilmTile& film, const simd::Int<Float>& pixel, const Vec3<Float>& color,
                        const simd::Mask<Float>& active) {

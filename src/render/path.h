@@ -44,9 +44,11 @@ template <class Float>
     return {simd::gather<Float>(x.data(), i), simd::gather<Float>(y.data(), i), simd::gather<Float>(z.data(), i)};
 }
 
-/// Material fields per lane. SIMD: when every live lane hit the same material (the common
-/// case in a coherent packet or a wavefront bin) a field is one broadcast, not a lane-by-lane
-/// gather; the live lanes get the same bits either way.
+/// Material fields per lane.
+/// SIMD: when every live lane hit the same material (the common case in a coherent packet or a
+/// wavefront bin) a field is one broadcast, not a lane-by-lane gather; the live lanes get the
+/// same bits either way. The accessors are RT_INLINE: left to GCC, whether shade() inlines them
+/// depends on what else its translation unit holds (docs/benchmarks.md, "The kernel table without the probes").
 template <class Float>
 class MaterialLanes {
 public:
