@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "scene/scene.h"
+#include "core/tonemap.h"
 #include "simd/aligned.h"
 
 namespace rt {

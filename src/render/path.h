@@ -47,9 +47,11 @@ template <class Float>
     return {simd::gather<Float>(x.data(), i), simd::gather<Float>(y.data(), i), simd::gather<Float>(z.data(), i)};
 }
 
-/// Material fields per lane. SIMD: when every live lane hit the same material (the common
-/// case in a coherent packet or a wavefront bin) a field is one broadcast, not a lane-by-lane
-/// gather; the live lanes get the same bits either way.
+/// Material fields per lane.
+/// SIMD: when every live lane hit the same material (the common case in a coherent packet or a
+/// wavefront bin) a field is one broadcast, not a lane-by-lane gather; the live lanes get the
+/// same bits either way. The accessors are RT_INLINE: left to GCC, whether shade() inlines them
+/// depends on what else its translation unit holds (docs/benchmarks.md, "The kernel table without the probes").
 template <class Float>
 class MaterialLanes {
 public:
@@ -58,14 +60,14 @@ public:
         first_ = bits ? simd::lane(index, __builtin_ctz(bits)) : 0;
         uniform_ = simd::all(!active || simd::float_mask<Float>(index == simd::Int<Float>(first_)));
     }
-    [[nodiscard]] Float operator()(const std::vector<float>& column) const {
+    [[nodiscard]] RT_INLINE Float operator()(const std::vector<float>& column) const {
         return uniform_ ? Float(column[std::size_t(first_)]) : simd::gather<Float>(column.data(), index_);
     }
-    [[nodiscard]] simd::Int<Float> operator()(const std::vector<std::int32_t>& column) const {
+    [[nodiscard]] RT_INLINE simd::Int<Float> operator()(const std::vector<std::int32_t>& column) const {
         return uniform_ ? simd::Int<Float>(column[std::size_t(first_)]) : simd::gather<Float>(column.data(), index_);
     }
-    [[nodiscard]] Vec3<Float> operator()(const std::vector<float>& x, const std::vector<float>& y,
-                                         const std::vector<float>& z) const {
+    [[nodiscard]] RT_INLINE Vec3<Float> operator()(const std::vector<float>& x, const std::vector<float>& y,
+                                                   const std::vector<float>& z) const {
         return {(*this)(x), (*this)(y), (*this)(z)};
     }
 
