@@ -2,6 +2,7 @@
 #include "bvh/wide.h"
 
 #include "bvh/memory.h"
+#include "core/parallel.h"
 #include "core/text.h"
 #include "geometry/prim_id.h"
 #include "geometry/primitives.h"
@@ -16,31 +17,38 @@ namespace {
 
 using KindCounts = std::array<std::int32_t, kind_count>;
 constexpr int last_kind = kind_count - 1;
+constexpr std::size_t parallel_nodes = 65536;  // binary nodes above which two threads collapse
 
 struct Collapser {
     const Bvh& bvh;
     const PrimitiveSet& set;
     const PrimIds ids;
     WideBvh& out;
+
+    std::vector<KindCounts>& below;       // per binary node: its primitives of each kind
+    std::vector<std::uint8_t>& leaf_fit;  // per binary node: 1 if its subtree fits one wide leaf
     std::array<std::size_t, kind_count> lanes{};
     std::size_t children = 0;
-
-    std::vector<KindCounts> below{};      // per binary node: its primitives of each kind
     std::vector<std::int32_t> scratch{};  // a leaf's primitive ids
 
-    /// Counts the primitives of each kind in binary subtree `i`.
-    void count_below(std::size_t i) {
-        const BvhNode& n = bvh.nodes[i];
-        if (n.count > 0) {
-            for (int k = 0; k < n.count; ++k) ++below[i][std::size_t(ids.decode(bvh.prims[std::size_t(n.first + k)]).kind)];
-            if (!fits(below[i]))
-                throw std::logic_error("collapse_bvh: a binary leaf holds more than 8 primitives of a kind");
-            return;
+    /// Counts the primitives of each kind below every binary node, and whether each subtree fits
+    /// a leaf: children follow their parent in `bvh.nodes` (build.cpp appends them), so one
+    /// backward pass sees both children before their parent.
+    void count_below() {
+        for (std::size_t i = bvh.nodes.size(); i-- > 0;) {
+            const BvhNode& n = bvh.nodes[i];
+            KindCounts& counts = below[i];
+            if (n.count > 0) {
+                for (int k = 0; k < n.count; ++k) ++counts[std::size_t(ids.decode(bvh.prims[std::size_t(n.first + k)]).kind)];
+                if (!fits(counts))
+                    throw std::logic_error("collapse_bvh: a binary leaf holds more than 8 primitives of a kind");
+            } else {
+                const auto c = std::size_t(n.first);
+                if (c <= i) throw std::logic_error("collapse_bvh: a child precedes its parent");
+                for (int k = 0; k < kind_count; ++k) counts[std::size_t(k)] = below[c][std::size_t(k)] + below[c + 1][std::size_t(k)];
+            }
+            leaf_fit[i] = fits(counts) ? 1 : 0;
         }
-        const auto c = std::size_t(n.first);
-        count_below(c);
-        count_below(c + 1);
-        for (int k = 0; k < kind_count; ++k) below[i][std::size_t(k)] = below[c][std::size_t(k)] + below[c + 1][std::size_t(k)];
     }
 
     [[nodiscard]] static bool fits(const KindCounts& counts) {
@@ -49,7 +57,7 @@ struct Collapser {
 
     /// True if the whole subtree fits one leaf: testing up to 8 primitives of a kind in one
     /// SIMD group costs about what one of them does, less than any node below it.
-    [[nodiscard]] bool fits_leaf(std::size_t b) const { return fits(below[b]); }
+    [[nodiscard]] bool fits_leaf(std::size_t b) const { return leaf_fit[b] != 0; }
 
     /// Appends the primitive ids of subtree `b`, in leaf order.
     void gather(std::size_t b, std::vector<std::int32_t>& out_ids) const {
@@ -87,37 +95,43 @@ struct Collapser {
         return made;
     }
 
-    /// The wide node for binary node `b` (a leaf becomes a node with one leaf child).
-    std::int32_t node(std::size_t b, std::size_t depth) {
-        out.stats.depth = std::max(out.stats.depth, depth);
-        std::size_t kids[wide_arity];
+    /// The children of the wide node for binary node `b`; returns how many (a leaf: itself).
+    int choose_kids(std::size_t b, std::size_t (&kids)[wide_arity]) const {
         int n = 0;
-        const BvhNode& top = bvh.nodes[b];
-        const auto area = [&](std::size_t k) { return box_area(bvh.nodes[k].lo, bvh.nodes[k].hi); };
         if (fits_leaf(b)) {
             kids[n++] = b;
-        } else {
-            kids[n++] = std::size_t(top.first);
-            kids[n++] = std::size_t(top.first) + 1;
-            while (n < wide_arity) {
-                // Open the largest child too big for a leaf. Subtrees that fit a leaf stay
-                // whole: splitting them further (smaller boxes, emptier groups) measured slower.
-                int best = -1;
-                double best_area = -1;
-                for (int k = 0; k < n; ++k) {
-                    if (!fits_leaf(kids[k]) && area(kids[k]) > best_area) {
-                        best_area = area(kids[k]);
-                        best = k;
-                    }
-                }
-                if (best < 0) break;
-                const std::size_t open = kids[best];
-                kids[best] = std::size_t(bvh.nodes[open].first);
-                kids[n++] = std::size_t(bvh.nodes[open].first) + 1;
-            }
+            return n;
         }
-        const auto index = std::int32_t(out.nodes.size());
-        out.nodes.emplace_back();
+        const BvhNode& top = bvh.nodes[b];
+        // Each kid's area once (in double, as box_area gives it), negative for kids that fit a leaf.
+        double kid_area[wide_arity];
+        const auto add = [&](int slot, std::size_t k) {
+            kids[slot] = k;
+            kid_area[slot] = fits_leaf(k) ? -1.0 : box_area(bvh.nodes[k].lo, bvh.nodes[k].hi);
+        };
+        add(n++, std::size_t(top.first));
+        add(n++, std::size_t(top.first) + 1);
+        while (n < wide_arity) {
+            // Open the largest child too big for a leaf. Subtrees that fit a leaf stay
+            // whole: splitting them further (smaller boxes, emptier groups) measured slower.
+            int best = -1;
+            double best_area = -1;
+            for (int k = 0; k < n; ++k) {
+                if (kid_area[k] >= 0 && kid_area[k] > best_area) {
+                    best_area = kid_area[k];
+                    best = k;
+                }
+            }
+            if (best < 0) break;
+            const std::size_t open = kids[best];
+            add(best, std::size_t(bvh.nodes[open].first));
+            add(n++, std::size_t(bvh.nodes[open].first) + 1);
+        }
+        return n;
+    }
+
+    /// A node with every child slot unused.
+    [[nodiscard]] static WideNode empty_node() {
         WideNode w;
         for (int k = 0; k < wide_arity; ++k) {
             w.x[k] = w.y[k] = w.z[k] = 1e30f;
@@ -125,23 +139,119 @@ struct Collapser {
             w.child[k] = wide_empty;
             for (auto& g : w.group) g[k] = 0;
         }
-        for (int k = 0; k < n; ++k) {
-            const BvhNode& c = bvh.nodes[kids[k]];
-            w.x[k] = c.lo[0], w.y[k] = c.lo[1], w.z[k] = c.lo[2];
-            w.x[k + wide_arity] = c.hi[0], w.y[k + wide_arity] = c.hi[1], w.z[k + wide_arity] = c.hi[2];
-            if (fits_leaf(kids[k])) {
-                const LeafGroups made = make_leaf(kids[k]);
-                w.child[k] = ~made[last_kind];
-                for (int j = 0; j < last_kind; ++j) w.group[j][k] = made[std::size_t(j)];
-            } else {
-                w.child[k] = node(kids[k], depth + 1);
-            }
+        return w;
+    }
+
+    /// Child slot `k` of `w` (a node at `depth`): binary subtree `kid`'s box, and its leaf
+    /// groups or its wide subtree.
+    void fill_slot(WideNode& w, int k, std::size_t kid, std::size_t depth) {
+        const BvhNode& c = bvh.nodes[kid];
+        w.x[k] = c.lo[0], w.y[k] = c.lo[1], w.z[k] = c.lo[2];
+        w.x[k + wide_arity] = c.hi[0], w.y[k + wide_arity] = c.hi[1], w.z[k + wide_arity] = c.hi[2];
+        if (fits_leaf(kid)) {
+            const LeafGroups made = make_leaf(kid);
+            w.child[k] = ~made[last_kind];
+            for (int j = 0; j < last_kind; ++j) w.group[j][k] = made[std::size_t(j)];
+        } else {
+            w.child[k] = node(kid, depth + 1);
         }
+    }
+
+    /// The wide node for binary node `b` (a leaf becomes a node with one leaf child).
+    std::int32_t node(std::size_t b, std::size_t depth) {
+        out.stats.depth = std::max(out.stats.depth, depth);
+        std::size_t kids[wide_arity];
+        const int n = choose_kids(b, kids);
+        const auto index = std::int32_t(out.nodes.size());
+        out.nodes.emplace_back();
+        WideNode w = empty_node();
+        for (int k = 0; k < n; ++k) fill_slot(w, k, kids[k], depth);
         children += std::size_t(n);
         out.nodes[std::size_t(index)] = w;
         return index;
     }
 };
+
+/// Moves node and group indices of a part collapsed on its own (`part`, its groups numbered from
+/// 1 like every WideBvh's) to where its nodes and groups land when appended to `out`.
+struct Relocation {
+    std::int32_t node_base = 0;
+    std::array<std::int32_t, kind_count> group_base{};  // a part's group g >= 1 becomes g + base
+
+    void apply(WideNode& w, int k) const {
+        const std::int32_t c = w.child[k];
+        if (c >= 0) {
+            w.child[k] = c + node_base;
+        } else if (c != wide_empty && ~c > 0) {
+            w.child[k] = ~(~c + group_base[last_kind]);
+        }
+        for (int j = 0; j < last_kind; ++j)
+            if (w.group[j][k] > 0) w.group[j][k] += group_base[std::size_t(j)];
+    }
+};
+
+/// Builds the root on this thread and its children's subtrees on two: the first children (about
+/// half the primitives) into `out` here, the others into a part of their own on another thread,
+/// appended after and renumbered, so the nodes and groups come out in the order and with the
+/// indices of the one-thread collapse.
+void collapse_parallel(Collapser& c, std::vector<KindCounts>& below, std::vector<std::uint8_t>& leaf_fit) {
+    std::size_t kids[wide_arity];
+    const int n = c.choose_kids(0, kids);
+    if (n < 2) {
+        (void)c.node(0, 1);
+        return;
+    }
+    const auto prims = [&](std::size_t k) {
+        std::int64_t s = 0;
+        for (const std::int32_t v : below[k]) s += v;
+        return s;
+    };
+    std::int64_t total = 0;
+    for (int k = 0; k < n; ++k) total += prims(kids[k]);
+    int m = 1;  // kids [0, m) here, [m, n) there
+    for (std::int64_t here = prims(kids[0]); m + 1 < n && 2 * here < total; ++m) here += prims(kids[m]);
+
+    WideBvh part;
+    for_each_kind([&](auto kind) { std::get<kind_ordinal<decltype(kind)>>(part.groups).emplace_back(); });
+    part.nodes.reserve(c.out.nodes.capacity());
+    prefer_huge_pages(part.nodes.data(), part.nodes.capacity() * sizeof(WideNode));
+    Collapser other{c.bvh, c.set, c.ids, part, below, leaf_fit};
+
+    c.out.stats.depth = std::max<std::size_t>(c.out.stats.depth, 1);
+    c.out.nodes.emplace_back();
+    WideNode w = Collapser::empty_node(), w_other = Collapser::empty_node();
+    fork_join(
+        true, [&] { for (int k = m; k < n; ++k) other.fill_slot(w_other, k, kids[k], 1); },
+        [&] { for (int k = 0; k < m; ++k) c.fill_slot(w, k, kids[k], 1); });
+
+    Relocation r;
+    r.node_base = std::int32_t(c.out.nodes.size());
+    for_each_kind([&](auto kind) {
+        constexpr int j = kind_ordinal<decltype(kind)>;
+        auto& to = std::get<j>(c.out.groups);
+        const auto& from = std::get<j>(part.groups);
+        r.group_base[j] = std::int32_t(to.size()) - 1;
+        to.insert(to.end(), from.begin() + 1, from.end());
+    });
+    for (int k = m; k < n; ++k) {
+        for (int a = 0; a < 2; ++a) {
+            w.x[k + a * wide_arity] = w_other.x[k + a * wide_arity];
+            w.y[k + a * wide_arity] = w_other.y[k + a * wide_arity];
+            w.z[k + a * wide_arity] = w_other.z[k + a * wide_arity];
+        }
+        w.child[k] = w_other.child[k];
+        for (int j = 0; j < last_kind; ++j) w.group[j][k] = w_other.group[j][k];
+        r.apply(w, k);
+    }
+    for (WideNode& node : part.nodes)
+        for (int k = 0; k < wide_arity; ++k) r.apply(node, k);
+    c.out.nodes.insert(c.out.nodes.end(), part.nodes.begin(), part.nodes.end());
+    c.out.nodes[0] = w;
+    c.out.stats.depth = std::max(c.out.stats.depth, part.stats.depth);
+    c.out.stats.leaves += part.stats.leaves;
+    for (int j = 0; j < kind_count; ++j) c.lanes[std::size_t(j)] += other.lanes[std::size_t(j)];
+    c.children += other.children + std::size_t(n);
+}
 
 }  // namespace
 
@@ -152,7 +262,7 @@ Bvh build_bvh(const PrimitiveSet& set, int threads) {
         [&](std::size_t begin, std::size_t end, Box3* out) { primitive_boxes(set, ids, begin, end, out); }, threads);
 }
 
-WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set) {
+WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set, int threads) {
     WideBvh out;
     for_each_kind([&](auto kind) { std::get<kind_ordinal<decltype(kind)>>(out.groups).emplace_back(); });  // group 0: none
     if (bvh.nodes.empty()) return out;
@@ -167,10 +277,12 @@ WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set) {
         groups.reserve(std::min(binary_leaves, K::size(arrays_of<K>(set))) + 1);
         prefer_huge_pages(groups.data(), groups.capacity() * sizeof(LeafGroup<K>));
     });
-    Collapser c{bvh, set, PrimIds(set), out};
-    c.below.assign(bvh.nodes.size(), KindCounts{});
-    c.count_below(0);
-    (void)c.node(0, 1);
+    std::vector<KindCounts> below(bvh.nodes.size(), KindCounts{});
+    std::vector<std::uint8_t> leaf_fit(bvh.nodes.size(), 0);
+    Collapser c{bvh, set, PrimIds(set), out, below, leaf_fit};
+    c.count_below();
+    if (threads > 1 && bvh.nodes.size() > parallel_nodes) collapse_parallel(c, below, leaf_fit);
+    else (void)c.node(0, 1);
     out.stack_size = int(7 * out.stats.depth + 1);
     const BvhNode& root = bvh.nodes[0];
     out.extent = (root.hi[0] - root.lo[0]) + (root.hi[1] - root.lo[1]) + (root.hi[2] - root.lo[2]);

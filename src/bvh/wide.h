@@ -64,8 +64,9 @@ struct WideBvh {
 
 /// Collapses `bvh` (binary, leaves <= 8 primitives), built over `set`, into 8-wide nodes: each
 /// node takes its children's children, the largest-area inner child first, until it has 8
-/// (Embree's BVHNBuilder collapse). Leaves are packed by the kinds' traits.
-[[nodiscard]] WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set);
+/// (Embree's BVHNBuilder collapse). Leaves are packed by the kinds' traits. `threads` > 1 collapses
+/// the root's subtrees of a large tree on two threads; the result does not depend on it.
+[[nodiscard]] WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set, int threads = 1);
 
 /// One line of wide-tree statistics for `raylanes info`.
 [[nodiscard]] std::string describe_wide(const WideStats& stats);

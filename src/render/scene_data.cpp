@@ -65,7 +65,7 @@ SceneData make_scene_data(const Scene& scene, int threads) {
 
     data.bvh = build_bvh(data.primitives, threads);
     const auto t0 = std::chrono::steady_clock::now();
-    data.wide = collapse_bvh(data.bvh, data.primitives);
+    data.wide = collapse_bvh(data.bvh, data.primitives, threads);
     data.bvh.stats.build_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     data.render = scene.render;
     data.sampler.kind = int(scene.render.sampler);

@@ -1,0 +1,157 @@
+// BVH build speed work: the built trees must stay exactly the trees of the reference build (hashes of fixed scenes).
+#include <catch2/catch.hpp>
+
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+#include "bvh/bvh.h"
+#include "bvh/wide.h"
+#include "core/float3.h"
+#include "scene/append_triangle.h"
+#include "scene/scene.h"
+
+namespace {
+
+/// A 64-bit linear congruential generator (Knuth's MMIX constants): the same numbers on every
+/// compiler and library, unlike std:: distributions.
+struct Lcg {
+    std::uint64_t state;
+    std::uint32_t next() {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return std::uint32_t(state >> 32);
+    }
+    /// Uniform in [lo, hi) from the top 24 bits.
+    float uniform(float lo, float hi) { return lo + (hi - lo) * float(next() >> 8) * (1.f / 16777216.f); }
+};
+
+/// FNV-1a over raw bytes.
+struct Fnv {
+    std::uint64_t h = 1469598103934665603ull;
+    void add(const void* p, std::size_t n) {
+        const auto* b = static_cast<const unsigned char*>(p);
+        for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+    }
+    template <class T>
+    void add(const T& v) {
+        add(&v, sizeof v);
+    }
+};
+
+/// Every field of every node (boxes bit for bit), then the leaf order of the primitives.
+std::uint64_t hash_of(const rt::Bvh& bvh) {
+    Fnv f;
+    for (const rt::BvhNode& n : bvh.nodes) {
+        for (int a = 0; a < 3; ++a) {
+            f.add(n.lo[a]);
+            f.add(n.hi[a]);
+        }
+        f.add(n.first);
+        f.add(n.count);
+        f.add(n.axis);
+    }
+    for (const std::int32_t p : bvh.prims) f.add(p);
+    return f.h;
+}
+
+/// The wide tree's shape: child boxes bit for bit, inner children's node indices, leaves as -1
+/// (their contents are the binary tree's leaf order, hashed above; the group layout depends on
+/// the set of primitive kinds, not on the build).
+std::uint64_t hash_of(const rt::WideBvh& w) {
+    Fnv f;
+    for (const rt::WideNode& n : w.nodes) {
+        f.add(n.x, sizeof n.x);
+        f.add(n.y, sizeof n.y);
+        f.add(n.z, sizeof n.z);
+        for (const std::int32_t c : n.child) f.add(c >= 0 || c == rt::wide_empty ? c : std::int32_t(-1));
+    }
+    f.add(std::uint64_t(w.stats.leaves));
+    f.add(std::uint64_t(w.stats.depth));
+    return f.h;
+}
+
+/// 150,000 boxes: most small and scattered, some long and thin, some huge, and runs of
+/// coincident copies (equal centroids: the build's median and halving paths).
+std::vector<rt::Box3> box_field() {
+    Lcg rng{12345};
+    std::vector<rt::Box3> boxes;
+    const std::size_t n = 150000;
+    boxes.reserve(n);
+    while (boxes.size() < n) {
+        const std::uint32_t kind = rng.next() % 100;
+        rt::Box3 b;
+        float c[3], e[3];
+        for (int a = 0; a < 3; ++a) c[a] = rng.uniform(-100.f, 100.f);
+        for (int a = 0; a < 3; ++a) e[a] = rng.uniform(0.f, 0.5f);
+        if (kind < 5) e[int(rng.next() % 3)] = rng.uniform(10.f, 80.f);  // long and thin
+        if (kind == 5) e[0] = e[1] = e[2] = rng.uniform(50.f, 300.f);  // huge
+        for (int a = 0; a < 3; ++a) {
+            b.lo[a] = c[a] - e[a];
+            b.hi[a] = c[a] + e[a];
+        }
+        const int copies = kind == 6 ? 40 : 1;
+        for (int k = 0; k < copies && boxes.size() < n; ++k) boxes.push_back(b);
+    }
+    return boxes;
+}
+
+/// A jittered 160 x 160 heightfield (51,200 triangles) and 20,000 balls above it.
+rt::Scene mixed_scene() {
+    Lcg rng{777};
+    rt::Scene s;
+    const int cells = 160;
+    std::vector<rt::Float3> v;
+    for (int k = 0; k <= cells; ++k)
+        for (int i = 0; i <= cells; ++i)
+            v.push_back({-1.f + 2.f * float(i) / cells + rng.uniform(-0.002f, 0.002f), rng.uniform(-0.05f, 0.05f),
+                         -1.f + 2.f * float(k) / cells + rng.uniform(-0.002f, 0.002f)});
+    const auto at = [&](int i, int k) { return v[std::size_t(k * (cells + 1) + i)]; };
+    for (int k = 0; k < cells; ++k)
+        for (int i = 0; i < cells; ++i) {
+            (void)rt::append_triangle(s.triangles, at(i, k), at(i, k + 1), at(i + 1, k), 0);
+            (void)rt::append_triangle(s.triangles, at(i + 1, k), at(i, k + 1), at(i + 1, k + 1), 0);
+        }
+    for (int j = 0; j < 20000; ++j) {
+        s.spheres.cx.push_back(rng.uniform(-1.f, 1.f));
+        s.spheres.cy.push_back(rng.uniform(0.f, 0.5f));
+        s.spheres.cz.push_back(rng.uniform(-1.f, 1.f));
+        s.spheres.radius.push_back(rng.uniform(0.002f, 0.02f));
+        s.spheres.material.push_back(0);
+    }
+    return s;
+}
+
+// The reference hashes were computed with the build of main at commit 6572317 (before the
+// build speed work); a faster build must give the same trees, bit for bit. The binary tree's
+// nodes are the same on 1 and 2 threads but not in the same order (on two, the left subtree of
+// a large node is appended after the right one), hence one hash per thread count.
+constexpr std::uint64_t box_field_hash[2] = {0x689c561a4ad82e9dull, 0x90f4bc080afa5781ull};
+constexpr std::uint64_t mixed_binary_hash[2] = {0x0336f319dd657f36ull, 0xe182161e5fabc06aull};
+constexpr std::uint64_t mixed_wide_hash = 0x7b3e19f40ce4e5fdull;
+
+}  // namespace
+
+TEST_CASE("BVH build over a fixed box field gives the reference tree on 1 and 2 threads", "[bvh][bvh_build]") {
+    const std::vector<rt::Box3> boxes = box_field();
+    const rt::BoxSource source = [&](std::size_t begin, std::size_t end, rt::Box3* out) {
+        std::memcpy(out, boxes.data() + begin, (end - begin) * sizeof(rt::Box3));
+    };
+    for (const int threads : {1, 2}) {
+        const rt::Bvh bvh = rt::build_bvh(boxes.size(), source, threads);
+        INFO("threads " << threads << ", nodes " << bvh.nodes.size() << ", hash " << hash_of(bvh));
+        CHECK(bvh.prims.size() == boxes.size());
+        CHECK(hash_of(bvh) == box_field_hash[threads - 1]);
+    }
+}
+
+TEST_CASE("BVH build and collapse of a fixed mixed scene give the reference trees", "[bvh][bvh_build]") {
+    const rt::Scene s = mixed_scene();
+    REQUIRE(s.triangles.size() == 51200);
+    for (const int threads : {1, 2}) {
+        const rt::Bvh bvh = rt::build_bvh(s.primitives(), threads);
+        const rt::WideBvh wide = rt::collapse_bvh(bvh, s.primitives(), threads);
+        INFO("threads " << threads << ", binary hash " << hash_of(bvh) << ", wide hash " << hash_of(wide));
+        CHECK(hash_of(bvh) == mixed_binary_hash[threads - 1]);
+        CHECK(hash_of(wide) == mixed_wide_hash);
+    }
+}
