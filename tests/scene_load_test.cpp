@@ -458,7 +458,7 @@ TEST_CASE("enumerated strings must be one of their values, with a suggestion", "
     CHECK(error_of(scene_with(23, R"(    {"type": "sun", "position": [5, 5, 5], "intensity": [1, 1, 1]})")) ==
           "t.json:23:14: lights[0].type must be one of \"point\", \"directional\", \"area\", \"spot\", got \"sun\"");
     CHECK(error_of(scene_with(26, R"(    {"type": "spehre", "center": [0, 0, 0], "radius": 1, "material": "red"})")) ==
-          "t.json:26:14: objects[0].type must be one of \"sphere\", \"triangle\", \"mesh\", got \"spehre\"; did you mean \"sphere\"?");
+          "t.json:26:14: objects[0].type must be one of \"sphere\", \"triangle\", \"mesh\", \"plane\", got \"spehre\"; did you mean \"sphere\"?");
     CHECK(error_of(scene_with(12, R"(    "sampler": 3,)")) ==
           "t.json:12:16: render.sampler must be one of \"center\", \"jittered\", \"random\", got 3");
 }

@@ -121,7 +121,7 @@ const char* material_type(MaterialType t) {
 }
 
 std::string primitive(const Scene& scene, std::int32_t prim) {
-    const PrimId p = PrimIds(scene.primitives()).decode(prim);
+    const PrimId p = PrimIds(scene.primitives(), scene.planes.size()).decode(prim);
     return std::string(p.kind_name()) + " " + std::to_string(p.index);
 }
 
@@ -246,7 +246,7 @@ nlohmann::json json_node(const Scene& scene, const PixelTrace& tr, int index) {
                                  {"blocked", l.blocked}};
             lj["distance"] = std::isinf(l.distance) ? nlohmann::json(nullptr) : nlohmann::json(l.distance);
             if (l.blocker >= 0) {
-                const PrimId p = PrimIds(scene.primitives()).decode(l.blocker);
+                const PrimId p = PrimIds(scene.primitives(), scene.planes.size()).decode(l.blocker);
                 lj["blocked_by"] = {{"kind", p.kind_name()}, {"index", p.index}};
             }
             lights.push_back(lj);

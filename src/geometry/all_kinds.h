@@ -4,6 +4,7 @@
 
 #include "geometry/prim_id.h"
 // One include per kind of PrimitiveKinds:
+#include "geometry/plane.h"
 #include "geometry/sphere.h"
 #include "geometry/triangle.h"
 

@@ -4,6 +4,7 @@
 #include <tuple>
 #include <type_traits>
 
+#include "geometry/planes.h"
 #include "geometry/spheres.h"
 #include "geometry/triangles.h"
 
@@ -49,6 +50,12 @@ private:
 using PrimitiveKinds = KindList<SphereKind, TriangleKind>;
 
 inline constexpr int kind_count = PrimitiveKinds::count;
+
+/// The unbounded kinds: no box, so in no BVH leaf; every query tests them beside the traversal
+/// (render/intersect.h), and their ids follow those of every kind of PrimitiveKinds
+/// (geometry/prim_id.h), so at equal distance a bounded primitive wins. A PrimId of kind
+/// kind_count + j is of the j-th unbounded kind.
+using UnboundedKinds = KindList<PlaneKind>;
 
 /// The position of kind `K` in PrimitiveKinds.
 template <class K>

@@ -23,6 +23,9 @@ struct PrimId {
         for_each_kind([&](auto kind) {
             if (k++ == this->kind) name = decltype(kind)::name;
         });
+        UnboundedKinds::for_each([&](auto kind) {
+            if (k++ == this->kind) name = decltype(kind)::name;
+        });
         return name;
     }
 };
@@ -30,11 +33,12 @@ struct PrimId {
 /// The id space of one scene: primitive i of kind k has id first(k) + i, kinds in the order
 /// of PrimitiveKinds, so ids run densely from 0 and sort by kind, then index (sphere i is i,
 /// triangle j is the sphere count + j). Hits store ids; the tie rule prefers the lower id
-/// (core/ray.h). Only geometry/ turns ids into kinds and indices.
+/// (core/ray.h). Planes (the unbounded kind, outside the BVH) come last: plane i has id
+/// count() + i. Only geometry/ turns ids into kinds and indices.
 class PrimIds {
 public:
     PrimIds() = default;
-    explicit PrimIds(const PrimitiveSet& set) {
+    explicit PrimIds(const PrimitiveSet& set, std::size_t planes = 0) : planes_(std::int32_t(planes)) {
         int k = 0;
         for_each_kind([&](auto kind) {
             using K = decltype(kind);
@@ -49,18 +53,23 @@ public:
         return first_[kind_ordinal<K>] + std::int32_t(index);
     }
     /// The kind and index of `id`, which must be in [0, count()).
+    /// (Ids from count() on are planes: kind kind_count.)
     [[nodiscard]] PrimId decode(std::int32_t id) const {
+        if (id >= count()) return {kind_count, id - count()};
         int k = 0;
         while (k + 1 < kind_count && id >= first_[std::size_t(k + 1)]) ++k;
         return {k, id - first_[std::size_t(k)]};
     }
     /// The first id of kind `k` (for k == kind_count: count()).
     [[nodiscard]] std::int32_t first(int k) const { return first_[std::size_t(k)]; }
-    /// Primitives of every kind together.
+    /// Primitives of every bounded kind together (those in the BVH); the first plane's id.
     [[nodiscard]] std::int32_t count() const { return first_[kind_count]; }
+    /// Planes: ids count() .. count() + planes() - 1.
+    [[nodiscard]] std::int32_t planes() const { return planes_; }
 
 private:
     std::array<std::int32_t, kind_count + 1> first_{};
+    std::int32_t planes_ = 0;
 };
 
 RT_ISA_BEGIN
@@ -78,6 +87,12 @@ template <class K, class Float>
     } else {
         return simd::float_mask<Float>(id >= Int(ids.first(k))) && simd::float_mask<Float>(id < Int(ids.first(k + 1)));
     }
+}
+
+/// Lanes whose id is a plane's (ids from count() on; no_hit is -1, so never a plane).
+template <class Float>
+[[nodiscard]] inline simd::Mask<Float> is_plane(const PrimIds& ids, const simd::Int<Float>& id) {
+    return simd::float_mask<Float>(id >= simd::Int<Float>(ids.count()));
 }
 
 /// The index among kind `K` of each lane's id (meaningful in lanes where is_kind<K> holds).

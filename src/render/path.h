@@ -137,7 +137,11 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     // Surface: the kind of each lane's primitive and its index among that kind (geometry/prim_id.h).
     const simd::Mask<Float> on_sphere = is_kind<SphereKind, Float>(scene.ids, hit.prim);
     const Int sphere_id = simd::select(on_sphere && active, index_in_kind<SphereKind, Float>(scene.ids, hit.prim), Int(0));
-    const Int tri_id = simd::select(!on_sphere && active, index_in_kind<TriangleKind, Float>(scene.ids, hit.prim), Int(0));
+    // Planes: ids after every bounded kind (outside the BVH); a scene without them pays a branch.
+    simd::Mask<Float> on_plane(false);
+    if (scene.ids.planes() != 0) on_plane = active && is_plane<Float>(scene.ids, hit.prim);
+    const simd::Mask<Float> on_triangle = !on_sphere && !on_plane;
+    const Int tri_id = simd::select(on_triangle && active, index_in_kind<TriangleKind, Float>(scene.ids, hit.prim), Int(0));
     V n = zero3;
     Int material(0);
     if (simd::any(on_sphere && active)) {
@@ -145,10 +149,16 @@ template <class Observer = NullObserver, class Float, class CastShadow>
         n = sphere_normal(gather3<Float>(s.cx, s.cy, s.cz, sphere_id), p);
         material = simd::gather<Float>(scene.sphere_material.data(), sphere_id);
     }
-    if (simd::any(!on_sphere && active)) {
+    if (simd::any(on_triangle && active)) {
         const Triangles& t = *scene.triangles;
         n = select(on_sphere, n, gather3<Float>(t.nx, t.ny, t.nz, tri_id));
         material = simd::select(on_sphere, material, simd::gather<Float>(scene.triangle_material.data(), tri_id));
+    }
+    if (simd::any(on_plane)) {
+        const Planes& pl = *scene.planes;
+        const Int plane_id = simd::select(on_plane, hit.prim - Int(scene.ids.count()), Int(0));
+        n = select(on_plane, gather3<Float>(pl.nx, pl.ny, pl.nz, plane_id), n);  // unit, from the loader
+        material = simd::select(on_plane, simd::gather<Float>(scene.plane_material.data(), plane_id), material);
     }
     const MaterialTable& mt = scene.materials;
     const MaterialLanes<Float> fetch(material, active);
@@ -165,10 +175,10 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     // bit); it shades and bends rays, the geometric n decides entering and the offsets.
     bool smooth_lanes = false;
     V n_s = n;
-    if (scene.shading_normals != nullptr && !scene.shading_normals->empty() && simd::any(!on_sphere && active)) {
+    if (scene.shading_normals != nullptr && !scene.shading_normals->empty() && simd::any(on_triangle && active)) {
         const TriangleShadingNormals& sn = *scene.shading_normals;
         const simd::Mask<Float> smooth =
-            active && !on_sphere && simd::float_mask<Float>(simd::gather<Float>(sn.smooth.data(), tri_id) != Int(0));
+            active && on_triangle && simd::float_mask<Float>(simd::gather<Float>(sn.smooth.data(), tri_id) != Int(0));
         if (simd::any(smooth)) {
             const Triangles& t = *scene.triangles;
             const Barycentric<Float> w = barycentric(gather3<Float>(t.ax, t.ay, t.az, tri_id),

@@ -28,9 +28,11 @@ SceneData make_scene_data(const Scene& scene, int threads) {
     data.triangles = &scene.triangles;
     data.shading_normals = &scene.shading_normals;
     data.primitives = scene.primitives();
-    data.ids = PrimIds(data.primitives);
+    data.planes = &scene.planes;
+    data.ids = PrimIds(data.primitives, scene.planes.size());
     data.sphere_material.assign(scene.spheres.material.begin(), scene.spheres.material.end());
     data.triangle_material.assign(scene.triangles.material.begin(), scene.triangles.material.end());
+    data.plane_material.assign(scene.planes.material.begin(), scene.planes.material.end());
     MaterialTable& t = data.materials;
     for (const Material& m : scene.materials) {
         t.type.push_back(std::int32_t(m.type));

@@ -31,10 +31,11 @@ struct MaterialTable {
 struct SceneData {
     const Spheres* spheres = nullptr;
     const Triangles* triangles = nullptr;
+    const Planes* planes = nullptr;  ///< outside the BVH: tested beside it by every query (render/intersect.h)
     const TriangleShadingNormals* shading_normals = nullptr;  ///< empty, or one entry per triangle
     PrimitiveSet primitives;  ///< the arrays of every kind (the two above among them)
     PrimIds ids;              ///< how hit ids map to (kind, index)
-    std::vector<std::int32_t> sphere_material, triangle_material;
+    std::vector<std::int32_t> sphere_material, triangle_material, plane_material;
     MaterialTable materials;
     std::vector<Light> lights;
     CameraFrame camera;

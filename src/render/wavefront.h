@@ -193,6 +193,15 @@ private:
                 simd::gather<Float>(scene_.triangle_material.data(),
                                     simd::max(simd::min(index_in_kind<TriangleKind, Float>(scene_.ids, prim), max_tri),
                                               Int(0))));
+        if (scene_.ids.planes() != 0) {  // planes: ids after every bounded kind
+            const simd::Mask<Float> on_plane = is_plane<Float>(scene_.ids, prim);
+            const Int max_plane(scene_.ids.planes() - 1);
+            material = simd::select(
+                on_plane,
+                simd::gather<Float>(scene_.plane_material.data(),
+                                    simd::max(simd::min(prim - Int(scene_.ids.count()), max_plane), Int(0))),
+                material);
+        }
         return simd::select(simd::float_mask<Float>(prim == none), Int(0), material + Int(1));
     }
 

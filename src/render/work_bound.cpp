@@ -49,6 +49,7 @@ WorkBound work_bound(const Scene& scene) {
     std::vector<char> used(scene.materials.size(), 0);
     for (const std::uint32_t m : scene.spheres.material) used[m] = 1;
     for (const std::uint32_t m : scene.triangles.material) used[m] = 1;
+    for (const std::uint32_t m : scene.planes.material) used[m] = 1;
     bool spawns = false;
     for (std::size_t i = 0; i < scene.materials.size(); ++i) {
         if (!used[i]) continue;

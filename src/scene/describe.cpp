@@ -83,6 +83,7 @@ void describe_scene(const Scene& scene, std::ostream& out) {
     if (scene.degenerate_triangles_skipped > 0)
         out << " (" << scene.degenerate_triangles_skipped << " degenerate mesh triangles skipped)";
     if (smooth > 0) out << ", " << smooth << " of them smooth (vertex normals)";
+    if (scene.planes.size() > 0) out << ", " << plural(scene.planes.size(), "plane") << " (outside the BVH)";
     out << "\n";
     out << "materials:  " << scene.materials.size() << " (" << by_type[0] << " phong, " << by_type[1] << " mirror, "
         << by_type[2] << " dielectric)\n";
@@ -99,9 +100,16 @@ void describe_scene(const Scene& scene, std::ostream& out) {
                 << ", angle " << format(l.angle) << " degrees\n";
     }
 
+    for (std::size_t i = 0; i < scene.planes.size(); ++i) {
+        const Planes& p = scene.planes;
+        out << "plane:      point " << format(Float3{p.px[i], p.py[i], p.pz[i]}) << ", normal "
+            << format(Float3{p.nx[i], p.ny[i], p.nz[i]}) << ", material " << scene.materials[p.material[i]].name
+            << "\n";
+    }
+
     const SceneBounds b = scene_bounds(scene);
     if (b.empty)
-        out << "bounds:     empty (no objects)\n";
+        out << (scene.planes.size() == 0 ? "bounds:     empty (no objects)\n" : "bounds:     empty (planes only)\n");
     else
         out << "bounds:     min " << format(b.min) << ", max " << format(b.max) << "\n";
 

@@ -49,9 +49,10 @@ constexpr std::array<std::pair<std::string_view, LightType>, 4> light_types{
     {{"point", LightType::point}, {"directional", LightType::directional}, {"area", LightType::area},
      {"spot", LightType::spot}}};
 
-enum class ObjectType : std::uint8_t { sphere, triangle, mesh };
-constexpr std::array<std::pair<std::string_view, ObjectType>, 3> object_types{
-    {{"sphere", ObjectType::sphere}, {"triangle", ObjectType::triangle}, {"mesh", ObjectType::mesh}}};
+enum class ObjectType : std::uint8_t { sphere, triangle, mesh, plane };
+constexpr std::array<std::pair<std::string_view, ObjectType>, 4> object_types{
+    {{"sphere", ObjectType::sphere}, {"triangle", ObjectType::triangle}, {"mesh", ObjectType::mesh},
+     {"plane", ObjectType::plane}}};
 
 bool is_zero(const Float3& v) { return v.x == 0.f && v.y == 0.f && v.z == 0.f; }
 
@@ -314,6 +315,28 @@ void read_triangle(const JsonReader& r, const JsonNode& node, const MaterialName
     }
 }
 
+/// The most planes a scene may have: every ray tests every plane (they are outside the BVH).
+constexpr std::size_t max_planes = 1024;
+
+/// An infinite plane: a finite point on it and a non-zero normal, stored unit length
+/// (docs/scene-format.md, "plane").
+void read_plane(const JsonReader& r, const JsonNode& node, const MaterialNames& materials, Planes& planes) {
+    r.check_keys(node, {"type", "point", "normal", "material"}, {});
+    if (planes.size() == max_planes)
+        r.fail(node, node.path + ": more than " + std::to_string(max_planes) +
+                         " planes (every ray tests every plane; use triangles for finite pieces)");
+    const Float3 point = r.float3(r.member(node, "point"));
+    const Float3 normal = read_direction(r, r.member(node, "normal"));
+    const std::uint32_t material = materials.index(r, r.member(node, "material"));
+    planes.px.push_back(point.x);
+    planes.py.push_back(point.y);
+    planes.pz.push_back(point.z);
+    planes.nx.push_back(normal.x);
+    planes.ny.push_back(normal.y);
+    planes.nz.push_back(normal.z);
+    planes.material.push_back(material);
+}
+
 void read_objects(const JsonReader& r, const JsonNode& node, Scene& scene) {
     const MaterialNames materials(scene.materials);
     const std::size_t count = r.array_size(node);
@@ -323,6 +346,7 @@ void read_objects(const JsonReader& r, const JsonNode& node, Scene& scene) {
         switch (read_enum(r, r.member(object, "type"), object_types)) {
         case ObjectType::sphere: read_sphere(r, object, materials, scene.spheres); break;
         case ObjectType::triangle: read_triangle(r, object, materials, scene.triangles); break;
+        case ObjectType::plane: read_plane(r, object, materials, scene.planes); break;
         case ObjectType::mesh: {
             r.check_keys(object, {"type", "file", "material"}, {"scale", "rotate_y", "translate", "smooth"});
             const std::uint32_t material = materials.index(r, r.member(object, "material"));

@@ -85,6 +85,7 @@ struct Scene {
     std::vector<Light> lights;
     Spheres spheres;
     Triangles triangles;
+    Planes planes;  ///< unbounded: outside the BVH (geometry/planes.h)
     TriangleShadingNormals shading_normals;  ///< empty, or one entry per triangle
     std::size_t degenerate_triangles_skipped = 0;
 
