@@ -130,6 +130,10 @@ endfunction()
 # library for a header-only layer, linking the layers it uses; rt_<layer>_headers: one generated
 # translation unit per header of the layer (minus RT_LAYER_UNCHECKED_<layer>), built with the
 # layer and never linked.
+# The per-header checks build with every layer unless RAYLANES_HEADER_CHECKS is OFF (the asan and
+# fuzz presets: the release suite already checks every header, and the per-layer include roots
+# still stop an upward include from any source file there).
+option(RAYLANES_HEADER_CHECKS "Compile every header alone with its layer's include root" ON)
 function(rt_add_layer layer)
   set(deps)
   set(libs ${RT_LAYER_LIBS_${layer}})
@@ -164,7 +168,11 @@ function(rt_add_layer layer)
   # Only declarations and uninstantiated templates: no need to optimise them.
   target_compile_options(rt_${layer}_headers PRIVATE -O0)
   target_link_libraries(rt_${layer}_headers PRIVATE ${libs} rt_warnings rt_fp)
-  add_dependencies(rt_${layer} rt_${layer}_headers)
+  if(RAYLANES_HEADER_CHECKS)
+    add_dependencies(rt_${layer} rt_${layer}_headers)
+  else()
+    set_target_properties(rt_${layer}_headers PROPERTIES EXCLUDE_FROM_ALL ON)
+  endif()
 endfunction()
 
 # ---- the layers' sources ------------------------------------------------------------------------
