@@ -79,14 +79,21 @@ Box padded(Box b) {
     return r & simd::as_float(simd::Int<Row>::load_aligned(keep));
 }
 
+/// Added to a primitive id to give the bits of `Ref::key`: the smallest normal float's bits, so that
+/// no id's key is a denormal.
+constexpr std::uint32_t key_bias = 0x00800000u;
+
 /// One primitive as the build moves it (32 bytes, partitioned in place): its padded box, its id,
 /// and its bin in the bins of the node that holds it (set when the node is binned). The id and
 /// the bin sit in the pad lanes of the box's rows, so a row is one aligned load.
+/// SIMD: the pad lanes hold no denormal (the id biased by `key_bias`, the bin as a float), so
+/// rows grow boxes and add up centroids as they are loaded, without masking the pad lane first:
+/// a pad lane's result means nothing, and no lane pays for denormal arithmetic.
 struct alignas(16) Ref {
     float lo[3];
-    std::int32_t id;
+    std::uint32_t key;  ///< id + key_bias: ordered as the ids
     float hi[3];
-    std::int32_t bin;
+    float bin;
 
     // SIMD: copies move the two rows as two 16-byte moves: the row loads that follow a swap or a
     // shift (partition, insertion sort) then forward from the stores instead of stalling on
@@ -105,8 +112,9 @@ struct alignas(16) Ref {
             hi[a] = b.hi[a];
         }
     }
-    [[nodiscard]] Row lo_row() const { return xyz(Row::load_aligned(lo)); }
-    [[nodiscard]] Row hi_row() const { return xyz(Row::load_aligned(hi)); }
+    [[nodiscard]] std::int32_t id() const { return std::int32_t(key - key_bias); }
+    [[nodiscard]] Row lo_row() const { return Row::load_aligned(lo); }
+    [[nodiscard]] Row hi_row() const { return Row::load_aligned(hi); }
     /// Twice the centroid on `axis` (the build bins lo + hi, saving the halving).
     [[nodiscard]] float centre(int axis) const { return lo[axis] + hi[axis]; }
 };
@@ -192,7 +200,7 @@ struct Binning {
     void add(Ref& r) {
         const Row l = r.lo_row(), h = r.hi_row();  // before the store to `bin`, in h's pad lane
         const int k = bin_index(r, axis, lo, scale, last);
-        r.bin = k;
+        r.bin = float(k);
         box[k].grow(l, h);
         centres[k].grow(l + h);
         ++n[k];
@@ -236,24 +244,44 @@ struct Split {
 
 /// Where the partition bins one side's primitives for that side's split: `Binning::add` with
 /// the parameters in locals (the loop's stores could alias them in memory), alternating between
-/// two sets of bins by position. Inactive (`on` false) when that side is not binned.
+/// two sets of bins: `at` is the address of the set the next primitive goes to, and `at ^ flip`
+/// the other's (flip 0: one set).
 struct Sink {
-    Binning* set[2] = {};
+    std::uintptr_t at = 0, flip = 0;
     int axis = 0;
     float lo = 0, scale = 0, last = 0;
-    bool on = false;
 
-    void add(Ref& r, std::int32_t position) {
-        if (!on) return;
+    void add(Ref& r) {
         const Row l = r.lo_row(), h = r.hi_row();  // before the store to `bin`, in h's pad lane
         const int k = bin_index(r, axis, lo, scale, last);
-        r.bin = k;
-        Binning& b = *set[position & 1];
+        r.bin = float(k);
+        Binning& b = *reinterpret_cast<Binning*>(at);
+        at ^= flip;
         b.box[k].grow(l, h);
         b.centres[k].grow(l + h);
         ++b.n[k];
     }
 };
+
+/// Hoare partition of refs[begin, end) by bin (< `best` left): [begin, i) is left, [j, end) right;
+/// the strays of both ends swap. Each primitive is binned for its side's split as it is placed,
+/// when that side is binned (`BinLeft`, `BinRight`). Returns the first right position.
+template <bool BinLeft, bool BinRight>
+std::int32_t partition(Ref* refs, std::int32_t begin, std::int32_t end, float best, Sink left, Sink right) {
+    std::int32_t i = begin, j = end;
+    for (;;) {
+        for (; i < j && refs[i].bin < best; ++i)
+            if constexpr (BinLeft) left.add(refs[i]);
+        for (; i < j && refs[j - 1].bin >= best; --j)
+            if constexpr (BinRight) right.add(refs[j - 1]);
+        if (i == j) return i;
+        std::swap(refs[i], refs[j - 1]);
+        if constexpr (BinLeft) left.add(refs[i]);
+        if constexpr (BinRight) right.add(refs[j - 1]);
+        ++i;
+        --j;
+    }
+}
 
 /// Bins in use while a node at one depth is split: its children's (two sets each), and its
 /// own when its parent could not fill them. Kept per depth, out of the recursion's frames.
@@ -374,36 +402,30 @@ struct Builder {
             side[k < best ? 0 : 1]->box.grow(bins.box[k]);
             side[k < best ? 0 : 1]->centres.grow(bins.centres[k]);
         }
-        // Neighbours often share a bin; on large sides a second set of bins for odd positions
-        // makes two independent chains of min/max through memory instead of one.
+        // Neighbours often share a bin; on large sides a second set of bins makes two independent
+        // chains of min/max through memory instead of one.
         Sink to[2];
+        bool on[2] = {false, false}, two[2] = {false, false};
         for (int k = 0; k < 2; ++k) {
             if (!binned_node(n_side[k], *side[k])) continue;
             Binning* set = level.child[k];
             set[0].reset(*side[k], bins_for(n_side[k]));
             child_bins[k] = &set[0];
             if (!set[0].usable()) continue;
-            to[k] = Sink{{&set[0], &set[0]}, set[0].axis, set[0].lo, set[0].scale, set[0].last, true};
-            if (n_side[k] > 512) {
-                set[1].reset(*side[k], set[0].count);
-                to[k].set[1] = &set[1];
-            }
+            on[k] = true;
+            two[k] = n_side[k] > 512;
+            const auto at = reinterpret_cast<std::uintptr_t>(&set[0]);
+            to[k] = Sink{at, two[k] ? at ^ reinterpret_cast<std::uintptr_t>(&set[1]) : 0, set[0].axis, set[0].lo,
+                         set[0].scale, set[0].last};
+            if (two[k]) set[1].reset(*side[k], set[0].count);
         }
-        // Hoare partition: [begin, i) is left, [j, end) right; swap the strays of both ends.
-        std::int32_t i = begin, j = end;
-        for (;;) {
-            for (; i < j && refs[i].bin < best; ++i) to[0].add(refs[i], i);
-            for (; i < j && refs[j - 1].bin >= best; --j) to[1].add(refs[j - 1], j);
-            if (i == j) break;
-            std::swap(refs[i], refs[j - 1]);
-            to[0].add(refs[i], i);
-            to[1].add(refs[j - 1], j);
-            ++i;
-            --j;
-        }
-        for (const Sink& t : to)
-            if (t.set[1] != t.set[0]) t.set[0]->merge(*t.set[1]);
-        split.mid = i;
+        const float plane = float(best);
+        split.mid = on[0] ? (on[1] ? partition<true, true>(refs, begin, end, plane, to[0], to[1])
+                                   : partition<true, false>(refs, begin, end, plane, to[0], to[1]))
+                          : (on[1] ? partition<false, true>(refs, begin, end, plane, to[0], to[1])
+                                   : partition<false, false>(refs, begin, end, plane, to[0], to[1]));
+        for (int k = 0; k < 2; ++k)
+            if (two[k]) level.child[k][0].merge(level.child[k][1]);
         return split;
     }
 
@@ -455,7 +477,7 @@ struct Builder {
     Split median(std::int32_t begin, std::int32_t end, int axis) {
         std::nth_element(refs + begin, refs + begin + (end - begin) / 2, refs + end, [axis](const Ref& p, const Ref& q) {
             const float cp = p.centre(axis), cq = q.centre(axis);
-            return cp < cq || (cp == cq && p.id < q.id);
+            return cp < cq || (cp == cq && p.key < q.key);
         });
         return halve(begin, end);
     }
@@ -492,7 +514,7 @@ Bounds make_refs(const BoxSource& boxes, std::vector<Ref>& refs, int threads) {
                 }
                 box = padded(box);
                 refs[i].set_box(box);
-                refs[i].id = std::int32_t(i);
+                refs[i].key = std::uint32_t(i) + key_bias;
                 refs[i].bin = 0;
                 b.grow(xyz(Row::load_aligned(box.lo)), xyz(Row::load_aligned(box.hi)));
             }
@@ -565,7 +587,7 @@ Bvh build_bvh(std::size_t n, const BoxSource& boxes, int threads) {
         bvh.stats.depth =
             std::size_t(b.build(bvh.nodes, 0, 0, std::int32_t(n), root, bins ? &*bins : nullptr, 0, threads));
         bvh.prims.resize(n);
-        for (std::size_t i = 0; i < n; ++i) bvh.prims[i] = refs[i].id;
+        for (std::size_t i = 0; i < n; ++i) bvh.prims[i] = refs[i].id();
         gather_stats(bvh, threads, bvh.stats);
         bvh.stats.nodes = bvh.nodes.size();
         bvh.stats.mean_leaf = double(n) / double(bvh.stats.leaves);
