@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <deque>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <utility>
 
@@ -50,26 +51,32 @@ struct Box {
     }
 };
 
-/// std::nextafter(x, +inf) and (x, -inf), bit for bit (checked on every float), without the
-/// library call: a build pads millions of boxes.
-float next_up(float x) {
-    if (!(x < inf)) return x;  // NaN, +inf
-    const float y = x + 0.f;   // -0 becomes +0, whose successor is the least denormal
-    const auto bits = std::bit_cast<std::int32_t>(y);
-    return std::bit_cast<float>(y >= 0 ? bits + 1 : bits - 1);
+/// std::nextafter(x, +inf) and (x, -inf) on every lane, bit for bit (checked on every float),
+/// without the library call: a build pads millions of boxes.
+[[nodiscard]] inline Row next_up(const Row& x) {
+    using Int = simd::Int<Row>;
+    const Row y = x + Row(0.f);  // -0 becomes +0, whose successor is the least denormal
+    const Int step = simd::select(y >= Row(0.f), Int(1), Int(-1));
+    return simd::select(x < Row(inf), simd::as_float(simd::as_int(y) + step), x);  // NaN, +inf stay
 }
-float next_down(float x) { return -next_up(-x); }
+[[nodiscard]] inline Row next_down(const Row& x) { return -next_up(-x); }
+
+/// |x| on every lane, as std::fabs: the sign bit cleared.
+[[nodiscard]] inline Row magnitude(const Row& x) {
+    return simd::as_float(simd::as_int(x) & simd::Int<Row>(0x7fffffff));
+}
 
 /// Pads a primitive box outward: a relative margin for the rounding of the primitive tests
-/// (grazing hits, points on edges) plus a few ulps of the coordinates.
+/// (grazing hits, points on edges) plus a few ulps of the coordinates. SIMD: the three axes at
+/// once, each lane computing what the scalar formula does.
 Box padded(Box b) {
     float extent = 0;
     for (int a = 0; a < 3; ++a) extent = std::max(extent, b.hi[a] - b.lo[a]);
-    for (int a = 0; a < 3; ++a) {
-        const float m = 1e-4f * extent + 4e-7f * std::max(std::fabs(b.lo[a]), std::fabs(b.hi[a]));
-        b.lo[a] = next_down(b.lo[a] - m);
-        b.hi[a] = next_up(b.hi[a] + m);
-    }
+    const Row lo = Row::load_aligned(b.lo), hi = Row::load_aligned(b.hi);
+    // fast_max(|hi|, |lo|) is std::max(|lo|, |hi|) bit for bit.
+    const Row m = Row(1e-4f * extent) + Row(4e-7f) * simd::fast_max(magnitude(hi), magnitude(lo));
+    next_down(lo - m).store_aligned(b.lo);
+    next_up(hi + m).store_aligned(b.hi);
     return b;
 }
 
@@ -79,21 +86,21 @@ Box padded(Box b) {
     return r & simd::as_float(simd::Int<Row>::load_aligned(keep));
 }
 
-/// Added to a primitive id to give the bits of `Ref::key`: the smallest normal float's bits, so that
-/// no id's key is a denormal.
+/// Added to a primitive id and to a bin to give the bits of `Ref::key` and `Ref::bin`: the bits of
+/// the least normal float, so that neither is a denormal.
 constexpr std::uint32_t key_bias = 0x00800000u;
 
 /// One primitive as the build moves it (32 bytes, partitioned in place): its padded box, its id,
 /// and its bin in the bins of the node that holds it (set when the node is binned). The id and
 /// the bin sit in the pad lanes of the box's rows, so a row is one aligned load.
-/// SIMD: the pad lanes hold no denormal (the id biased by `key_bias`, the bin as a float), so
+/// SIMD: the pad lanes hold no denormal (the id and the bin biased by `key_bias`), so
 /// rows grow boxes and add up centroids as they are loaded, without masking the pad lane first:
 /// a pad lane's result means nothing, and no lane pays for denormal arithmetic.
 struct alignas(16) Ref {
     float lo[3];
     std::uint32_t key;  ///< id + key_bias: ordered as the ids
     float hi[3];
-    float bin;
+    std::uint32_t bin;  ///< bin + key_bias
 
     // SIMD: copies move the two rows as two 16-byte moves: the row loads that follow a swap or a
     // shift (partition, insertion sort) then forward from the stores instead of stalling on
@@ -200,7 +207,7 @@ struct Binning {
     void add(Ref& r) {
         const Row l = r.lo_row(), h = r.hi_row();  // before the store to `bin`, in h's pad lane
         const int k = bin_index(r, axis, lo, scale, last);
-        r.bin = float(k);
+        r.bin = std::uint32_t(k) + key_bias;
         box[k].grow(l, h);
         centres[k].grow(l + h);
         ++n[k];
@@ -254,7 +261,7 @@ struct Sink {
     void add(Ref& r) {
         const Row l = r.lo_row(), h = r.hi_row();  // before the store to `bin`, in h's pad lane
         const int k = bin_index(r, axis, lo, scale, last);
-        r.bin = float(k);
+        r.bin = std::uint32_t(k) + key_bias;
         Binning& b = *reinterpret_cast<Binning*>(at);
         at ^= flip;
         b.box[k].grow(l, h);
@@ -263,11 +270,11 @@ struct Sink {
     }
 };
 
-/// Hoare partition of refs[begin, end) by bin (< `best` left): [begin, i) is left, [j, end) right;
+/// Hoare partition of refs[begin, end) by bin (`Ref::bin` < `best` left): [begin, i) is left, [j, end) right;
 /// the strays of both ends swap. Each primitive is binned for its side's split as it is placed,
 /// when that side is binned (`BinLeft`, `BinRight`). Returns the first right position.
 template <bool BinLeft, bool BinRight>
-std::int32_t partition(Ref* refs, std::int32_t begin, std::int32_t end, float best, Sink left, Sink right) {
+std::int32_t partition(Ref* refs, std::int32_t begin, std::int32_t end, std::uint32_t best, Sink left, Sink right) {
     std::int32_t i = begin, j = end;
     for (;;) {
         for (; i < j && refs[i].bin < best; ++i)
@@ -419,7 +426,7 @@ struct Builder {
                          set[0].scale, set[0].last};
             if (two[k]) set[1].reset(*side[k], set[0].count);
         }
-        const float plane = float(best);
+        const std::uint32_t plane = std::uint32_t(best) + key_bias;
         split.mid = on[0] ? (on[1] ? partition<true, true>(refs, begin, end, plane, to[0], to[1])
                                    : partition<true, false>(refs, begin, end, plane, to[0], to[1]))
                           : (on[1] ? partition<false, true>(refs, begin, end, plane, to[0], to[1])
@@ -446,11 +453,9 @@ struct Builder {
         if (r[0].centre(axis) == r[n - 1].centre(axis)) return n <= max_leaf ? split : halve(begin, end);
         const float s = area_scale(b.box);
         float right_area[small_node];
-        Box right_box[small_node];
         Box acc;
         for (std::int32_t k = n - 1; k > 0; --k) {
             acc.grow(r[k].lo_row(), r[k].hi_row());
-            right_box[k] = acc;
             right_area[k] = acc.half_area(s);
         }
         Box left, best_left;
@@ -467,7 +472,8 @@ struct Builder {
         split.cost = 1.f + split.cost / std::max(b.box.half_area(s), 1e-30f);
         split.mid = begin + best;
         split.left.box = best_left;
-        split.right.box = right_box[best];
+        // The right side's box grown again in the order of the first sweep (the same bits).
+        for (std::int32_t k = n - 1; k >= best; --k) split.right.box.grow(r[k].lo_row(), r[k].hi_row());
         approximate_centres(split.left);
         approximate_centres(split.right);
         return split;
@@ -494,10 +500,9 @@ struct Builder {
 
 };
 
-/// Fills `refs` with the padded boxes of all primitives; returns their bounds. The boxes come
+/// Fills refs[0, n) with the padded boxes of all primitives; returns their bounds. The boxes come
 /// from `boxes` a block at a time, so they are padded while still in cache.
-Bounds make_refs(const BoxSource& boxes, std::vector<Ref>& refs, int threads) {
-    const std::size_t n = refs.size();
+Bounds make_refs(const BoxSource& boxes, Ref* refs, std::size_t n, int threads) {
     std::vector<Bounds> part(std::size_t(threads), Bounds{});
     parallel_chunks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
         constexpr std::size_t block = 256;
@@ -515,7 +520,7 @@ Bounds make_refs(const BoxSource& boxes, std::vector<Ref>& refs, int threads) {
                 box = padded(box);
                 refs[i].set_box(box);
                 refs[i].key = std::uint32_t(i) + key_bias;
-                refs[i].bin = 0;
+                refs[i].bin = key_bias;
                 b.grow(xyz(Row::load_aligned(box.lo)), xyz(Row::load_aligned(box.hi)));
             }
         }
@@ -563,19 +568,18 @@ Bvh build_bvh(std::size_t n, const BoxSource& boxes, int threads) {
         // Setup and the root's binning (a pass over everything each) in parallel too; the bins
         // merge exactly, so the tree does not depend on `threads`.
         const int setup_threads = threads > 1 && n > std::size_t(parallel_node) ? 2 : 1;
-        std::vector<Ref> refs;
-        refs.reserve(n);
-        prefer_huge_pages(refs.data(), n * sizeof(Ref));
-        refs.resize(n);
-        const Bounds root = make_refs(boxes, refs, setup_threads);
-        Builder b{refs.data()};
+        // Default-initialised (not zeroed): make_refs writes every record.
+        const std::unique_ptr<Ref[]> refs(new Ref[n]);
+        prefer_huge_pages(refs.get(), n * sizeof(Ref));
+        const Bounds root = make_refs(boxes, refs.get(), n, setup_threads);
+        Builder b{refs.get()};
         std::optional<Binning> bins;
         if (binned_node(std::int32_t(n), root)) {
             std::vector<Binning> part(static_cast<std::size_t>(setup_threads));
             for (Binning& p : part) p.reset(root, bins_for(std::int32_t(n)));
             if (part[0].usable()) {
                 parallel_chunks(n, setup_threads, [&](int t, std::size_t begin, std::size_t end) {
-                    part[std::size_t(t)].add(refs.data(), begin, end);
+                    part[std::size_t(t)].add(refs.get(), begin, end);
                 });
                 for (std::size_t t = 1; t < part.size(); ++t) part[0].merge(part[t]);
                 bins = part[0];
