@@ -25,6 +25,11 @@ using rt::Mode;
 
 namespace {
 
+using rt::test::CliRun;
+using rt::test::file_bytes;
+using rt::test::run_raylanes;
+using rt::test::scratch_dir;
+
 const std::vector<AovKind> all_aovs = {AovKind::lanes, AovKind::nodes, AovKind::tests, AovKind::depth, AovKind::rays};
 
 std::string data_file(const std::string& name) { return std::string(RT_SOURCE_DIR) + "/tests/data/aov/" + name; }
@@ -50,27 +55,6 @@ long first_difference(const rt::GreyImage& a, const rt::GreyImage& b) {
     for (std::size_t i = 0; i < a.values.size(); ++i)
         if (std::memcmp(&a.values[i], &b.values[i], sizeof(float)) != 0) return long(i);
     return -1;
-}
-
-std::string file_bytes(const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), {});
-}
-
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("aov_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-int run_raylanes(const std::string& args, const fs::path& dir, std::string& err) {
-    const fs::path err_file = dir / "stderr.txt";
-    const std::string cmd = "cd '" + dir.string() + "' && '" RT_RAYLANES_EXE "' " + args + " >/dev/null 2>'" +
-                            err_file.string() + "'";
-    const int status = std::system(cmd.c_str());
-    err = file_bytes(err_file);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 }  // namespace
@@ -227,10 +211,9 @@ TEST_CASE("AOV false colour: the image above a legend with a colour bar", "[aov]
 }
 
 TEST_CASE("render --aov writes a PNG and a PFM per AOV beside the image", "[aov][cli]") {
-    const fs::path dir = scratch("cli");
+    const fs::path dir = scratch_dir("aov_cli");
     fs::copy_file(data_file("divergent.json"), dir / "scene.json");
-    std::string err;
-    REQUIRE(run_raylanes("render scene.json -o out.png --aov nodes,lanes,depth --quiet --threads 2", dir, err) == 0);
+    REQUIRE(run_raylanes("render scene.json -o out.png --aov nodes,lanes,depth --quiet --threads 2", dir).exit_code == 0);
     for (const char* name : {"nodes", "lanes", "depth"}) {
         INFO(name);
         const fs::path pfm = dir / (std::string("out.aov-") + name + ".pfm");
@@ -249,13 +232,14 @@ TEST_CASE("render --aov writes a PNG and a PFM per AOV beside the image", "[aov]
     const rt::Scene scene = rt::load_scene_file((dir / "scene.json").string());
     const auto aovs = rt::render_aovs(scene, options(Mode::scalar, rt::simd::Isa::scalar, 1), {AovKind::nodes});
     CHECK(first_difference(rt::decode_pfm(file_bytes(dir / "out.aov-nodes.pfm"), "n"), aovs[0].values) == -1);
-    REQUIRE(run_raylanes("render scene.json -o packet.png --mode packet --aov nodes --quiet", dir, err) == 0);
+    REQUIRE(run_raylanes("render scene.json -o packet.png --mode packet --aov nodes --quiet", dir).exit_code == 0);
     CHECK(file_bytes(dir / "packet.aov-nodes.pfm") == file_bytes(dir / "out.aov-nodes.pfm"));
 
     // A bad name: one line, exit 2, no file.
-    CHECK(run_raylanes("render scene.json -o bad.png --aov nodes,walls --quiet", dir, err) == 2);
-    CHECK(err.rfind("raylanes: error: --aov:", 0) == 0);
-    CHECK(std::count(err.begin(), err.end(), '\n') == 1);
+    const CliRun bad = run_raylanes("render scene.json -o bad.png --aov nodes,walls --quiet", dir);
+    CHECK(bad.exit_code == 2);
+    CHECK(bad.err.rfind("raylanes: error: --aov:", 0) == 0);
+    CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
     CHECK(!fs::exists(dir / "bad.png"));
     CHECK(!fs::exists(dir / "bad.aov-nodes.pfm"));
 }

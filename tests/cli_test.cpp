@@ -8,40 +8,16 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-    int exit_code;
-    std::string out, err;
-};
-
-/// Runs `raylanes ARGS` in folder `dir`, capturing stdout and stderr.
-Run raylanes(const std::string& args, const fs::path& dir) {
-    const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-    const std::string cmd = "cd '" + dir.string() + "' && '" RT_RAYLANES_EXE "' " + args + " >'" + out.string() +
-                            "' 2>'" + err.string() + "'";
-    const int status = std::system(cmd.c_str());
-    const auto slurp = [](const fs::path& p) {
-        std::ifstream f(p);
-        std::stringstream s;
-        s << f.rdbuf();
-        return s.str();
-    };
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
-
-/// A fresh folder for one test case.
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("cli_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+using rt::test::CliRun;
+using rt::test::run_raylanes;
+using rt::test::scratch_dir;
+using rt::test::write_file;
 
 const char* tiny_scene = R"({
   // a sphere over a triangle floor, lit, with a mirror
@@ -63,10 +39,10 @@ std::string file_bytes(const fs::path& p) {
 }  // namespace
 
 TEST_CASE("render writes PNG, PPM and HDR, chosen by extension", "[cli]") {
-    const fs::path dir = scratch("formats");
-    write(dir / "tiny.json", tiny_scene);
+    const fs::path dir = scratch_dir("cli_formats");
+    write_file(dir / "tiny.json", tiny_scene);
     for (const char* ext : {"png", "ppm", "hdr"}) {
-        const Run r = raylanes(std::string("render tiny.json -o out.") + ext + " --quiet", dir);
+        const CliRun r = run_raylanes(std::string("render tiny.json -o out.") + ext + " --quiet", dir);
         INFO(r.err);
         CHECK(r.exit_code == 0);
         CHECK(fs::file_size(dir / (std::string("out.") + ext)) > 0);
@@ -74,19 +50,19 @@ TEST_CASE("render writes PNG, PPM and HDR, chosen by extension", "[cli]") {
     CHECK(file_bytes(dir / "out.ppm").rfind("P6\n24 16\n255\n", 0) == 0);
     CHECK(file_bytes(dir / "out.hdr").rfind("#?RADIANCE", 0) == 0);
     // Without -o the image is named after the scene, in the current folder.
-    CHECK(raylanes("render tiny.json --quiet", dir).exit_code == 0);
+    CHECK(run_raylanes("render tiny.json --quiet", dir).exit_code == 0);
     CHECK(fs::exists(dir / "tiny.png"));
     // The PNG and the PPM hold the same pixels.
-    const Run d = raylanes("diff out.png out.ppm", dir);
+    const CliRun d = run_raylanes("diff out.png out.ppm", dir);
     CHECK(d.exit_code == 0);
     CHECK(d.out.find("differing pixels: 0 of 384") != std::string::npos);
 }
 
 TEST_CASE("stats JSON parses and adds up, in every mode", "[cli]") {
-    const fs::path dir = scratch("stats");
-    write(dir / "tiny.json", tiny_scene);
+    const fs::path dir = scratch_dir("cli_stats");
+    write_file(dir / "tiny.json", tiny_scene);
     for (const char* mode : {"scalar", "packet", "wavefront"}) {
-        const Run r = raylanes(std::string("render tiny.json -o a.png --quiet --threads 2 --stats - --mode ") + mode, dir);
+        const CliRun r = run_raylanes(std::string("render tiny.json -o a.png --quiet --threads 2 --stats - --mode ") + mode, dir);
         REQUIRE(r.exit_code == 0);
         const nlohmann::json s = nlohmann::json::parse(r.out);
         CHECK(s["mode"] == mode);
@@ -113,27 +89,27 @@ TEST_CASE("stats JSON parses and adds up, in every mode", "[cli]") {
         if (std::string(mode) == "scalar") CHECK(s["lanes"] == 1);
     }
     // To a file: the same document.
-    CHECK(raylanes("render tiny.json -o a.png --quiet --stats s.json", dir).exit_code == 0);
+    CHECK(run_raylanes("render tiny.json -o a.png --quiet --stats s.json", dir).exit_code == 0);
     CHECK(nlohmann::json::parse(file_bytes(dir / "s.json"))["rays"]["primary"] == 24 * 16 * 4);
 }
 
 TEST_CASE("diff: an image against itself is zero, a different one exits 1 over --max-diff", "[cli]") {
-    const fs::path dir = scratch("diff");
-    write(dir / "tiny.json", tiny_scene);
-    REQUIRE(raylanes("render tiny.json -o a.png --quiet", dir).exit_code == 0);
-    REQUIRE(raylanes("render tiny.json -o b.png --quiet --seed 5", dir).exit_code == 0);
-    const Run same = raylanes("diff a.png a.png", dir);
+    const fs::path dir = scratch_dir("cli_diff");
+    write_file(dir / "tiny.json", tiny_scene);
+    REQUIRE(run_raylanes("render tiny.json -o a.png --quiet", dir).exit_code == 0);
+    REQUIRE(run_raylanes("render tiny.json -o b.png --quiet --seed 5", dir).exit_code == 0);
+    const CliRun same = run_raylanes("diff a.png a.png", dir);
     CHECK(same.exit_code == 0);
     CHECK(same.out.find("differing pixels: 0") != std::string::npos);
     CHECK(same.out.find("PSNR: inf") != std::string::npos);
-    const Run other = raylanes("diff a.png b.png", dir);
+    const CliRun other = run_raylanes("diff a.png b.png", dir);
     CHECK(other.exit_code == 1);
-    CHECK(raylanes("diff a.png b.png --max-diff 255", dir).exit_code == 0);
+    CHECK(run_raylanes("diff a.png b.png --max-diff 255", dir).exit_code == 0);
 }
 
 TEST_CASE("bare raylanes renders the built-in default scene to raylanes.png", "[cli]") {
-    const fs::path dir = scratch("default");
-    const Run r = raylanes("", dir);
+    const fs::path dir = scratch_dir("cli_default");
+    const CliRun r = run_raylanes("", dir);
     INFO(r.err);
     CHECK(r.exit_code == 0);
     CHECK(fs::file_size(dir / "raylanes.png") > 1000);
@@ -145,10 +121,10 @@ namespace {
 /// string of `expect`, and checks that no output appeared and an existing one is untouched.
 void expect_error(const std::string& scene_text, const std::string& extra_args, int code,
                   std::vector<std::string> expect) {
-    const fs::path dir = scratch("bad");
-    write(dir / "s.json", scene_text);
-    write(dir / "keep.png", "old bytes");
-    const Run r = raylanes("render s.json -o keep.png --quiet " + extra_args, dir);
+    const fs::path dir = scratch_dir("cli_bad");
+    write_file(dir / "s.json", scene_text);
+    write_file(dir / "keep.png", "old bytes");
+    const CliRun r = run_raylanes("render s.json -o keep.png --quiet " + extra_args, dir);
     INFO("stderr: " << r.err);
     CHECK(r.exit_code == code);
     CHECK(r.err.rfind("raylanes: error: ", 0) == 0);
@@ -194,16 +170,16 @@ TEST_CASE("bad scenes and bad flags: exit 2, one line naming the place, no outpu
 }
 
 TEST_CASE("unreadable scene and unwritable output fail cleanly", "[cli][bad-input]") {
-    const fs::path dir = scratch("io");
-    write(dir / "tiny.json", tiny_scene);
-    const Run missing = raylanes("render nowhere.json --quiet", dir);
+    const fs::path dir = scratch_dir("cli_io");
+    write_file(dir / "tiny.json", tiny_scene);
+    const CliRun missing = run_raylanes("render nowhere.json --quiet", dir);
     CHECK(missing.exit_code == 2);
     CHECK(missing.err.find("nowhere.json") != std::string::npos);
-    write(dir / "file", "x");
-    const Run unwritable = raylanes("render tiny.json -o file/out.png --quiet", dir);
+    write_file(dir / "file", "x");
+    const CliRun unwritable = run_raylanes("render tiny.json -o file/out.png --quiet", dir);
     CHECK(unwritable.exit_code != 0);
     CHECK(unwritable.err.find("file/out.png") != std::string::npos);
-    const Run bad_ext = raylanes("render tiny.json -o out.jpg --quiet", dir);
+    const CliRun bad_ext = run_raylanes("render tiny.json -o out.jpg --quiet", dir);
     CHECK(bad_ext.exit_code == 2);
     CHECK_FALSE(fs::exists(dir / "out.jpg"));
 }

@@ -8,34 +8,15 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-    int exit_code;
-    std::string out, err;
-};
-
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("usage_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-Run raylanes(const std::string& args, const fs::path& dir) {
-    const std::string cmd = "cd '" + dir.string() + "' && '" RT_RAYLANES_EXE "' " + args + " >out.txt 2>err.txt";
-    const int status = std::system(cmd.c_str());
-    const auto slurp = [&](const char* name) {
-        std::ifstream f(dir / name);
-        std::stringstream s;
-        s << f.rdbuf();
-        return s.str();
-    };
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp("out.txt"), slurp("err.txt")};
-}
+using rt::test::CliRun;
+using rt::test::run_raylanes;
+using rt::test::scratch_dir;
 
 const char* small_scene = R"({
   "camera": { "eye": [0, 0, 3], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_y": 40, "width": 12, "height": 8 },
@@ -49,9 +30,9 @@ const char* small_scene = R"({
 }  // namespace
 
 TEST_CASE("each command prints its own usage with --help and exits 0", "[cli][usage]") {
-    const fs::path dir = scratch("help");
+    const fs::path dir = scratch_dir("usage_help");
     for (const std::string command : {"render", "info", "diff"}) {
-        const Run r = raylanes(command + " --help", dir);
+        const CliRun r = run_raylanes(command + " --help", dir);
         INFO(command);
         CHECK(r.exit_code == 0);
         CHECK(r.err.empty());
@@ -59,20 +40,20 @@ TEST_CASE("each command prints its own usage with --help and exits 0", "[cli][us
         CHECK(r.out.find("Exit codes: 0 done") != std::string::npos);
     }
     // render's help says where the image goes when -o is not given.
-    const Run render = raylanes("render -h", dir);
+    const CliRun render = run_raylanes("render -h", dir);
     CHECK(render.out.find("Default: the scene file's name with .png, in the current") != std::string::npos);
     CHECK(render.out.find("--sampler S") != std::string::npos);
-    const Run overview = raylanes("--help", dir);
+    const CliRun overview = run_raylanes("--help", dir);
     CHECK(overview.exit_code == 0);
     CHECK(overview.out.find("raylanes COMMAND --help") != std::string::npos);
-    CHECK(raylanes("help diff", dir).out.rfind("usage: raylanes diff", 0) == 0);
+    CHECK(run_raylanes("help diff", dir).out.rfind("usage: raylanes diff", 0) == 0);
 }
 
 TEST_CASE("unknown options and commands get the nearest valid name", "[cli][usage]") {
-    const fs::path dir = scratch("typos");
+    const fs::path dir = scratch_dir("usage_typos");
     std::ofstream(dir / "s.json") << small_scene;
     const auto check = [&](const std::string& args, const std::string& message) {
-        const Run r = raylanes(args, dir);
+        const CliRun r = run_raylanes(args, dir);
         INFO(args);
         CHECK(r.exit_code == 2);
         CHECK(r.err == "raylanes: error: " + message + "\n");
@@ -92,26 +73,26 @@ TEST_CASE("unknown options and commands get the nearest valid name", "[cli][usag
 }
 
 TEST_CASE("raylanes SCENE.json renders like raylanes render SCENE.json", "[cli][usage]") {
-    const fs::path dir = scratch("shorthand");
+    const fs::path dir = scratch_dir("usage_shorthand");
     std::ofstream(dir / "s.json") << small_scene;
-    REQUIRE(raylanes("render s.json -o long.ppm --quiet", dir).exit_code == 0);
-    REQUIRE(raylanes("s.json -o short.ppm --quiet", dir).exit_code == 0);
-    const Run plain = raylanes("s.json --quiet", dir);
+    REQUIRE(run_raylanes("render s.json -o long.ppm --quiet", dir).exit_code == 0);
+    REQUIRE(run_raylanes("s.json -o short.ppm --quiet", dir).exit_code == 0);
+    const CliRun plain = run_raylanes("s.json --quiet", dir);
     CHECK(plain.exit_code == 0);
     CHECK(fs::exists(dir / "s.png"));
     std::ifstream a(dir / "long.ppm", std::ios::binary), b(dir / "short.ppm", std::ios::binary);
     CHECK(std::string(std::istreambuf_iterator<char>(a), {}) == std::string(std::istreambuf_iterator<char>(b), {}));
-    const Run missing = raylanes("nothere.json", dir);
+    const CliRun missing = run_raylanes("nothere.json", dir);
     CHECK(missing.exit_code == 2);
     CHECK(missing.err == "raylanes: error: nothere.json: cannot read scene file: No such file or directory\n");
 }
 
 TEST_CASE("the --sampler flag overrides the scene's sampler, and --threads 0 means all cores", "[cli][usage]") {
-    const fs::path dir = scratch("sampler");
+    const fs::path dir = scratch_dir("usage_sampler");
     std::ofstream(dir / "s.json") << small_scene;
-    REQUIRE(raylanes("render s.json -o jittered.ppm --quiet", dir).exit_code == 0);
-    REQUIRE(raylanes("render s.json --sampler center -o center.ppm --quiet", dir).exit_code == 0);
-    REQUIRE(raylanes("render s.json --sampler center --samples 1 -o center1.ppm --quiet --threads 0", dir).exit_code == 0);
+    REQUIRE(run_raylanes("render s.json -o jittered.ppm --quiet", dir).exit_code == 0);
+    REQUIRE(run_raylanes("render s.json --sampler center -o center.ppm --quiet", dir).exit_code == 0);
+    REQUIRE(run_raylanes("render s.json --sampler center --samples 1 -o center1.ppm --quiet --threads 0", dir).exit_code == 0);
     const auto bytes = [&](const char* name) {
         std::ifstream f(dir / name, std::ios::binary);
         return std::string(std::istreambuf_iterator<char>(f), {});
@@ -119,24 +100,24 @@ TEST_CASE("the --sampler flag overrides the scene's sampler, and --threads 0 mea
     // The center sampler puts every sample at the pixel centre: 4 samples give the 1-sample image.
     CHECK(bytes("center.ppm") == bytes("center1.ppm"));
     CHECK(bytes("center.ppm") != bytes("jittered.ppm"));
-    const Run bad = raylanes("render s.json --sampler stratified", dir);
+    const CliRun bad = run_raylanes("render s.json --sampler stratified", dir);
     CHECK(bad.exit_code == 2);
     CHECK(bad.err == "raylanes: error: --sampler: expected center, jittered or random, got 'stratified'\n");
-    const Run square = raylanes("render s.json --sampler jittered --samples 3", dir);
+    const CliRun square = run_raylanes("render s.json --sampler jittered --samples 3", dir);
     CHECK(square.exit_code == 2);
     CHECK(square.err.find("perfect square") != std::string::npos);
-    const Run stats = raylanes("render s.json --threads 0 --quiet --stats -", dir);
+    const CliRun stats = run_raylanes("render s.json --threads 0 --quiet --stats -", dir);
     CHECK(stats.exit_code == 0);
     CHECK(stats.out.find("\"threads\": 0") == std::string::npos);
 }
 
 TEST_CASE("the --crop flag renders a window with the same pixels as the full render", "[cli][usage][crop]") {
-    const fs::path dir = scratch("crop");
+    const fs::path dir = scratch_dir("usage_crop");
     std::ofstream(dir / "s.json") << small_scene;
     // 40x30 in tiles of 16: the window 5..27 x 3..20 cuts tiles on every side.
-    REQUIRE(raylanes("render s.json --width 40 --height 30 -o full.ppm --quiet", dir).exit_code == 0);
+    REQUIRE(run_raylanes("render s.json --width 40 --height 30 -o full.ppm --quiet", dir).exit_code == 0);
     for (const std::string mode : {"scalar", "packet", "wavefront"}) {
-        const Run r = raylanes("render s.json --width 40 --height 30 --crop 5,3,27,20 --mode " + mode +
+        const CliRun r = run_raylanes("render s.json --width 40 --height 30 --crop 5,3,27,20 --mode " + mode +
                                    " -o crop.ppm --aov depth --quiet --stats s.stats.json",
                                dir);
         INFO(mode << ": " << r.err);
@@ -167,13 +148,13 @@ TEST_CASE("the --crop flag renders a window with the same pixels as the full ren
         const std::string text(std::istreambuf_iterator<char>(stats), {});
         CHECK(text.find("\"crop\": [\n    5,\n    3,\n    27,\n    20\n  ]") != std::string::npos);
     }
-    const Run outside = raylanes("render s.json --crop 0,0,13,4", dir);
+    const CliRun outside = run_raylanes("render s.json --crop 0,0,13,4", dir);
     CHECK(outside.exit_code == 2);
     CHECK(outside.err == "raylanes: error: --crop: 0,0,13,4 is not a window of the 12x8 image "
                          "(0 <= X0 < X1 <= width, 0 <= Y0 < Y1 <= height)\n");
-    const Run empty = raylanes("render s.json --crop 3,3,3,5", dir);
+    const CliRun empty = run_raylanes("render s.json --crop 3,3,3,5", dir);
     CHECK(empty.exit_code == 2);
-    const Run malformed = raylanes("render s.json --crop 1,2,3", dir);
+    const CliRun malformed = run_raylanes("render s.json --crop 1,2,3", dir);
     CHECK(malformed.exit_code == 2);
     CHECK(malformed.err == "raylanes: error: --crop: expected X0,Y0,X1,Y1 (four integers), got '1,2,3'\n");
     CHECK_FALSE(fs::exists(dir / "s.png"));

@@ -17,32 +17,14 @@
 #include "render/scene_data.h"
 #include "scene/load.h"
 #include "simd/isa.h"
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-    int exit_code;
-    std::string out, err;
-};
-
-/// Runs `raylanes ARGS` in the repository folder, capturing stdout and stderr.
-Run raylanes(const std::string& args, const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("explain_" + name);
-    fs::create_directories(dir);
-    const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-    const std::string cmd = "cd '" RT_SOURCE_DIR "' && '" RT_RAYLANES_EXE "' " + args + " >'" + out.string() +
-                            "' 2>'" + err.string() + "'";
-    const int status = std::system(cmd.c_str());
-    const auto slurp = [](const fs::path& p) {
-        std::ifstream f(p);
-        std::stringstream s;
-        s << f.rdbuf();
-        return s.str();
-    };
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
+using rt::test::CliRun;
+using rt::test::run_raylanes;
 
 std::string source(const std::string& relative) { return std::string(RT_SOURCE_DIR) + "/" + relative; }
 
@@ -246,10 +228,10 @@ TEST_CASE("explain: a glass pixel's tree, its split and Beer's factor, and one s
 
 TEST_CASE("explain CLI: text and JSON carry the same numbers, and the rendered pixel", "[explain][cli]") {
     const std::string args = "explain scenes/assignment/08_schlick_beer.json --pixel 30,14 --width 48 --height 36";
-    const Run text = raylanes(args, "text");
+    const CliRun text = run_raylanes(args, RT_SOURCE_DIR);
     INFO(text.err);
     REQUIRE(text.exit_code == 0);
-    const Run json = raylanes(args + " --json", "json");
+    const CliRun json = run_raylanes(args + " --json", RT_SOURCE_DIR);
     REQUIRE(json.exit_code == 0);
     const nlohmann::json j = nlohmann::json::parse(json.out);
     CHECK(j["pixel"] == nlohmann::json::array({30, 14}));
@@ -271,10 +253,9 @@ TEST_CASE("explain CLI: text and JSON carry the same numbers, and the rendered p
     CHECK(text.out.find("Beer's factor") != std::string::npos);
 
     // The rendered pixel, through the CLI too.
-    const fs::path ppm = fs::path(RT_TEST_TMP) / "explain_json" / "render.ppm";
-    const Run r = raylanes("render scenes/assignment/08_schlick_beer.json --width 48 --height 36 --quiet -o '" +
-                               ppm.string() + "'",
-                           "json");
+    const fs::path ppm = rt::test::scratch_dir("explain_json") / "render.ppm";
+    const CliRun r = run_raylanes("render scenes/assignment/08_schlick_beer.json --width 48 --height 36 --quiet -o '" +
+                               ppm.string() + "'", RT_SOURCE_DIR);
     REQUIRE(r.exit_code == 0);
     std::ifstream f(ppm, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(f)), {});
@@ -284,26 +265,25 @@ TEST_CASE("explain CLI: text and JSON carry the same numbers, and the rendered p
                                               int(std::uint8_t(bytes[i + 2]))}));
 
     // --sample K: that sample alone, with a note.
-    const Run one = raylanes(args + " --sample 1", "sample");
+    const CliRun one = run_raylanes(args + " --sample 1", RT_SOURCE_DIR);
     REQUIRE(one.exit_code == 0);
     CHECK(one.out.find("sample 1 alone") != std::string::npos);
     CHECK(one.out.find("note: the rendered pixel is the average of all 4 samples") != std::string::npos);
-    const Run one_json = raylanes(args + " --sample 1 --json", "sample_json");
+    const CliRun one_json = run_raylanes(args + " --sample 1 --json", RT_SOURCE_DIR);
     REQUIRE(one_json.exit_code == 0);
     CHECK(nlohmann::json::parse(one_json.out)["only_sample"] == 1);
 
     // A shadowed floor pixel names its blocker.
-    const Run shadow = raylanes("explain scenes/assignment/05_shadows.json --pixel 28,20 --width 48 --height 36 --json",
-                                "shadow");
+    const CliRun shadow = run_raylanes("explain scenes/assignment/05_shadows.json --pixel 28,20 --width 48 --height 36 --json", RT_SOURCE_DIR);
     REQUIRE(shadow.exit_code == 0);
     CHECK(shadow.out.find("\"blocked_by\"") != std::string::npos);
 }
 
 TEST_CASE("explain CLI: help and usage errors", "[explain][cli]") {
-    const Run help = raylanes("explain --help", "help");
+    const CliRun help = run_raylanes("explain --help", RT_SOURCE_DIR);
     CHECK(help.exit_code == 0);
     CHECK(help.out.rfind("usage: raylanes explain SCENE.json --pixel X,Y", 0) == 0);
-    CHECK(raylanes("--help", "help").out.find("raylanes explain") != std::string::npos);
+    CHECK(run_raylanes("--help", RT_SOURCE_DIR).out.find("raylanes explain") != std::string::npos);
 
     const std::string scene = "tests/data/explain/one_sphere.json";
     const std::pair<std::string, std::string> cases[] = {
@@ -329,15 +309,15 @@ TEST_CASE("explain CLI: help and usage errors", "[explain][cli]") {
          "raylanes: error: --max-rays-per-sample: expected an integer in 1..9007199254740992, got '0'\n"},
     };
     for (const auto& [args, message] : cases) {
-        const Run r = raylanes("explain " + args, "errors");
+        const CliRun r = run_raylanes("explain " + args, RT_SOURCE_DIR);
         INFO("explain " << args);
         CHECK(r.exit_code == 2);
         CHECK(r.err == message);
         CHECK(r.out.empty());
     }
     // The overrides apply: a larger image has the pixel.
-    CHECK(raylanes("explain " + scene + " --pixel 5,5 --width 8 --height 8", "errors").exit_code == 0);
-    const Run jittered = raylanes("explain " + scene + " --pixel 1,1 --sampler jittered --samples 4", "errors");
+    CHECK(run_raylanes("explain " + scene + " --pixel 5,5 --width 8 --height 8", RT_SOURCE_DIR).exit_code == 0);
+    const CliRun jittered = run_raylanes("explain " + scene + " --pixel 1,1 --sampler jittered --samples 4", RT_SOURCE_DIR);
     CHECK(jittered.exit_code == 0);
     CHECK(jittered.out.find("average of 4 samples") != std::string::npos);
 }

@@ -19,8 +19,12 @@
 #include "shading/area_light.h"
 #include "shading/checker.h"
 #include "shading/smooth_normal.h"
+#include "test_util.h"
 
 namespace {
+
+using rt::test::render_with;
+using rt::test::scene_error;
 
 namespace fs = std::filesystem;
 using V = rt::Vec3<float>;
@@ -38,17 +42,6 @@ void write_file(const fs::path& path, const std::string& text) {
     out << text;
 }
 
-/// The message of the rt::Error that parsing `text` as "t.json" throws, or "no error".
-std::string error_of(const std::string& text, const std::string& path = "t.json") {
-    try {
-        (void)rt::parse_scene(text, path);
-    } catch (const rt::Error& e) {
-        CHECK(e.exit_code() == 2);
-        return e.what();
-    }
-    return "no error";
-}
-
 /// A scene with the given camera extras, render block, materials, lights and objects.
 std::string scene_text(const std::string& camera_extra, const std::string& materials, const std::string& lights,
                        const std::string& objects, const std::string& render_extra = "") {
@@ -64,14 +57,6 @@ std::string scene_text(const std::string& camera_extra, const std::string& mater
 const std::string grey = R"("grey": {"type": "phong", "ka": [0, 0, 0], "kd": [1, 1, 1], "ks": [0, 0, 0], "shininess": 1})";
 const std::string one_sphere = R"({"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "grey"})";
 const std::string point_light = R"({"type": "point", "position": [5, 5, 5], "intensity": [1, 1, 1]})";
-
-rt::RenderResult render(const rt::Scene& scene, rt::Mode mode, rt::simd::Isa isa, int threads) {
-    rt::RenderOptions o;
-    o.mode = mode;
-    o.isa = isa;
-    o.threads = threads;
-    return rt::render(scene, o);
-}
 
 /// Red channel of pixel (x, y).
 float red(const rt::Image& image, int x, int y) { return image.rgb[3 * (std::size_t(y) * std::size_t(image.width) + std::size_t(x))]; }
@@ -148,7 +133,7 @@ TEST_CASE("a checker kd reads back, and flat shading shows its two colours", "[f
     rt::describe_scene(scene, info);
     CHECK_THAT(info.str(), Catch::Contains("kd checker (b (0, 0, 1), size 2)"));
 
-    const rt::RenderResult r = render(scene, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
+    const rt::RenderResult r = render_with(scene, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
     // fov 45 at 9.5 above the floor: a pixel spans 2 * 9.5 * tan(22.5 deg) / 30 = 0.262 units, so
     // the centre pixel (20, 15) looks at about (1.13, 0.5, 1.13): cell (0, 0, 0), colour a (red).
     CHECK(red(r.image, 20, 15) == 1.f);
@@ -164,18 +149,18 @@ TEST_CASE("checker loader errors name the key path", "[features][checker][scene]
         return scene_text("", R"("grey": {"type": "phong", "ka": [0, 0, 0], "kd": )" + kd + R"(, "ks": [0, 0, 0], "shininess": 1})",
                           point_light, one_sphere);
     };
-    const std::string size_error = error_of(with_kd(R"({"checker": {"a": [1, 1, 1], "b": [0, 0, 0], "size": 0}})"));
+    const std::string size_error = scene_error(with_kd(R"({"checker": {"a": [1, 1, 1], "b": [0, 0, 0], "size": 0}})"));
     CHECK_THAT(size_error, Catch::StartsWith("t.json:5:"));
     CHECK_THAT(size_error, Catch::EndsWith(": materials.grey.kd.checker.size must be > 0, got 0"));
-    CHECK_THAT(error_of(with_kd(R"({"checker": {"a": [1, 1, 1], "b": [0, 0, 0]}})")),
+    CHECK_THAT(scene_error(with_kd(R"({"checker": {"a": [1, 1, 1], "b": [0, 0, 0]}})")),
                Catch::Contains("materials.grey.kd.checker.size: missing required key"));
-    CHECK_THAT(error_of(with_kd(R"({"checker": {"a": [1, 1, 1], "b": [0, -1, 0], "size": 1}})")),
+    CHECK_THAT(scene_error(with_kd(R"({"checker": {"a": [1, 1, 1], "b": [0, -1, 0], "size": 1}})")),
                Catch::Contains("materials.grey.kd.checker.b[1] must be >= 0, got -1"));
-    CHECK_THAT(error_of(with_kd(R"({"checkers": {"a": [1, 1, 1], "b": [0, 0, 0], "size": 1}})")),
+    CHECK_THAT(scene_error(with_kd(R"({"checkers": {"a": [1, 1, 1], "b": [0, 0, 0], "size": 1}})")),
                Catch::Contains("materials.grey.kd.checkers: unknown key; did you mean \"checker\"?"));
-    CHECK_THAT(error_of(with_kd(R"({"checker": {"a": [1, 1, 1], "b": [0, 0, 0], "size": 1, "c": 2}})")),
+    CHECK_THAT(scene_error(with_kd(R"({"checker": {"a": [1, 1, 1], "b": [0, 0, 0], "size": 1, "c": 2}})")),
                Catch::Contains("materials.grey.kd.checker.c: unknown key"));
-    CHECK_THAT(error_of(with_kd(R"("red")")),
+    CHECK_THAT(scene_error(with_kd(R"("red")")),
                Catch::Contains("materials.grey.kd must be a colour [r, g, b] or {\"checker\""));
 }
 
@@ -268,7 +253,7 @@ TEST_CASE("mesh vertex normals load rotated and unit, smooth false and missing n
 
     const rt::Scene flat = rt::parse_scene(with(R"(, "smooth": false)"), (dir / "t.json").string());
     CHECK(flat.shading_normals.empty());
-    CHECK_THAT(error_of(with(R"(, "smooth": 1)"), (dir / "t.json").string()),
+    CHECK_THAT(scene_error(with(R"(, "smooth": 1)"), (dir / "t.json").string()),
                Catch::Contains("objects[2].smooth must be true or false, got 1"));
 }
 
@@ -285,8 +270,8 @@ TEST_CASE("a smooth quad shades like its interpolated normal, a flat one like it
         text.replace(text.find("[0, 1, 6]"), 9, "[0, 0, 4]");
         return rt::parse_scene(text, (dir / "t.json").string());
     };
-    const rt::RenderResult smooth = render(scene_for(""), rt::Mode::scalar, rt::simd::Isa::scalar, 1);
-    const rt::RenderResult flat = render(scene_for(R"(, "smooth": false)"), rt::Mode::scalar, rt::simd::Isa::scalar, 1);
+    const rt::RenderResult smooth = render_with(scene_for(""), rt::Mode::scalar, rt::simd::Isa::scalar, 1);
+    const rt::RenderResult flat = render_with(scene_for(R"(, "smooth": false)"), rt::Mode::scalar, rt::simd::Isa::scalar, 1);
     // Flat: n = (0, 0, 1), l = (1, 0, 1)/sqrt 2: kd I n.l = 0.5 / sqrt 2 = 0.35355 everywhere on the quad.
     CHECK(red(flat.image, 14, 15) == Approx(0.353553f).epsilon(1e-5));
     CHECK(red(flat.image, 25, 15) == Approx(0.353553f).epsilon(1e-5));
@@ -344,7 +329,7 @@ TEST_CASE("spot cone by hand: in at 29 degrees off the axis, out at 31, for a 30
                  R"("eye": [0, 10, 0], "look_at": [0, 0, 0], "up": [0, 0, -1], "fov_y": 45)");
     const rt::Scene scene = rt::parse_scene(text, "t.json");
     CHECK(scene.lights[0].cos_angle == cos30);
-    const rt::RenderResult r = render(scene, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
+    const rt::RenderResult r = render_with(scene, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
     // Row 15 (z ~ 0.14): x of column i is (i + 0.5 - 20) * 8.284 / 30. Inside the disc: lit.
     const auto x_of = [](int i) { return (float(i) + 0.5f - 20.f) * 8.2842712f / 30.f; };
     for (int i = 0; i < 40; ++i) {
@@ -379,8 +364,8 @@ int penumbra_pixels(float w) {
                      R"("eye": [1.5, 10, 0], "look_at": [1.5, 0, 0], "up": [0, 0, -1], "fov_y": 0.2291831, "width": 200, "height": 2)");
         return rt::parse_scene(text, "t.json");
     };
-    const rt::RenderResult shadowed = render(scene_for(true), rt::Mode::wavefront, rt::simd::Isa::scalar, 2);
-    const rt::RenderResult lit = render(scene_for(false), rt::Mode::wavefront, rt::simd::Isa::scalar, 2);
+    const rt::RenderResult shadowed = render_with(scene_for(true), rt::Mode::wavefront, rt::simd::Isa::scalar, 2);
+    const rt::RenderResult lit = render_with(scene_for(false), rt::Mode::wavefront, rt::simd::Isa::scalar, 2);
     int count = 0;
     // Columns from 20 on see the floor (nearer ones see the occluder's top).
     for (int i = 20; i < 200; ++i) {
@@ -417,21 +402,21 @@ TEST_CASE("area and spot light loader: samples a perfect square, edges non-zero,
     rt::describe_scene(s, info);
     CHECK_THAT(info.str(), Catch::Contains("1 area with 9 samples in all"));
     CHECK_THAT(info.str(), Catch::Contains("9 shadow rays per hit"));
-    CHECK_THAT(error_of(with_light(area + "8}")), Catch::Contains("lights[0].samples must be a perfect square (strata x strata over the rectangle), got 8"));
-    CHECK_THAT(error_of(with_light(area + "0}")), Catch::Contains("lights[0].samples must be an integer in 1..1048576, got 0"));
-    CHECK_THAT(error_of(with_light(R"({"type": "area", "corner": [0, 4, 0], "edge_u": [0, 0, 0], "edge_v": [0, 0, 1], "intensity": [1, 1, 1], "samples": 4})")),
+    CHECK_THAT(scene_error(with_light(area + "8}")), Catch::Contains("lights[0].samples must be a perfect square (strata x strata over the rectangle), got 8"));
+    CHECK_THAT(scene_error(with_light(area + "0}")), Catch::Contains("lights[0].samples must be an integer in 1..1048576, got 0"));
+    CHECK_THAT(scene_error(with_light(R"({"type": "area", "corner": [0, 4, 0], "edge_u": [0, 0, 0], "edge_v": [0, 0, 1], "intensity": [1, 1, 1], "samples": 4})")),
                Catch::Contains("lights[0].edge_u must not be zero-length"));
-    CHECK_THAT(error_of(with_light(R"({"type": "area", "corner": [0, 4, 0], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1], "intensity": [1, 1, 1]})")),
+    CHECK_THAT(scene_error(with_light(R"({"type": "area", "corner": [0, 4, 0], "edge_u": [1, 0, 0], "edge_v": [0, 0, 1], "intensity": [1, 1, 1]})")),
                Catch::Contains("lights[0].samples: missing required key"));
     const std::string spot = R"({"type": "spot", "position": [0, 4, 0], "direction": [0, -2, 0], "intensity": [1, 1, 1], "angle": )";
     const rt::Scene sp = rt::parse_scene(with_light(spot + "90}"), "t.json");
     CHECK(sp.lights[0].direction.y == -1.f);
     CHECK(sp.lights[0].cos_angle == Approx(0.f).margin(1e-7));
-    CHECK_THAT(error_of(with_light(spot + "0}")), Catch::Contains("lights[0].angle must be in (0, 180] degrees (the cone's half-angle), got 0"));
-    CHECK_THAT(error_of(with_light(spot + "181}")), Catch::Contains("lights[0].angle must be in (0, 180] degrees"));
-    CHECK_THAT(error_of(with_light(R"({"type": "spot", "position": [0, 4, 0], "direction": [0, 0, 0], "intensity": [1, 1, 1], "angle": 20})")),
+    CHECK_THAT(scene_error(with_light(spot + "0}")), Catch::Contains("lights[0].angle must be in (0, 180] degrees (the cone's half-angle), got 0"));
+    CHECK_THAT(scene_error(with_light(spot + "181}")), Catch::Contains("lights[0].angle must be in (0, 180] degrees"));
+    CHECK_THAT(scene_error(with_light(R"({"type": "spot", "position": [0, 4, 0], "direction": [0, 0, 0], "intensity": [1, 1, 1], "angle": 20})")),
                Catch::Contains("lights[0].direction must not be zero-length"));
-    CHECK_THAT(error_of(with_light(R"({"type": "spotlight", "position": [0, 4, 0]})")), Catch::Contains("did you mean \"spot\""));
+    CHECK_THAT(scene_error(with_light(R"({"type": "spotlight", "position": [0, 4, 0]})")), Catch::Contains("did you mean \"spot\""));
 }
 
 // ---- depth of field ---------------------------------------------------------------------------
@@ -484,7 +469,7 @@ int blur_extent(float d, float r, float aperture) {
       "materials": { "white": {"type": "phong", "ka": [0, 0, 0], "kd": [1, 1, 1], "ks": [0, 0, 0], "shininess": 1} },
       "objects": [ {"type": "sphere", "center": [0, 0, )" + std::to_string(-d) + R"(], "radius": )" + std::to_string(r) +
                              R"(, "material": "white"} ] })";
-    const rt::RenderResult out = render(rt::parse_scene(text, "t.json"), rt::Mode::wavefront, rt::simd::Isa::scalar, 2);
+    const rt::RenderResult out = render_with(rt::parse_scene(text, "t.json"), rt::Mode::wavefront, rt::simd::Isa::scalar, 2);
     int count = 0;
     for (int i = 0; i < 200; ++i) count += red(out.image, i, 0) > 0.f ? 1 : 0;
     return count;
@@ -521,11 +506,11 @@ TEST_CASE("camera aperture and focus_distance: defaults, read back, errors", "[f
     std::ostringstream info;
     rt::describe_scene(lens, info);
     CHECK_THAT(info.str(), Catch::Contains("depth of field: aperture 0.25, focus_distance 3"));
-    CHECK_THAT(error_of(scene_text(R"(, "aperture": -1)", grey, point_light, one_sphere)),
+    CHECK_THAT(scene_error(scene_text(R"(, "aperture": -1)", grey, point_light, one_sphere)),
                Catch::Contains("camera.aperture must be >= 0, got -1"));
-    CHECK_THAT(error_of(scene_text(R"(, "focus_distance": 0)", grey, point_light, one_sphere)),
+    CHECK_THAT(scene_error(scene_text(R"(, "focus_distance": 0)", grey, point_light, one_sphere)),
                Catch::Contains("camera.focus_distance must be > 0, got 0"));
-    CHECK_THAT(error_of(scene_text(R"(, "apperture": 1)", grey, point_light, one_sphere)),
+    CHECK_THAT(scene_error(scene_text(R"(, "apperture": 1)", grey, point_light, one_sphere)),
                Catch::Contains("camera.apperture: unknown key; did you mean \"aperture\"?"));
 }
 
@@ -544,13 +529,13 @@ TEST_CASE("every scenes/extras scene renders the same bits in every mode, ISA an
         scene.camera.width = 48;
         scene.camera.height = std::max(1, int(std::lround(48 * aspect)));
         if (scene.render.samples > 4) scene.render.samples = scene.render.sampler == rt::Sampler::jittered ? 4 : 3;
-        const rt::RenderResult reference = render(scene, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
+        const rt::RenderResult reference = render_with(scene, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
         for (rt::simd::Isa isa : rt::simd::built_isas()) {
             if (!rt::simd::cpu_supports(isa)) continue;
             for (rt::Mode mode : {rt::Mode::packet, rt::Mode::wavefront}) {
                 for (int threads : {1, 2}) {
                     INFO(file << " mode " << rt::mode_name(mode) << " isa " << rt::simd::isa_name(isa) << " threads " << threads);
-                    const rt::RenderResult r = render(scene, mode, isa, threads);
+                    const rt::RenderResult r = render_with(scene, mode, isa, threads);
                     CHECK(std::memcmp(r.image.rgb.data(), reference.image.rgb.data(), reference.image.rgb.size() * sizeof(float)) == 0);
                 }
             }

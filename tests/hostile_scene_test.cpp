@@ -15,10 +15,13 @@
 #include "core/error.h"
 #include "scene/load.h"
 #include "scene/name_suggestions.h"
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
+
+using rt::test::scene_error;
 
 const fs::path data_dir = fs::path(RT_SOURCE_DIR) / "tests" / "data" / "hostile_scene";
 
@@ -28,19 +31,8 @@ std::string bytes_of(const fs::path& p) {
     return std::string(std::istreambuf_iterator<char>(f), {});
 }
 
-/// The error parse_scene gives for `text` named `name`, which must be an rt::Error of exit code 2.
-std::string error_of_text(const std::string& text, const std::string& name = "t.json") {
-    try {
-        (void)rt::parse_scene(text, name);
-    } catch (const rt::Error& e) {
-        CHECK(e.exit_code() == 2);
-        return e.what();
-    }
-    return "no error";
-}
-
 /// The error for data file `name`, parsed under its own name.
-std::string error_of(const std::string& name) { return error_of_text(bytes_of(data_dir / name), name); }
+std::string error_of(const std::string& name) { return scene_error(bytes_of(data_dir / name), name); }
 
 /// A minimal valid scene whose materials object is `materials` and whose one sphere uses `material`.
 std::string scene_with_materials(const std::string& materials, const std::string& material) {
@@ -54,29 +46,19 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-struct Run {
-    int exit_code;
-    std::string err;
-};
-
 /// `raylanes render SCENE -o out.png --quiet` in a fresh folder; also checks that no image was written.
-Run render_cli(const fs::path& scene) {
+rt::test::CliRun render_cli(const fs::path& scene) {
     // One folder per scene: ctest runs test cases in parallel, and they must not share one.
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("hostile_scene_cli_" + scene.filename().string());
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    const fs::path err = dir / "stderr.txt";
-    const std::string cmd = "cd '" + dir.string() + "' && '" RT_RAYLANES_EXE "' render '" + scene.string() +
-                            "' -o out.png --quiet >/dev/null 2>'" + err.string() + "'";
-    const int status = std::system(cmd.c_str());
+    const fs::path dir = rt::test::scratch_dir("hostile_scene_cli_" + scene.filename().string());
+    const rt::test::CliRun run = rt::test::run_raylanes("render '" + scene.string() + "' -o out.png --quiet", dir);
     CHECK_FALSE(fs::exists(dir / "out.png"));
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, bytes_of(err)};
+    return run;
 }
 
 /// The CLI fails on data file `name` with exit code 2 and exactly the one line "raylanes: error: PATH:`located`".
 void expect_cli_error(const std::string& name, const std::string& located) {
     const fs::path scene = data_dir / name;
-    const Run run = render_cli(scene);
+    const rt::test::CliRun run = render_cli(scene);
     CHECK(run.exit_code == 2);
     CHECK(run.err == "raylanes: error: " + scene.string() + ":" + located + "\n");
 }
@@ -150,7 +132,7 @@ TEST_CASE("a long name costs linear time and memory to match against the defined
     wrong[15000] = 'x';
     const std::string text = scene_with_materials("\"" + name + R"(": {"type": "mirror", "km": [1, 1, 1]})", wrong);
     const auto t0 = std::chrono::steady_clock::now();
-    const std::string message = error_of_text(text);
+    const std::string message = scene_error(text);
     CHECK(seconds_since(t0) < 2.0);
     CHECK(message == "t.json:4:78: objects[0].material: undefined material \"" + std::string(60, 'm') +
                          "...\" (30000 characters); defined materials are \"" + std::string(60, 'm') +
@@ -165,12 +147,12 @@ TEST_CASE("every user string a message repeats is shortened", "[hostile-scene]")
     const std::string head(60, 'k');
     SECTION("a 10 MB unknown key") {
         const std::string key(10'000'000, 'k');
-        const std::string message = error_of_text("{\"" + key + "\": 1}");
+        const std::string message = scene_error("{\"" + key + "\": 1}");
         CHECK(message == "t.json:1:2: [\"" + head + "...\" (10000000 characters)]: unknown key; valid keys are \"camera\", "
                          "\"render\", \"materials\", \"objects\", \"lights\"");
     }
     SECTION("a long key that is not an identifier, with a control character") {
-        const std::string message = error_of_text("{\"\\n" + std::string(100, 'k') + "\": 1}");
+        const std::string message = scene_error("{\"\\n" + std::string(100, 'k') + "\": 1}");
         CHECK(message == "t.json:1:2: [\"\\n" + std::string(59, 'k') + "...\" (101 characters)]: unknown key; valid keys are "
                          "\"camera\", \"render\", \"materials\", \"objects\", \"lights\"");
     }
@@ -178,25 +160,25 @@ TEST_CASE("every user string a message repeats is shortened", "[hostile-scene]")
         std::string text = scene_with_materials(R"("m": {"type": "mirror", "km": [1, 1, 1]})", "m");
         const std::string fov = "\"fov_y\": 40";
         text.replace(text.find(fov), fov.size(), "\"fov_y\": \"" + std::string(5000, 'w') + "\"");
-        CHECK(error_of_text(text) == "t.json:1:79: camera.fov_y must be a number, got string \"" + std::string(60, 'w') +
+        CHECK(scene_error(text) == "t.json:1:79: camera.fov_y must be a number, got string \"" + std::string(60, 'w') +
                                          "...\" (5000 characters)");
     }
     SECTION("a long undefined material, and many defined ones") {
         std::string materials;
         for (int i = 0; i < 1000; ++i)
             materials += (i > 0 ? ", " : "") + std::string("\"m") + std::to_string(i) + R"(": {"type": "mirror", "km": [1, 1, 1]})";
-        const std::string message = error_of_text(scene_with_materials(materials, std::string(200, 'q')));
+        const std::string message = scene_error(scene_with_materials(materials, std::string(200, 'q')));
         CHECK(message == "t.json:4:78: objects[0].material: undefined material \"" + std::string(60, 'q') +
                              "...\" (200 characters); defined materials are \"m0\", \"m1\", \"m2\", \"m3\", \"m4\", \"m5\", "
                              "\"m6\", \"m7\", \"m8\", \"m9\", \"m10\", \"m11\", ... and 988 more");
     }
     SECTION("a number of 100000 digits") {
-        const std::string message = error_of_text("{\"camera\": 1" + std::string(100'000, '0') + "}");
+        const std::string message = scene_error("{\"camera\": 1" + std::string(100'000, '0') + "}");
         CHECK(message == "t.json:1:12: number 1" + std::string(59, '0') +
                              "... (100001 characters) is out of range; numbers must be finite as 32-bit floats");
     }
     SECTION("an unterminated string of 1 MB") {
-        const std::string message = error_of_text("{\"camera\": \"" + std::string(1'000'000, 's'));
+        const std::string message = scene_error("{\"camera\": \"" + std::string(1'000'000, 's'));
         CHECK(message.size() < 300);
         CHECK_THAT(message, Catch::StartsWith("t.json:1:1000013: invalid JSON: syntax error while parsing value - "
                                               "invalid string: missing closing quote; last read: '\"sss"));
@@ -206,15 +188,15 @@ TEST_CASE("every user string a message repeats is shortened", "[hostile-scene]")
 
 TEST_CASE("nesting is bounded: an error at the first value past 256 levels, however deep the file goes", "[hostile-scene]") {
     // The root is level 0: 257 brackets nest 256 levels deep.
-    CHECK(error_of_text(std::string(257, '[') + std::string(257, ']')) ==
+    CHECK(scene_error(std::string(257, '[') + std::string(257, ']')) ==
           "t.json:1:1: the scene must be a JSON object, got array of 1 element");
-    CHECK(error_of_text(std::string(258, '[') + std::string(258, ']')) == "t.json:1:258: JSON nested deeper than 256 levels");
+    CHECK(scene_error(std::string(258, '[') + std::string(258, ']')) == "t.json:1:258: JSON nested deeper than 256 levels");
     std::string objects;
     for (int i = 0; i < 300; ++i) objects += "{\"a\":";
-    CHECK(error_of_text(objects) == "t.json:1:1286: JSON nested deeper than 256 levels");
+    CHECK(scene_error(objects) == "t.json:1:1286: JSON nested deeper than 256 levels");
     // Ten million unclosed brackets: stopped at the bound, not built into a DOM first.
     const auto t0 = std::chrono::steady_clock::now();
-    CHECK(error_of_text(std::string(10'000'000, '[')) == "t.json:1:258: JSON nested deeper than 256 levels");
+    CHECK(scene_error(std::string(10'000'000, '[')) == "t.json:1:258: JSON nested deeper than 256 levels");
     CHECK(seconds_since(t0) < 2.0);
 }
 
@@ -224,7 +206,7 @@ TEST_CASE("an object of many keys loads in linear time", "[hostile-scene]") {
     for (int i = 0; i < 200'000; ++i) text += (i > 0 ? ",\"m" : "\"m") + std::to_string(i) + "\":0";
     text += "}}";
     const auto t0 = std::chrono::steady_clock::now();
-    CHECK(error_of_text(text) == "t.json:1:1: camera: missing required key");
+    CHECK(scene_error(text) == "t.json:1:1: camera: missing required key");
     CHECK(seconds_since(t0) < 15.0);
 }
 

@@ -13,17 +13,13 @@
 #include "core/input_file.h"
 #include "image/image.h"
 #include "scene/load.h"
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("input_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
+using rt::test::scratch_dir;
 
 /// Restores the process-wide limit when a test case ends.
 struct LimitGuard {
@@ -34,7 +30,7 @@ struct LimitGuard {
 }  // namespace
 
 TEST_CASE("read_input_file reads a regular file whole, and through a symbolic link", "[input]") {
-    const fs::path dir = scratch("regular");
+    const fs::path dir = scratch_dir("input_regular");
     std::ofstream(dir / "a.txt", std::ios::binary) << std::string("abc\0def", 7);
     fs::create_symlink(dir / "a.txt", dir / "link.txt");
     CHECK(rt::read_input_file((dir / "a.txt").string(), "scene file") == std::string("abc\0def", 7));
@@ -44,7 +40,7 @@ TEST_CASE("read_input_file reads a regular file whole, and through a symbolic li
 }
 
 TEST_CASE("read_input_file refuses folders, FIFOs and devices without blocking", "[input]") {
-    const fs::path dir = scratch("special");
+    const fs::path dir = scratch_dir("input_special");
     const std::string fifo = (dir / "pipe.json").string();
     REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
     // A FIFO with no writer: a blocking open would wait forever; this must return at once.
@@ -64,7 +60,7 @@ TEST_CASE("read_input_file refuses folders, FIFOs and devices without blocking",
 
 TEST_CASE("read_input_file enforces the size limit, and the limit can be raised", "[input]") {
     const LimitGuard guard;
-    const fs::path dir = scratch("limit");
+    const fs::path dir = scratch_dir("input_limit");
     const std::string path = (dir / "big.json").string();
     std::ofstream(path, std::ios::binary) << std::string(1000, ' ');
     rt::set_max_input_bytes(999);
@@ -80,16 +76,12 @@ TEST_CASE("read_input_file enforces the size limit, and the limit can be raised"
 }
 
 TEST_CASE("raylanes takes --max-input-size with every command and refuses special files with exit 2", "[input][cli]") {
-    const fs::path dir = scratch("cli");
+    const fs::path dir = scratch_dir("input_cli");
     std::ofstream(dir / "s.json") << R"({"camera": 1})";
+    // The exit code and the first line of stderr.
     const auto run = [&](const std::string& args) {
-        const std::string cmd = "cd '" + dir.string() + "' && timeout 20 '" RT_RAYLANES_EXE "' " + args +
-                                " >out.txt 2>err.txt";
-        const int status = std::system(cmd.c_str());
-        std::ifstream err(dir / "err.txt");
-        std::string line;
-        std::getline(err, line);
-        return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, line);
+        const rt::test::CliRun r = rt::test::run_raylanes(args, dir, "timeout 20");
+        return std::make_pair(r.exit_code, r.err.substr(0, r.err.find('\n')));
     };
     auto [code, err] = run("render s.json --max-input-size 5 -o a.png");
     CHECK(code == 2);

@@ -24,6 +24,7 @@
 
 #include "core/error.h"
 #include "image/atomic_file.h"
+#include "test_util.h"
 
 extern char** environ;
 
@@ -31,26 +32,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// The raylanes binary: $RAYLANES_EXE when set (to run these tests against another build, e.g.
-/// the one before a fix), else the one built with the tests.
-std::string exe() {
-    const char* e = std::getenv("RAYLANES_EXE");
-    return e != nullptr && *e != '\0' ? e : RT_RAYLANES_EXE;
-}
-
-fs::path fresh_folder(const std::string& name) {
-    const fs::path folder = fs::path(RT_TEST_TMP) / ("output_safety_" + name);
-    fs::remove_all(folder);
-    fs::create_directories(folder);
-    return folder;
-}
-
-std::string file_text(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_text(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+using rt::test::CliRun;
+using rt::test::file_bytes;
+using rt::test::raylanes_exe;
+using rt::test::run_raylanes;
+using rt::test::scratch_dir;
+using rt::test::write_file;
 
 std::vector<std::string> entries(const fs::path& folder) {
     std::vector<std::string> names;
@@ -83,23 +70,6 @@ mode_t mode_of(const fs::path& p) {
     return info.st_mode;
 }
 
-struct Run {
-    int exit_code;  ///< -1 when killed by a signal
-    std::string err;
-};
-
-/// Runs `sh -c "cd DIR && <prefix> raylanes ARGS <redirects>"`; stdout goes where
-/// `redirects` says (default: DIR/stdout.txt), stderr to DIR/../<DIR>.err.
-Run raylanes(const fs::path& dir, const std::string& args, const std::string& redirects = "",
-             const std::string& prefix = "") {
-    const fs::path err = dir.string() + ".err";
-    const std::string out = redirects.empty() ? " >'" + (dir.string() + ".out") + "'" : " " + redirects;
-    const std::string cmd = "cd '" + dir.string() + "' && " + prefix + " '" + exe() + "' " + args + out + " 2>'" +
-                            err.string() + "'";
-    const int status = std::system(cmd.c_str());
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, file_text(err)};
-}
-
 /// An 8x8 flat scene: renders in milliseconds; its PPM is 203 bytes, its stats about 700.
 const char* tiny_scene = R"({
   "camera": { "eye": [0, 0, 4], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_y": 45, "width": 8, "height": 8 },
@@ -111,9 +81,9 @@ const char* tiny_scene = R"({
 
 /// A folder holding s.json (the tiny scene) and keep.ppm ("old bytes").
 fs::path scene_folder(const std::string& name) {
-    const fs::path dir = fresh_folder(name);
-    write_text(dir / "s.json", tiny_scene);
-    write_text(dir / "keep.ppm", "old bytes");
+    const fs::path dir = scratch_dir("output_safety_" + name);
+    write_file(dir / "s.json", tiny_scene);
+    write_file(dir / "keep.ppm", "old bytes");
     return dir;
 }
 
@@ -124,9 +94,9 @@ const std::vector<std::string> untouched = {"keep.ppm", "s.json"};
 // ---- The writer itself.
 
 TEST_CASE("a staged file is an exclusive hidden temp beside its destination until commit", "[output]") {
-    const fs::path dir = fresh_folder("stage");
+    const fs::path dir = scratch_dir("output_safety_stage");
     const fs::path dest = dir / "a.txt";
-    write_text(dest, "old");
+    write_file(dest, "old");
     rt::OutputSet outputs;
     rt::StagedFile& file = outputs.add(dest.string());
     const fs::path temp = file.temp_path();
@@ -134,15 +104,15 @@ TEST_CASE("a staged file is an exclusive hidden temp beside its destination unti
     CHECK(temp.filename().string().rfind(".a.txt.", 0) == 0);
     CHECK(temp.filename().string().size() == std::string(".a.txt.").size() + 12);
     file.write(std::string_view("new contents"));
-    CHECK(file_text(dest) == "old");
+    CHECK(file_bytes(dest) == "old");
     CHECK(fs::is_regular_file(fs::symlink_status(temp)));
     outputs.commit();
-    CHECK(file_text(dest) == "new contents");
+    CHECK(file_bytes(dest) == "new contents");
     CHECK(entries(dir) == std::vector<std::string>{"a.txt"});
 }
 
 TEST_CASE("two staged files for one destination get different temp names", "[output]") {
-    const fs::path dir = fresh_folder("names");
+    const fs::path dir = scratch_dir("output_safety_names");
     rt::StagedFile a((dir / "x.json").string()), b((dir / "x.json").string());
     CHECK(a.temp_path() != b.temp_path());
     CHECK(hidden_entries(dir).size() == 2);
@@ -152,8 +122,8 @@ TEST_CASE("two staged files for one destination get different temp names", "[out
 }
 
 TEST_CASE("an output set commits nothing unless committed, and refuses one file named twice", "[output]") {
-    const fs::path dir = fresh_folder("set");
-    write_text(dir / "a.txt", "old a");
+    const fs::path dir = scratch_dir("output_safety_set");
+    write_file(dir / "a.txt", "old a");
     {
         rt::OutputSet outputs;
         outputs.stage((dir / "a.txt").string(), std::string_view("new a"));
@@ -164,12 +134,12 @@ TEST_CASE("an output set commits nothing unless committed, and refuses one file 
         CHECK(outputs.size() == 2);
     }  // destroyed without commit
     CHECK(entries(dir) == std::vector<std::string>{"a.txt"});
-    CHECK(file_text(dir / "a.txt") == "old a");
+    CHECK(file_bytes(dir / "a.txt") == "old a");
 }
 
 TEST_CASE("commit checks every destination before renaming any", "[output]") {
-    const fs::path dir = fresh_folder("precheck");
-    write_text(dir / "a.txt", "old a");
+    const fs::path dir = scratch_dir("output_safety_precheck");
+    write_file(dir / "a.txt", "old a");
     rt::OutputSet outputs;
     outputs.stage((dir / "a.txt").string(), std::string_view("new a"));
     outputs.stage((dir / "b.txt").string(), std::string_view("new b"));
@@ -178,14 +148,14 @@ TEST_CASE("commit checks every destination before renaming any", "[output]") {
     REQUIRE(error);
     CHECK(error->exit_code() == 1);
     CHECK_THAT(error->what(), Catch::StartsWith((dir / "b.txt").string() + ": cannot write: "));
-    CHECK(file_text(dir / "a.txt") == "old a");
+    CHECK(file_bytes(dir / "a.txt") == "old a");
     CHECK(entries(dir) == std::vector<std::string>{"a.txt", "b.txt"});
 }
 
 TEST_CASE("a write that fails midway removes every temp and leaves destinations untouched", "[output]") {
-    const fs::path dir = fresh_folder("midway");
-    write_text(dir / "a.txt", "old a");
-    write_text(dir / "b.bin", "old b");
+    const fs::path dir = scratch_dir("output_safety_midway");
+    write_file(dir / "a.txt", "old a");
+    write_file(dir / "b.bin", "old b");
     // A file-size limit makes write(2) fail with EFBIG (SIGXFSZ ignored) after 4 KiB.
     struct rlimit old_limit {};
     REQUIRE(::getrlimit(RLIMIT_FSIZE, &old_limit) == 0);
@@ -208,14 +178,14 @@ TEST_CASE("a write that fails midway removes every temp and leaves destinations 
     CHECK(error->exit_code() == 1);
     CHECK(std::string(error->what()) == (dir / "b.bin").string() + ": cannot write: File too large");
     CHECK(entries(dir) == std::vector<std::string>{"a.txt", "b.bin"});
-    CHECK(file_text(dir / "a.txt") == "old a");
-    CHECK(file_text(dir / "b.bin") == "old b");
+    CHECK(file_bytes(dir / "a.txt") == "old a");
+    CHECK(file_bytes(dir / "b.bin") == "old b");
 }
 
 TEST_CASE("a planted symlink is never written through", "[output]") {
-    const fs::path dir = fresh_folder("symlink");
+    const fs::path dir = scratch_dir("output_safety_symlink");
     const fs::path victim = dir / "victim.txt";
-    write_text(victim, "precious");
+    write_file(victim, "precious");
     fs::create_symlink(victim, dir / "link.txt");
     // At the destination: refused up front (exit 2) and at write time (exit 1).
     const auto checked = error_of([&] { rt::check_destination((dir / "link.txt").string()); });
@@ -225,13 +195,13 @@ TEST_CASE("a planted symlink is never written through", "[output]") {
     const auto staged = error_of([&] { rt::write_file_atomically((dir / "link.txt").string(), std::vector<std::uint8_t>{1}); });
     REQUIRE(staged);
     CHECK(staged->exit_code() == 1);
-    CHECK(file_text(victim) == "precious");
+    CHECK(file_bytes(victim) == "precious");
     CHECK(fs::is_symlink(dir / "link.txt"));
     CHECK(entries(dir) == std::vector<std::string>{"link.txt", "victim.txt"});
 }
 
 TEST_CASE("destinations that are not regular files are refused", "[output]") {
-    const fs::path dir = fresh_folder("special");
+    const fs::path dir = scratch_dir("output_safety_special");
     fs::create_directory(dir / "folder.json");
     REQUIRE(::mkfifo((dir / "fifo.json").c_str(), 0600) == 0);
     for (const fs::path& p : {dir / "folder.json", dir / "fifo.json", fs::path("/dev/null")}) {
@@ -254,36 +224,36 @@ TEST_CASE("destinations that are not regular files are refused", "[output]") {
 }
 
 TEST_CASE("written files get 0666 minus the umask, or keep the replaced file's mode", "[output]") {
-    const fs::path dir = fresh_folder("mode");
+    const fs::path dir = scratch_dir("output_safety_mode");
     const mode_t old_mask = ::umask(027);
     rt::write_file_atomically((dir / "new.txt").string(), std::vector<std::uint8_t>{'n'});
-    write_text(dir / "private.txt", "p");
+    write_file(dir / "private.txt", "p");
     fs::permissions(dir / "private.txt", fs::perms(0600));
     rt::write_file_atomically((dir / "private.txt").string(), std::vector<std::uint8_t>{'q'});
-    write_text(dir / "script.sh", "s");
+    write_file(dir / "script.sh", "s");
     fs::permissions(dir / "script.sh", fs::perms(0755));
     rt::write_file_atomically((dir / "script.sh").string(), std::vector<std::uint8_t>{'t'});
     ::umask(old_mask);
     CHECK((mode_of(dir / "new.txt") & 07777) == 0640);
     CHECK((mode_of(dir / "private.txt") & 07777) == 0600);
     CHECK((mode_of(dir / "script.sh") & 07777) == 0755);
-    CHECK(file_text(dir / "private.txt") == "q");
+    CHECK(file_bytes(dir / "private.txt") == "q");
 }
 
 // ---- The CLI.
 
 TEST_CASE("the --stats file does not follow a symlink planted at its old temp name", "[output][cli]") {
     const fs::path dir = scene_folder("cli_planted");
-    write_text(dir / "victim.txt", "precious");
+    write_file(dir / "victim.txt", "precious");
     fs::create_symlink("victim.txt", dir / ".stats.json.tmp");  // the fixed name raylanes once used
     fs::create_symlink("victim.txt", dir / ".out.ppm.tmp");
-    const Run r = raylanes(dir, "render s.json -o out.ppm --quiet --stats stats.json");
+    const CliRun r = run_raylanes("render s.json -o out.ppm --quiet --stats stats.json", dir);
     INFO(r.err);
     CHECK(r.exit_code == 0);
-    CHECK(file_text(dir / "victim.txt") == "precious");
+    CHECK(file_bytes(dir / "victim.txt") == "precious");
     CHECK(fs::is_symlink(dir / ".stats.json.tmp"));
-    CHECK(nlohmann::json::parse(file_text(dir / "stats.json"))["width"] == 8);
-    CHECK(file_text(dir / "out.ppm").rfind("P6\n8 8\n255\n", 0) == 0);
+    CHECK(nlohmann::json::parse(file_bytes(dir / "stats.json"))["width"] == 8);
+    CHECK(file_bytes(dir / "out.ppm").rfind("P6\n8 8\n255\n", 0) == 0);
 }
 
 TEST_CASE("a destination that is not a regular file is exit 2 before rendering", "[output][cli]") {
@@ -301,7 +271,7 @@ TEST_CASE("a destination that is not a regular file is exit 2 before rendering",
     else WARN("not root: no device node to test with (check_destination's test covers /dev/null)");
     const std::vector<std::string> before = entries(dir);
     for (const std::string& args : cases) {
-        const Run r = raylanes(dir, "render s.json --quiet " + args);
+        const CliRun r = run_raylanes("render s.json --quiet " + args, dir);
         INFO(args << ": " << r.err);
         CHECK(r.exit_code == 2);
         CHECK(r.err.rfind("raylanes: error: ", 0) == 0);
@@ -309,7 +279,7 @@ TEST_CASE("a destination that is not a regular file is exit 2 before rendering",
         CHECK(r.err.find("Success") == std::string::npos);
         CHECK(entries(dir) == before);  // no image rendered and written
     }
-    CHECK(file_text(dir / "keep.ppm") == "old bytes");
+    CHECK(file_bytes(dir / "keep.ppm") == "old bytes");
     CHECK(S_ISFIFO(mode_of(dir / "fifo.json")));
     if (have_device) CHECK(S_ISCHR(mode_of(dir / "null")));
 }
@@ -317,7 +287,7 @@ TEST_CASE("a destination that is not a regular file is exit 2 before rendering",
 TEST_CASE("an empty -o or --stats is bad usage", "[output][cli]") {
     const fs::path dir = scene_folder("cli_empty");
     for (const std::string args : {"-o ''", "--output=", "-o out.ppm --stats ''", "-o out.ppm --stats="}) {
-        const Run r = raylanes(dir, "render s.json --quiet " + args);
+        const CliRun r = run_raylanes("render s.json --quiet " + args, dir);
         INFO(args << ": " << r.err);
         CHECK(r.exit_code == 2);
         CHECK(r.err.rfind("raylanes: error: ", 0) == 0);
@@ -332,25 +302,23 @@ TEST_CASE("when one output fails, no output of the run is committed", "[output][
         // names the scene by a 406-character path, does not.
         std::string scene;
         for (int i = 0; i < 200; ++i) scene += "./";
-        const Run r = raylanes(dir, "render " + scene + "s.json -o keep.ppm --quiet --stats stats.json", "",
-                               "trap '' XFSZ; ulimit -f 1;");
+        const CliRun r = run_raylanes("render " + scene + "s.json -o keep.ppm --quiet --stats stats.json", dir, "trap '' XFSZ; ulimit -f 1;");
         INFO(r.err);
         CHECK(r.exit_code == 1);
         CHECK(r.err == "raylanes: error: stats.json: cannot write: File too large\n");
         CHECK(entries(dir) == untouched);
-        CHECK(file_text(dir / "keep.ppm") == "old bytes");
+        CHECK(file_bytes(dir / "keep.ppm") == "old bytes");
     }
     SECTION("--stats - into a full standard output") {
-        const Run r = raylanes(dir, "render s.json -o keep.ppm --quiet --stats -", ">/dev/full");
+        const CliRun r = run_raylanes("render s.json -o keep.ppm --quiet --stats -", dir, "", ">/dev/full");
         INFO(r.err);
         CHECK(r.exit_code == 1);
         CHECK(r.err == "raylanes: error: standard output: cannot write: No space left on device\n");
         CHECK(entries(dir) == untouched);
-        CHECK(file_text(dir / "keep.ppm") == "old bytes");
+        CHECK(file_bytes(dir / "keep.ppm") == "old bytes");
     }
     SECTION("the image hits the file-size limit") {
-        const Run r = raylanes(dir, "render s.json -o keep.ppm --width 64 --quiet --stats stats.json", "",
-                               "trap '' XFSZ; ulimit -f 1;");
+        const CliRun r = run_raylanes("render s.json -o keep.ppm --width 64 --quiet --stats stats.json", dir, "trap '' XFSZ; ulimit -f 1;");
         INFO(r.err);
         CHECK(r.exit_code == 1);
         CHECK(r.err == "raylanes: error: keep.ppm: cannot write: File too large\n");
@@ -360,13 +328,13 @@ TEST_CASE("when one output fails, no output of the run is committed", "[output][
 
 TEST_CASE("a write error on standard output is exit 1 with a message", "[output][cli]") {
     const fs::path dir = scene_folder("cli_full_stdout");
-    REQUIRE(raylanes(dir, "render s.json -o a.ppm --quiet").exit_code == 0);
+    REQUIRE(run_raylanes("render s.json -o a.ppm --quiet", dir).exit_code == 0);
     for (const std::string args : {"info s.json", "diff a.ppm a.ppm", "--help", "--version"}) {
-        const Run r = raylanes(dir, args, ">/dev/full");
+        const CliRun r = run_raylanes(args, dir, "", ">/dev/full");
         INFO(args << ": " << r.err);
         CHECK(r.exit_code == 1);
         CHECK(r.err == "raylanes: error: standard output: cannot write: No space left on device\n");
-        CHECK(raylanes(dir, args).exit_code == 0);  // the same to a file is fine
+        CHECK(run_raylanes(args, dir).exit_code == 0);  // the same to a file is fine
     }
 }
 
@@ -375,24 +343,24 @@ TEST_CASE("50 concurrent runs sharing one stats path and one image all succeed",
     std::string cmd = "cd '" + dir.string() + "' || exit 1; ";
     // Each run's exit code lands in rc.<i>; `wait` for all of them.
     for (int i = 0; i < 50; ++i)
-        cmd += "( '" + exe() + "' render s.json -o same.ppm --quiet --threads 1 --stats same.json 2>err." +
+        cmd += "( '" + raylanes_exe() + "' render s.json -o same.ppm --quiet --threads 1 --stats same.json 2>err." +
                std::to_string(i) + "; echo $? > rc." + std::to_string(i) + " ) & ";
     cmd += "wait";
     REQUIRE(std::system(cmd.c_str()) == 0);
     int failures = 0;
     for (int i = 0; i < 50; ++i) {
-        const std::string rc = file_text(dir / ("rc." + std::to_string(i)));
+        const std::string rc = file_bytes(dir / ("rc." + std::to_string(i)));
         if (rc != "0\n") {
             ++failures;
-            UNSCOPED_INFO("run " << i << ": exit " << rc << file_text(dir / ("err." + std::to_string(i))));
+            UNSCOPED_INFO("run " << i << ": exit " << rc << file_bytes(dir / ("err." + std::to_string(i))));
         }
         fs::remove(dir / ("rc." + std::to_string(i)));
         fs::remove(dir / ("err." + std::to_string(i)));
     }
     CHECK(failures == 0);
-    const nlohmann::json stats = nlohmann::json::parse(file_text(dir / "same.json"));
+    const nlohmann::json stats = nlohmann::json::parse(file_bytes(dir / "same.json"));
     CHECK(stats["rays"]["primary"] == 64);
-    CHECK(file_text(dir / "same.ppm").size() == std::string("P6\n8 8\n255\n").size() + 8 * 8 * 3);
+    CHECK(file_bytes(dir / "same.ppm").size() == std::string("P6\n8 8\n255\n").size() + 8 * 8 * 3);
     CHECK(entries(dir) == std::vector<std::string>{"keep.ppm", "s.json", "same.json", "same.ppm"});
 }
 
@@ -405,7 +373,7 @@ TEST_CASE("a SIGTERM or SIGINT while writing removes the temp files and still ki
         REQUIRE(::inotify_add_watch(watch, dir.c_str(), IN_CREATE) >= 0);
 
         // 2048x2048 PPM: 12 MiB to write and fsync after a fraction of a second of rendering.
-        const std::string e = exe();
+        const std::string e = raylanes_exe();
         std::vector<std::string> args = {e, "render", "s.json", "-o", "big.ppm", "--width", "2048", "--height",
                                          "2048", "--quiet", "--stats", "big.json"};
         std::vector<char*> argv;
@@ -450,10 +418,10 @@ TEST_CASE("a SIGTERM or SIGINT while writing removes the temp files and still ki
 TEST_CASE("a file-size limit hit while writing (SIGXFSZ) removes the temp files and still kills", "[output][cli]") {
     const fs::path dir = scene_folder("cli_signal_xfsz");
     // ulimit -f 1: the 64x64 PPM (12 KiB) crosses 1 KiB midway; SIGXFSZ is not ignored here.
-    const std::string cmd = "cd '" + dir.string() + "' || exit 1; { (ulimit -f 1; exec '" + exe() +
+    const std::string cmd = "cd '" + dir.string() + "' || exit 1; { (ulimit -f 1; exec '" + raylanes_exe() +
                             "' render s.json -o big.ppm --width 64 --height 64 --quiet --stats big.json);"
                             " echo $? > '" + dir.string() + ".rc'; } 2>/dev/null";
     REQUIRE(std::system(cmd.c_str()) == 0);
-    CHECK(file_text(dir.string() + ".rc") == std::to_string(128 + SIGXFSZ) + "\n");
+    CHECK(file_bytes(dir.string() + ".rc") == std::to_string(128 + SIGXFSZ) + "\n");
     CHECK(entries(dir) == untouched);
 }

@@ -13,8 +13,12 @@
 #include "render/renderer.h"
 #include "scene/describe.h"
 #include "scene/load.h"
+#include "test_util.h"
 
 namespace {
+
+using rt::test::render_with;
+using rt::test::scene_error;
 
 using V = rt::Vec3<float>;
 
@@ -33,17 +37,6 @@ rt::Hit<float> hit_plane(const rt::PlaneData& p, const rt::Ray<float>& r) {
     return h;
 }
 
-/// The message of the rt::Error that parsing `text` throws, or "no error".
-std::string error_of(const std::string& text) {
-    try {
-        (void)rt::parse_scene(text, "t.json");
-    } catch (const rt::Error& e) {
-        CHECK(e.exit_code() == 2);
-        return e.what();
-    }
-    return "no error";
-}
-
 std::string scene_text(const std::string& objects, const std::string& lights = "", const std::string& render_extra = "",
                        const std::string& background = "[0, 0, 0]") {
     return R"({ "camera": { "eye": [0, 1, 6], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_y": 45,
@@ -59,14 +52,6 @@ std::string scene_text(const std::string& objects, const std::string& lights = "
 }
 
 const std::string floor_plane = R"({"type": "plane", "point": [0, 0, 0], "normal": [0, 1, 0], "material": "grey"})";
-
-rt::RenderResult render(const rt::Scene& scene, rt::Mode mode, rt::simd::Isa isa, int threads) {
-    rt::RenderOptions o;
-    o.mode = mode;
-    o.isa = isa;
-    o.threads = threads;
-    return rt::render(scene, o);
-}
 
 float red(const rt::Image& image, int x, int y) {
     return image.rgb[3 * (std::size_t(y) * std::size_t(image.width) + std::size_t(x))];
@@ -192,8 +177,8 @@ TEST_CASE("a sphere casts its shadow on a plane floor, and a plane shadows what 
     const std::string sphere = R"({"type": "sphere", "center": [0, 1, 0], "radius": 0.5, "material": "grey"})";
     const rt::Scene shadowed = rt::parse_scene(scene_text(floor_plane + ", " + sphere, light), "t.json");
     const rt::Scene unshadowed = rt::parse_scene(scene_text(floor_plane + ", " + sphere, light, R"(, "shadows": false)"), "t.json");
-    const rt::RenderResult a = render(shadowed, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
-    const rt::RenderResult b = render(unshadowed, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
+    const rt::RenderResult a = render_with(shadowed, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
+    const rt::RenderResult b = render_with(unshadowed, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
     CHECK(red(a.image, 20, 15) == 0.f);
     CHECK(red(b.image, 20, 15) > 0.5f);
     CHECK(red(a.image, 1, 28) > 0.5f);
@@ -202,7 +187,7 @@ TEST_CASE("a sphere casts its shadow on a plane floor, and a plane shadows what 
     // A plane between the floor and the light (y = 3, facing down) shadows the whole floor.
     const std::string ceiling = R"({"type": "plane", "point": [0, 3, 0], "normal": [0, -1, 0], "material": "grey"})";
     const rt::Scene covered = rt::parse_scene(scene_text(floor_plane + ", " + ceiling, light), "t.json");
-    const rt::RenderResult c = render(covered, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
+    const rt::RenderResult c = render_with(covered, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
     CHECK(red(c.image, 1, 28) == 0.f);
 }
 
@@ -217,7 +202,7 @@ TEST_CASE("a plane scene renders the same bits in every mode, ISA and thread cou
             {"type": "triangle", "vertices": [[-2, 0, 2], [2, 0, 2], [0, 0, 0.5]], "material": "chrome"})",
                    R"({"type": "point", "position": [3, 5, 4], "intensity": [1, 1, 1]})", "", "[0.2, 0.3, 0.5]"),
         "t.json");
-    const rt::RenderResult reference = render(scene, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
+    const rt::RenderResult reference = render_with(scene, rt::Mode::scalar, rt::simd::Isa::scalar, 1);
     float sum = 0.f;
     for (float v : reference.image.rgb) sum += v;
     CHECK(sum > 0.f);
@@ -226,7 +211,7 @@ TEST_CASE("a plane scene renders the same bits in every mode, ISA and thread cou
         for (rt::Mode mode : {rt::Mode::packet, rt::Mode::wavefront}) {
             for (int threads : {1, 2}) {
                 INFO("mode " << rt::mode_name(mode) << " isa " << rt::simd::isa_name(isa) << " threads " << threads);
-                const rt::RenderResult r = render(scene, mode, isa, threads);
+                const rt::RenderResult r = render_with(scene, mode, isa, threads);
                 CHECK(std::memcmp(r.image.rgb.data(), reference.image.rgb.data(),
                                   reference.image.rgb.size() * sizeof(float)) == 0);
             }
@@ -253,20 +238,20 @@ TEST_CASE("plane loader: a unit normal read back, errors name the key path", "[p
     CHECK_THAT(info.str(), Catch::Contains("plane:      point (1, 2, 3), normal (0, 0, -1), material glass"));
 
     const auto plane = [](const std::string& keys) { return scene_text(R"({"type": "plane", )" + keys + "}"); };
-    CHECK_THAT(error_of(plane(R"("point": [0, 0, 0], "normal": [0, 0, 0], "material": "grey")")),
+    CHECK_THAT(scene_error(plane(R"("point": [0, 0, 0], "normal": [0, 0, 0], "material": "grey")")),
                Catch::Contains("objects[0].normal must not be zero-length"));
-    CHECK_THAT(error_of(plane(R"("point": [0, 1e39, 0], "normal": [0, 1, 0], "material": "grey")")),
+    CHECK_THAT(scene_error(plane(R"("point": [0, 1e39, 0], "normal": [0, 1, 0], "material": "grey")")),
                Catch::Contains("objects[0].point[1]") && Catch::Contains("finite"));
-    CHECK_THAT(error_of(plane(R"("point": [0, 0], "normal": [0, 1, 0], "material": "grey")")),
+    CHECK_THAT(scene_error(plane(R"("point": [0, 0], "normal": [0, 1, 0], "material": "grey")")),
                Catch::Contains("objects[0].point"));
-    CHECK_THAT(error_of(plane(R"("normal": [0, 1, 0], "material": "grey")")), Catch::Contains("point"));
-    CHECK_THAT(error_of(plane(R"("point": [0, 0, 0], "normal": [0, 1, 0], "material": "gray")")),
+    CHECK_THAT(scene_error(plane(R"("normal": [0, 1, 0], "material": "grey")")), Catch::Contains("point"));
+    CHECK_THAT(scene_error(plane(R"("point": [0, 0, 0], "normal": [0, 1, 0], "material": "gray")")),
                Catch::Contains("undefined material") && Catch::Contains("grey"));
-    CHECK_THAT(error_of(plane(R"("point": [0, 0, 0], "normal": [0, 1, 0], "material": "grey", "radius": 1)")),
+    CHECK_THAT(scene_error(plane(R"("point": [0, 0, 0], "normal": [0, 1, 0], "material": "grey", "radius": 1)")),
                Catch::Contains("radius"));
 
     std::string many;
     for (int i = 0; i <= 1024; ++i)
         many += std::string(i ? ", " : "") + R"({"type": "plane", "point": [0, 0, 0], "normal": [0, 1, 0], "material": "grey"})";
-    CHECK_THAT(error_of(scene_text(many)), Catch::Contains("objects[1024]") && Catch::Contains("more than 1024 planes"));
+    CHECK_THAT(scene_error(scene_text(many)), Catch::Contains("objects[1024]") && Catch::Contains("more than 1024 planes"));
 }

@@ -7,8 +7,11 @@
 
 #include "render/renderer.h"
 #include "scene/load.h"
+#include "test_util.h"
 
 namespace {
+
+using rt::test::render_with;
 
 using rt::Mode;
 using rt::simd::Isa;
@@ -28,16 +31,6 @@ void shrink(rt::Scene& scene, int pixels) {
     scene.camera.width = pixels;
     scene.camera.height = std::max(1, int(std::lround(pixels * aspect)));
     if (scene.render.samples > 4) scene.render.samples = 4;
-}
-
-rt::RenderResult render(const rt::Scene& scene, Mode mode, Isa isa, int threads,
-                        const rt::SceneData* prebuilt = nullptr) {
-    rt::RenderOptions o;
-    o.mode = mode;
-    o.isa = isa;
-    o.threads = threads;
-    o.prebuilt = prebuilt;
-    return rt::render(scene, o);
 }
 
 /// Index of the first float whose bits differ, or -1.
@@ -64,7 +57,7 @@ TEST_CASE("every scene renders the same bits in every mode, ISA and thread count
         shrink(scene, 40);
         // One BVH per scene, shared by all renders (the build itself is tested in bvh_test).
         const rt::SceneData data = rt::make_scene_data(scene, 2);
-        const rt::RenderResult reference = render(scene, Mode::scalar, Isa::scalar, 1, &data);
+        const rt::RenderResult reference = render_with(scene, Mode::scalar, Isa::scalar, 1, &data);
         for (Isa isa : rt::simd::built_isas()) {
             if (!rt::simd::cpu_supports(isa)) {
                 WARN("skipping " << rt::simd::isa_name(isa) << ": this CPU lacks it");
@@ -72,7 +65,7 @@ TEST_CASE("every scene renders the same bits in every mode, ISA and thread count
             }
             for (Mode mode : {Mode::packet, Mode::wavefront}) {
                 for (int threads : {1, 2}) {
-                    const rt::RenderResult r = render(scene, mode, isa, threads, &data);
+                    const rt::RenderResult r = render_with(scene, mode, isa, threads, &data);
                     INFO(file << " mode " << rt::mode_name(mode) << " isa " << rt::simd::isa_name(isa) << " threads "
                               << threads);
                     const long at = first_difference(reference.image, r.image);
@@ -90,12 +83,12 @@ TEST_CASE("every scene renders the same bits in every mode, ISA and thread count
 TEST_CASE("the same render twice is identical, and the scalar mode ignores the thread count", "[render]") {
     rt::Scene scene = rt::load_scene_file(RT_SOURCE_DIR "/scenes/showcase.json");
     shrink(scene, 48);
-    const rt::RenderResult a = render(scene, Mode::scalar, Isa::scalar, 1);
-    const rt::RenderResult b = render(scene, Mode::scalar, Isa::scalar, 2);
+    const rt::RenderResult a = render_with(scene, Mode::scalar, Isa::scalar, 1);
+    const rt::RenderResult b = render_with(scene, Mode::scalar, Isa::scalar, 2);
     CHECK(first_difference(a.image, b.image) == -1);
     // A different seed moves the jittered samples: the image changes.
     scene.render.seed = 7;
-    const rt::RenderResult c = render(scene, Mode::scalar, Isa::scalar, 1);
+    const rt::RenderResult c = render_with(scene, Mode::scalar, Isa::scalar, 1);
     CHECK(first_difference(a.image, c.image) != -1);
 }
 
@@ -142,7 +135,7 @@ TEST_CASE("a tile whose rays all miss is background only, and one bounce ends th
     rt::Scene scene = hand_scene({glass(1.5f)}, {{0, 0, 10, 1, 0}});  // behind the camera
     for (Isa isa : rt::simd::built_isas()) {
         if (!rt::simd::cpu_supports(isa)) continue;
-        const rt::RenderResult r = render(scene, Mode::wavefront, isa, 1);
+        const rt::RenderResult r = render_with(scene, Mode::wavefront, isa, 1);
         for (std::size_t i = 0; i < r.image.rgb.size(); i += 3) {
             REQUIRE(r.image.rgb[i] == Approx(0.25f).epsilon(1e-6));
             REQUIRE(r.image.rgb[i + 1] == Approx(0.5f).epsilon(1e-6));
@@ -164,13 +157,13 @@ TEST_CASE("queues never overflow when every ray hits glass at every depth", "[re
     scene.render.min_weight = 0.f;
     scene.camera.width = 24;
     scene.camera.height = 24;
-    const rt::RenderResult reference = render(scene, Mode::scalar, Isa::scalar, 1);
+    const rt::RenderResult reference = render_with(scene, Mode::scalar, Isa::scalar, 1);
     // Depth 9 of a full binary tree: far more rays than one queue chunk.
     REQUIRE(reference.counters.bounces.size() >= 10);
     CHECK(reference.counters.bounces[9].rays > 20000u);
     for (Isa isa : rt::simd::built_isas()) {
         if (!rt::simd::cpu_supports(isa)) continue;
-        const rt::RenderResult r = render(scene, Mode::wavefront, isa, 2);
+        const rt::RenderResult r = render_with(scene, Mode::wavefront, isa, 2);
         INFO("isa " << rt::simd::isa_name(isa));
         CHECK(first_difference(reference.image, r.image) == -1);
         for (std::size_t d = 0; d < reference.counters.bounces.size(); ++d)

@@ -10,32 +10,17 @@
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
 
-std::string file_bytes(const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), {});
-}
-
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("report_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-/// Runs `command` in `dir`; stdout and stderr go to out.txt and err.txt there. Returns the exit code.
-int run(const std::string& command, const fs::path& dir) {
-    const std::string cmd = "cd '" + dir.string() + "' && " + command + " >out.txt 2>err.txt </dev/null";
-    const int status = std::system(cmd.c_str());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-int raylanes(const std::string& args, const fs::path& dir) { return run("'" RT_RAYLANES_EXE "' " + args, dir); }
+using rt::test::CliRun;
+using rt::test::file_bytes;
+using rt::test::run_raylanes;
+using rt::test::scratch_dir;
 
 void copy_scene(const fs::path& dir) {
     fs::copy_file(std::string(RT_SOURCE_DIR) + "/tests/data/aov/divergent.json", dir / "scene.json");
@@ -64,9 +49,9 @@ std::string unescape_html(std::string s) {
 }  // namespace
 
 TEST_CASE("render --stats has the machine block and keeps every field", "[report][cli]") {
-    const fs::path dir = scratch("stats");
+    const fs::path dir = scratch_dir("report_stats");
     copy_scene(dir);
-    REQUIRE(raylanes("render scene.json -o out.png --stats s.json --quiet --threads 1", dir) == 0);
+    REQUIRE(run_raylanes("render scene.json -o out.png --stats s.json --quiet --threads 1", dir).exit_code == 0);
     const json s = json::parse(file_bytes(dir / "s.json"));
     for (const char* key : {"scene", "mode", "isa", "lanes", "threads", "width", "height", "samples", "rays", "time_s",
                             "mrays_per_s", "bounces", "machine"})
@@ -85,10 +70,11 @@ TEST_CASE("render --stats has the machine block and keeps every field", "[report
 }
 
 TEST_CASE("render --summary prints rays, lane use, stage times and Mrays/s on stderr", "[report][cli]") {
-    const fs::path dir = scratch("summary");
+    const fs::path dir = scratch_dir("report_summary");
     copy_scene(dir);
-    REQUIRE(raylanes("render scene.json -o out.png --summary --stats s.json --quiet --threads 1", dir) == 0);
-    const std::string err = file_bytes(dir / "err.txt");
+    const CliRun summary = run_raylanes("render scene.json -o out.png --summary --stats s.json --quiet --threads 1", dir);
+    REQUIRE(summary.exit_code == 0);
+    const std::string err = summary.err;
     const json s = json::parse(file_bytes(dir / "s.json"));
     INFO(err);
     CHECK(err.find("depth") != std::string::npos);
@@ -104,9 +90,9 @@ TEST_CASE("render --summary prints rays, lane use, stage times and Mrays/s on st
 }
 
 TEST_CASE("render --report writes one self-contained page", "[report][cli]") {
-    const fs::path dir = scratch("page");
+    const fs::path dir = scratch_dir("report_page");
     copy_scene(dir);
-    REQUIRE(raylanes("render scene.json -o out.png --aov lanes,nodes --report r.html --quiet", dir) == 0);
+    REQUIRE(run_raylanes("render scene.json -o out.png --aov lanes,nodes --report r.html --quiet", dir).exit_code == 0);
     const std::string page = file_bytes(dir / "r.html");
     CHECK(page.rfind("<!DOCTYPE html>", 0) == 0);
     // The image and both AOVs, inline; nothing fetched from anywhere.
@@ -118,8 +104,8 @@ TEST_CASE("render --report writes one self-contained page", "[report][cli]") {
     CHECK(!std::regex_search(page, std::regex("(src|href)=\"(https?:)?//")));
     CHECK(page.find("<link") == std::string::npos);
     // Bad report paths are usage errors, found before rendering.
-    CHECK(raylanes("render scene.json -o x.png --report r.txt --quiet", dir) == 2);
-    CHECK(raylanes("render scene.json -o x.png --report no/such/r.html --quiet", dir) == 2);
+    CHECK(run_raylanes("render scene.json -o x.png --report r.txt --quiet", dir).exit_code == 2);
+    CHECK(run_raylanes("render scene.json -o x.png --report no/such/r.html --quiet", dir).exit_code == 2);
     CHECK(!fs::exists(dir / "x.png"));
 }
 
@@ -136,17 +122,18 @@ TEST_CASE("the --report page shows the stats file's numbers in a real browser, w
         WARN("skipping: chromium is not installed (scripts/setup.sh installs it)");
         return;
     }
-    const fs::path dir = scratch("browser");
+    const fs::path dir = scratch_dir("report_browser");
     copy_scene(dir);
-    REQUIRE(raylanes("render scene.json -o out.png --mode wavefront --aov lanes --stats s.json --report r.html --quiet",
-                     dir) == 0);
+    REQUIRE(run_raylanes("render scene.json -o out.png --mode wavefront --aov lanes --stats s.json --report r.html --quiet",
+                     dir).exit_code == 0);
     const json stats = json::parse(file_bytes(dir / "s.json"));
     const std::string chromium = "'" + browser + "' --headless --disable-gpu --no-sandbox --no-first-run "
                                  "--user-data-dir='" + (dir / "profile").string() + "' "
                                  "--enable-logging=stderr --v=0 --dump-dom 'file://" + (dir / "r.html").string() + "'";
-    REQUIRE(run("timeout 120 " + chromium, dir) == 0);
-    const std::string dom = file_bytes(dir / "out.txt");
-    const std::string log = file_bytes(dir / "err.txt");
+    const CliRun browser_run = rt::test::run_in(dir, chromium + " </dev/null", "timeout 120");
+    REQUIRE(browser_run.exit_code == 0);
+    const std::string dom = browser_run.out;
+    const std::string log = browser_run.err;
     INFO(log);
     // The script ran to its end and logged nothing to the console.
     CHECK(dom.find("data-ready=\"1\"") != std::string::npos);

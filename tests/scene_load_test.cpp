@@ -14,8 +14,11 @@
 #include "scene/describe.h"
 #include "scene/load.h"
 #include "scene/name_suggestions.h"
+#include "test_util.h"
 
 namespace {
+
+using rt::test::scene_error;
 
 /// A valid scene, one setting per line so that a test can swap one line for a bad one and
 /// count the column of the offending value by hand. Line numbers are in the comments.
@@ -60,17 +63,6 @@ std::string scene_with(std::initializer_list<std::pair<int, std::string>> replac
 }
 
 std::string scene_with(int number, const std::string& text) { return scene_with({{number, text}}); }
-
-/// The message of the rt::Error that parsing `text` as "t.json" throws, or "no error".
-std::string error_of(const std::string& text) {
-    try {
-        (void)rt::parse_scene(text, "t.json");
-    } catch (const rt::Error& e) {
-        CHECK(e.exit_code() == 2);
-        return e.what();
-    }
-    return "no error";
-}
 
 void check_float3(const rt::Float3& v, float x, float y, float z) {
     CHECK(v.x == x);
@@ -266,178 +258,178 @@ TEST_CASE("an unreadable file names the file and the system's reason", "[scene]"
 }
 
 TEST_CASE("an empty file, or one that is not an object, is a clear error", "[scene]") {
-    CHECK(error_of("") == "t.json:1:1: scene file is empty; expected a JSON object");
-    CHECK(error_of("  // only a comment\n/* and another */\n") == "t.json:1:1: scene file is empty; expected a JSON object");
-    CHECK(error_of("\n  [1, 2]") == "t.json:2:3: the scene must be a JSON object, got array of 2 elements");
-    CHECK(error_of("42") == "t.json:1:1: the scene must be a JSON object, got 42");
+    CHECK(scene_error("") == "t.json:1:1: scene file is empty; expected a JSON object");
+    CHECK(scene_error("  // only a comment\n/* and another */\n") == "t.json:1:1: scene file is empty; expected a JSON object");
+    CHECK(scene_error("\n  [1, 2]") == "t.json:2:3: the scene must be a JSON object, got array of 2 elements");
+    CHECK(scene_error("42") == "t.json:1:1: the scene must be a JSON object, got 42");
 }
 
 TEST_CASE("malformed JSON reports where the parser stopped and what it expected", "[scene]") {
     // A trailing comma: the parser stops at the "}" on line 9, column 3, wanting a key.
-    CHECK(error_of(scene_with(8, R"(    "height": 60,)")) ==
+    CHECK(scene_error(scene_with(8, R"(    "height": 60,)")) ==
           "t.json:9:3: invalid JSON: syntax error while parsing object key - unexpected '}'; expected string literal");
     // A missing colon: the number is unexpected, at line 6 column 13.
-    CHECK(error_of(scene_with(6, R"(    "fov_y" 45,)")) ==
+    CHECK(scene_error(scene_with(6, R"(    "fov_y" 45,)")) ==
           "t.json:6:13: invalid JSON: syntax error while parsing object separator - unexpected number literal; expected ':'");
     // An unterminated string runs to the end of the text.
-    CHECK(error_of("{\n  \"camera\": \"abc") ==
+    CHECK(scene_error("{\n  \"camera\": \"abc") ==
           "t.json:2:17: invalid JSON: syntax error while parsing value - invalid string: missing closing quote; last read: '\"abc'");
     // An object where an array was opened: the ":" after "red" on line 19 is unexpected.
-    CHECK(error_of(scene_with(18, R"(  "materials": [)")) ==
+    CHECK(scene_error(scene_with(18, R"(  "materials": [)")) ==
           "t.json:19:10: invalid JSON: syntax error while parsing array - unexpected ':'; expected ']'");
     // A misspelt literal: the lexer fails at the "," after "tru", column 38.
-    CHECK_THAT(error_of(scene_with(16, R"(    "shading": "flat", "shadows": tru,)")),
+    CHECK_THAT(scene_error(scene_with(16, R"(    "shading": "flat", "shadows": tru,)")),
                Catch::StartsWith("t.json:16:38: invalid JSON: syntax error while parsing value - invalid literal;"));
     // Text after the scene object.
-    CHECK_THAT(error_of(scene_with(28, "} }")),
+    CHECK_THAT(scene_error(scene_with(28, "} }")),
                Catch::StartsWith("t.json:28:3: invalid JSON: syntax error while parsing value - unexpected '}'; expected end of input"));
     // A number no double holds: at its first digit.
-    CHECK(error_of(scene_with(6, R"(    "fov_y": 1e400,)")) ==
+    CHECK(scene_error(scene_with(6, R"(    "fov_y": 1e400,)")) ==
           "t.json:6:14: number 1e400 is out of range; numbers must be finite as 32-bit floats");
 }
 
 TEST_CASE("columns count UTF-8 characters, not bytes", "[scene]") {
     // "é" is two bytes but one column: the value 0 starts at column 46 (it would be byte 47).
-    CHECK(error_of(scene_with(20, "    \"verre \xC3\xA9\": {\"type\": \"dielectric\", \"ior\": 0, \"fresnel\": \"schlick\"}")) ==
+    CHECK(scene_error(scene_with(20, "    \"verre \xC3\xA9\": {\"type\": \"dielectric\", \"ior\": 0, \"fresnel\": \"schlick\"}")) ==
           "t.json:20:46: materials[\"verre \xC3\xA9\"].ior must be > 0, got 0");
 }
 
 TEST_CASE("a repeated key is an error at its second occurrence", "[scene]") {
-    CHECK(error_of(scene_with(7, R"(    "width": 80, "width": 90,)")) == "t.json:7:18: camera.width: duplicate key \"width\"");
+    CHECK(scene_error(scene_with(7, R"(    "width": 80, "width": 90,)")) == "t.json:7:18: camera.width: duplicate key \"width\"");
 }
 
 TEST_CASE("unknown keys are errors at the key, with the nearest valid key", "[scene]") {
-    CHECK(error_of(scene_with(11, R"(    "sampels": 4,)")) == "t.json:11:5: render.sampels: unknown key; did you mean \"samples\"?");
-    CHECK(error_of(scene_with(25, R"(  "objcts": [)")) == "t.json:25:3: objcts: unknown key; did you mean \"objects\"?");
-    CHECK(error_of(scene_with(6, R"(    "fov": 45,)")) == "t.json:6:5: camera.fov: unknown key; did you mean \"fov_y\"?");
-    CHECK(error_of(scene_with(19, R"(    "red": {"type": "phong", "ka": [0, 0, 0], "kd": [0, 0, 0], "ks": [0, 0, 0], "shinyness": 8},)")) ==
+    CHECK(scene_error(scene_with(11, R"(    "sampels": 4,)")) == "t.json:11:5: render.sampels: unknown key; did you mean \"samples\"?");
+    CHECK(scene_error(scene_with(25, R"(  "objcts": [)")) == "t.json:25:3: objcts: unknown key; did you mean \"objects\"?");
+    CHECK(scene_error(scene_with(6, R"(    "fov": 45,)")) == "t.json:6:5: camera.fov: unknown key; did you mean \"fov_y\"?");
+    CHECK(scene_error(scene_with(19, R"(    "red": {"type": "phong", "ka": [0, 0, 0], "kd": [0, 0, 0], "ks": [0, 0, 0], "shinyness": 8},)")) ==
           "t.json:19:81: materials.red.shinyness: unknown key; did you mean \"shininess\"?");
-    CHECK(error_of(scene_with(23, R"(    {"type": "point", "positon": [5, 5, 5], "intensity": [1, 1, 1]})")) ==
+    CHECK(scene_error(scene_with(23, R"(    {"type": "point", "positon": [5, 5, 5], "intensity": [1, 1, 1]})")) ==
           "t.json:23:23: lights[0].positon: unknown key; did you mean \"position\"?");
-    CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "Material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "Material": "red"})")) ==
           "t.json:26:58: objects[0].Material: unknown key; did you mean \"material\"?");
     // Keys of another type of object are unknown for this one.
-    CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "vertices": [], "radius": 1, "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "sphere", "vertices": [], "radius": 1, "material": "red"})")) ==
           "t.json:26:24: objects[0].vertices: unknown key; valid keys are \"type\", \"center\", \"radius\", \"material\"");
     // Nothing close: list what is valid.
-    CHECK(error_of(scene_with(13, R"(    "colour": 5,)")) ==
+    CHECK(scene_error(scene_with(13, R"(    "colour": 5,)")) ==
           "t.json:13:5: render.colour: unknown key; valid keys are \"samples\", \"sampler\", \"max_depth\", \"background\", "
           "\"ambient\", \"shading\", \"shadows\", \"tonemap\", \"seed\", \"min_weight\", \"max_rays_per_sample\"");
 }
 
 TEST_CASE("missing required keys are errors at the enclosing object", "[scene]") {
-    CHECK(error_of(scene_with(6, "")) == "t.json:2:13: camera.fov_y: missing required key");
-    CHECK(error_of(scene_with({{10, R"(  "rendering": {)"}})) == "t.json:10:3: rendering: unknown key; did you mean \"render\"?");
-    CHECK(error_of(scene_with({{2, R"(  "camera": {},)"}, {3, ""}, {4, ""}, {5, ""}, {6, ""}, {7, ""}, {8, ""}, {9, ""}})) ==
+    CHECK(scene_error(scene_with(6, "")) == "t.json:2:13: camera.fov_y: missing required key");
+    CHECK(scene_error(scene_with({{10, R"(  "rendering": {)"}})) == "t.json:10:3: rendering: unknown key; did you mean \"render\"?");
+    CHECK(scene_error(scene_with({{2, R"(  "camera": {},)"}, {3, ""}, {4, ""}, {5, ""}, {6, ""}, {7, ""}, {8, ""}, {9, ""}})) ==
           "t.json:2:13: camera.eye: missing required key");
-    CHECK(error_of("{\n  \"camera\": {}\n}") == "t.json:1:1: render: missing required key");
-    CHECK(error_of("{ \"lights\": [] }") == "t.json:1:1: camera: missing required key");
-    CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1})")) ==
+    CHECK(scene_error("{\n  \"camera\": {}\n}") == "t.json:1:1: render: missing required key");
+    CHECK(scene_error("{ \"lights\": [] }") == "t.json:1:1: camera: missing required key");
+    CHECK(scene_error(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1})")) ==
           "t.json:26:5: objects[0].material: missing required key");
-    CHECK(error_of(scene_with(26, R"(    {"center": [0, 0, 0], "radius": 1, "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"center": [0, 0, 0], "radius": 1, "material": "red"})")) ==
           "t.json:26:5: objects[0].type: missing required key");
-    CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "fresnel": "schlick"})")) ==
+    CHECK(scene_error(scene_with(20, R"(    "glass": {"type": "dielectric", "fresnel": "schlick"})")) ==
           "t.json:20:14: materials.glass.ior: missing required key");
-    CHECK(error_of(scene_with(23, R"(    {"type": "directional", "intensity": [1, 1, 1]})")) ==
+    CHECK(scene_error(scene_with(23, R"(    {"type": "directional", "intensity": [1, 1, 1]})")) ==
           "t.json:23:5: lights[0].direction: missing required key");
 }
 
 TEST_CASE("values of the wrong type name what was expected and what was found", "[scene]") {
-    CHECK(error_of(scene_with(6, R"(    "fov_y": "45",)")) == "t.json:6:14: camera.fov_y must be a number, got string \"45\"");
-    CHECK(error_of(scene_with(7, R"(    "width": 80.5,)")) == "t.json:7:14: camera.width must be an integer, got 80.5");
-    CHECK(error_of(scene_with(7, R"(    "width": true,)")) == "t.json:7:14: camera.width must be an integer, got boolean true");
-    CHECK(error_of(scene_with(3, R"(    "eye": [0, 1],)")) == "t.json:3:12: camera.eye must be an array of 3 numbers, got array of 2 elements");
-    CHECK(error_of(scene_with(3, R"(    "eye": [0, null, 6],)")) == "t.json:3:16: camera.eye[1] must be a number, got null");
-    CHECK(error_of(scene_with(16, R"(    "shading": "blinn-phong", "shadows": "yes")")) ==
+    CHECK(scene_error(scene_with(6, R"(    "fov_y": "45",)")) == "t.json:6:14: camera.fov_y must be a number, got string \"45\"");
+    CHECK(scene_error(scene_with(7, R"(    "width": 80.5,)")) == "t.json:7:14: camera.width must be an integer, got 80.5");
+    CHECK(scene_error(scene_with(7, R"(    "width": true,)")) == "t.json:7:14: camera.width must be an integer, got boolean true");
+    CHECK(scene_error(scene_with(3, R"(    "eye": [0, 1],)")) == "t.json:3:12: camera.eye must be an array of 3 numbers, got array of 2 elements");
+    CHECK(scene_error(scene_with(3, R"(    "eye": [0, null, 6],)")) == "t.json:3:16: camera.eye[1] must be a number, got null");
+    CHECK(scene_error(scene_with(16, R"(    "shading": "blinn-phong", "shadows": "yes")")) ==
           "t.json:16:42: render.shadows must be true or false, got string \"yes\"");
-    CHECK(error_of(scene_with({{2, R"(  "camera": 5,)"}, {3, ""}, {4, ""}, {5, ""}, {6, ""}, {7, ""}, {8, ""}, {9, ""}})) ==
+    CHECK(scene_error(scene_with({{2, R"(  "camera": 5,)"}, {3, ""}, {4, ""}, {5, ""}, {6, ""}, {7, ""}, {8, ""}, {9, ""}})) ==
           "t.json:2:13: camera must be an object, got 5");
-    CHECK(error_of(scene_with({{18, R"(  "materials": 5,)"}, {19, ""}, {20, ""}, {21, ""}})) ==
+    CHECK(scene_error(scene_with({{18, R"(  "materials": 5,)"}, {19, ""}, {20, ""}, {21, ""}})) ==
           "t.json:18:16: materials must be an object, got 5");
-    CHECK(error_of(scene_with({{25, R"(  "objects": 7)"}, {26, ""}, {27, ""}})) == "t.json:25:14: objects must be an array, got 7");
-    CHECK(error_of(scene_with({{22, R"(  "lights": {},)"}, {23, ""}, {24, ""}})) == "t.json:22:13: lights must be an array, got object");
-    CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": 0})")) ==
+    CHECK(scene_error(scene_with({{25, R"(  "objects": 7)"}, {26, ""}, {27, ""}})) == "t.json:25:14: objects must be an array, got 7");
+    CHECK(scene_error(scene_with({{22, R"(  "lights": {},)"}, {23, ""}, {24, ""}})) == "t.json:22:13: lights must be an array, got object");
+    CHECK(scene_error(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": 0})")) ==
           "t.json:26:70: objects[0].material must be a string, got 0");
-    CHECK(error_of(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1, 0, 0]], "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1, 0, 0]], "material": "red"})")) ==
           "t.json:26:38: objects[0].vertices must be an array of 3 points, got array of 2 elements");
-    CHECK(error_of(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1, 0, 0], 5], "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1, 0, 0], 5], "material": "red"})")) ==
           "t.json:26:61: objects[0].vertices[2] must be an array of 3 numbers, got 5");
 }
 
 TEST_CASE("numbers must be finite as 32-bit floats", "[scene]") {
-    CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1e39, "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1e39, "material": "red"})")) ==
           "t.json:26:55: objects[0].radius must be finite as a 32-bit float, got 1e+39");
-    CHECK(error_of(scene_with(3, R"(    "eye": [0, -3.5e38, 6],)")) ==
+    CHECK(scene_error(scene_with(3, R"(    "eye": [0, -3.5e38, 6],)")) ==
           "t.json:3:16: camera.eye[1] must be finite as a 32-bit float, got -3.5e+38");
     // FLT_MAX itself is fine.
     CHECK_NOTHROW(rt::parse_scene(scene_with(23, R"(    {"type": "point", "position": [3.4028234e38, 5, 5], "intensity": [1, 1, 1]})"), "t.json"));
 }
 
 TEST_CASE("camera values outside their ranges are errors", "[scene]") {
-    CHECK(error_of(scene_with(6, R"(    "fov_y": 180,)")) == "t.json:6:14: camera.fov_y must be in (0, 180) degrees, got 180");
-    CHECK(error_of(scene_with(6, R"(    "fov_y": -5,)")) == "t.json:6:14: camera.fov_y must be in (0, 180) degrees, got -5");
-    CHECK(error_of(scene_with(7, R"(    "width": 0,)")) == "t.json:7:14: camera.width must be an integer in 1..65536, got 0");
-    CHECK(error_of(scene_with(8, R"(    "height": 65537)")) == "t.json:8:15: camera.height must be an integer in 1..65536, got 65537");
-    CHECK(error_of(scene_with({{7, R"(    "width": 65536,)"}, {8, R"(    "height": 4097)"}})) ==
+    CHECK(scene_error(scene_with(6, R"(    "fov_y": 180,)")) == "t.json:6:14: camera.fov_y must be in (0, 180) degrees, got 180");
+    CHECK(scene_error(scene_with(6, R"(    "fov_y": -5,)")) == "t.json:6:14: camera.fov_y must be in (0, 180) degrees, got -5");
+    CHECK(scene_error(scene_with(7, R"(    "width": 0,)")) == "t.json:7:14: camera.width must be an integer in 1..65536, got 0");
+    CHECK(scene_error(scene_with(8, R"(    "height": 65537)")) == "t.json:8:15: camera.height must be an integer in 1..65536, got 65537");
+    CHECK(scene_error(scene_with({{7, R"(    "width": 65536,)"}, {8, R"(    "height": 4097)"}})) ==
           "t.json:8:15: camera.width x camera.height must be <= 268435456 (2^28), got 65536 x 4097 = 268500992");
     CHECK_NOTHROW(rt::parse_scene(scene_with({{7, R"(    "width": 65536,)"}, {8, R"(    "height": 4096)"}}), "t.json"));
     CHECK_NOTHROW(rt::parse_scene(scene_with(7, R"(    "width": 80.0,)"), "t.json"));  // an integral number is an integer
 }
 
 TEST_CASE("a camera without a view direction or with up along it is an error", "[scene]") {
-    CHECK(error_of(scene_with(4, R"(    "look_at": [0, 1, 6],)")) ==
+    CHECK(scene_error(scene_with(4, R"(    "look_at": [0, 1, 6],)")) ==
           "t.json:4:16: camera.look_at must differ from camera.eye (the view direction has zero length)");
-    CHECK(error_of(scene_with(5, R"(    "up": [0, 0, 0],)")) == "t.json:5:11: camera.up must not be zero-length");
+    CHECK(scene_error(scene_with(5, R"(    "up": [0, 0, 0],)")) == "t.json:5:11: camera.up must not be zero-length");
     // eye (0,1,6) to look_at (0,0,0): up (0,2,12) points the same way backwards.
-    CHECK(error_of(scene_with(5, R"(    "up": [0, 2, 12],)")) ==
+    CHECK(scene_error(scene_with(5, R"(    "up": [0, 2, 12],)")) ==
           "t.json:5:11: camera.up must not be parallel to the view direction (camera.look_at - camera.eye)");
-    CHECK(error_of(scene_with(5, R"(    "up": [0, -1, -6],)")) ==
+    CHECK(scene_error(scene_with(5, R"(    "up": [0, -1, -6],)")) ==
           "t.json:5:11: camera.up must not be parallel to the view direction (camera.look_at - camera.eye)");
-    CHECK(error_of(scene_with(3, R"(    "eye": [0, 1, 3.4028234e38],)")) ==
+    CHECK(scene_error(scene_with(3, R"(    "eye": [0, 1, 3.4028234e38],)")) ==
           "t.json:4:16: camera.look_at - camera.eye cannot be normalized in 32-bit floats (too long or too short)");
 }
 
 TEST_CASE("render values outside their ranges are errors", "[scene]") {
-    CHECK(error_of(scene_with(11, R"(    "samples": 0,)")) == "t.json:11:16: render.samples must be an integer in 1..1048576, got 0");
-    CHECK(error_of(scene_with(11, R"(    "samples": 2.5,)")) == "t.json:11:16: render.samples must be an integer, got 2.5");
-    CHECK(error_of(scene_with(11, R"(    "samples": 8,)")) ==
+    CHECK(scene_error(scene_with(11, R"(    "samples": 0,)")) == "t.json:11:16: render.samples must be an integer in 1..1048576, got 0");
+    CHECK(scene_error(scene_with(11, R"(    "samples": 2.5,)")) == "t.json:11:16: render.samples must be an integer, got 2.5");
+    CHECK(scene_error(scene_with(11, R"(    "samples": 8,)")) ==
           "t.json:11:16: render.samples must be a perfect square (n x n strata) for sampler \"jittered\", got 8");
     CHECK_NOTHROW(rt::parse_scene(scene_with({{11, R"(    "samples": 8,)"}, {12, R"(    "sampler": "random",)"}}), "t.json"));
     CHECK_NOTHROW(rt::parse_scene(scene_with(11, R"(    "samples": 1,)"), "t.json"));
-    CHECK(error_of(scene_with(13, R"(    "max_depth": -1,)")) == "t.json:13:18: render.max_depth must be an integer in 0..1000, got -1");
-    CHECK(error_of(scene_with(13, R"(    "max_depth": 3000000000,)")) == "t.json:13:18: render.max_depth must be an integer in 0..1000, got 3000000000");
-    CHECK(error_of(scene_with(13, R"(    "max_depth": 1001,)")) == "t.json:13:18: render.max_depth must be an integer in 0..1000, got 1001");
-    CHECK(error_of(scene_with(14, R"(    "background": [0.1, -0.2, 0.3],)")) == "t.json:14:25: render.background[1] must be >= 0, got -0.2");
-    CHECK(error_of(scene_with(15, R"(    "ambient": [0.1, 0.1],)")) == "t.json:15:16: render.ambient must be an array of 3 numbers, got array of 2 elements");
-    CHECK(error_of(scene_with(16, R"(    "shading": "blinn-phong", "seed": -1)")) ==
+    CHECK(scene_error(scene_with(13, R"(    "max_depth": -1,)")) == "t.json:13:18: render.max_depth must be an integer in 0..1000, got -1");
+    CHECK(scene_error(scene_with(13, R"(    "max_depth": 3000000000,)")) == "t.json:13:18: render.max_depth must be an integer in 0..1000, got 3000000000");
+    CHECK(scene_error(scene_with(13, R"(    "max_depth": 1001,)")) == "t.json:13:18: render.max_depth must be an integer in 0..1000, got 1001");
+    CHECK(scene_error(scene_with(14, R"(    "background": [0.1, -0.2, 0.3],)")) == "t.json:14:25: render.background[1] must be >= 0, got -0.2");
+    CHECK(scene_error(scene_with(15, R"(    "ambient": [0.1, 0.1],)")) == "t.json:15:16: render.ambient must be an array of 3 numbers, got array of 2 elements");
+    CHECK(scene_error(scene_with(16, R"(    "shading": "blinn-phong", "seed": -1)")) ==
           "t.json:16:39: render.seed must be an integer in 0..4294967295, got -1");
-    CHECK(error_of(scene_with(16, R"(    "shading": "blinn-phong", "seed": 4294967296)")) ==
+    CHECK(scene_error(scene_with(16, R"(    "shading": "blinn-phong", "seed": 4294967296)")) ==
           "t.json:16:39: render.seed must be an integer in 0..4294967295, got 4294967296");
-    CHECK(error_of(scene_with(16, R"(    "shading": "blinn-phong", "min_weight": -0.5)")) ==
+    CHECK(scene_error(scene_with(16, R"(    "shading": "blinn-phong", "min_weight": -0.5)")) ==
           "t.json:16:45: render.min_weight must be >= 0, got -0.5");
 }
 
 TEST_CASE("material, light and object values outside their ranges are errors", "[scene]") {
-    CHECK(error_of(scene_with(19, R"(    "red": {"type": "phong", "ka": [0, 0, 0], "kd": [0, -1, 0], "ks": [0, 0, 0], "shininess": 8},)")) ==
+    CHECK(scene_error(scene_with(19, R"(    "red": {"type": "phong", "ka": [0, 0, 0], "kd": [0, -1, 0], "ks": [0, 0, 0], "shininess": 8},)")) ==
           "t.json:19:57: materials.red.kd[1] must be >= 0, got -1");
-    CHECK(error_of(scene_with(19, R"(    "red": {"type": "phong", "ka": [0, 0, 0], "kd": [0, 0, 0], "ks": [0, 0, 0], "shininess": -8},)")) ==
+    CHECK(scene_error(scene_with(19, R"(    "red": {"type": "phong", "ka": [0, 0, 0], "kd": [0, 0, 0], "ks": [0, 0, 0], "shininess": -8},)")) ==
           "t.json:19:94: materials.red.shininess must be >= 0, got -8");
-    CHECK(error_of(scene_with(19, R"(    "red": {"type": "mirror", "km": [0.5, 0.5, -0.5]},)")) ==
+    CHECK(scene_error(scene_with(19, R"(    "red": {"type": "mirror", "km": [0.5, 0.5, -0.5]},)")) ==
           "t.json:19:48: materials.red.km[2] must be >= 0, got -0.5");
-    CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 0, "fresnel": "schlick"})")) ==
+    CHECK(scene_error(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 0, "fresnel": "schlick"})")) ==
           "t.json:20:44: materials.glass.ior must be > 0, got 0");
-    CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "schlick", "attenuation": [-1, 0, 0]})")) ==
+    CHECK(scene_error(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "schlick", "attenuation": [-1, 0, 0]})")) ==
           "t.json:20:87: materials.glass.attenuation[0] must be >= 0, got -1");
-    CHECK(error_of(scene_with(23, R"(    {"type": "point", "position": [5, 5, 5], "intensity": [1, 1, -1]})")) ==
+    CHECK(scene_error(scene_with(23, R"(    {"type": "point", "position": [5, 5, 5], "intensity": [1, 1, -1]})")) ==
           "t.json:23:66: lights[0].intensity[2] must be >= 0, got -1");
-    CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 0, "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 0, "material": "red"})")) ==
           "t.json:26:55: objects[0].radius must be > 0, got 0");
-    CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": -1, "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": -1, "material": "red"})")) ==
           "t.json:26:55: objects[0].radius must be > 0, got -1");
 }
 
 TEST_CASE("a directional light needs a direction, which is normalized", "[scene]") {
-    CHECK(error_of(scene_with(23, R"(    {"type": "directional", "direction": [0, 0, 0], "intensity": [1, 1, 1]})")) ==
+    CHECK(scene_error(scene_with(23, R"(    {"type": "directional", "direction": [0, 0, 0], "intensity": [1, 1, 1]})")) ==
           "t.json:23:42: lights[0].direction must not be zero-length");
     const rt::Scene s = rt::parse_scene(scene_with(23, R"(    {"type": "directional", "direction": [3, 0, -4], "intensity": [1, 1, 1]})"), "t.json");
     REQUIRE(s.lights.size() == 1);
@@ -445,32 +437,32 @@ TEST_CASE("a directional light needs a direction, which is normalized", "[scene]
 }
 
 TEST_CASE("enumerated strings must be one of their values, with a suggestion", "[scene]") {
-    CHECK(error_of(scene_with(12, R"(    "sampler": "jitterd",)")) ==
+    CHECK(scene_error(scene_with(12, R"(    "sampler": "jitterd",)")) ==
           "t.json:12:16: render.sampler must be one of \"center\", \"jittered\", \"random\", got \"jitterd\"; did you mean \"jittered\"?");
-    CHECK(error_of(scene_with(16, R"(    "shading": "phong")")) ==
+    CHECK(scene_error(scene_with(16, R"(    "shading": "phong")")) ==
           "t.json:16:16: render.shading must be one of \"blinn-phong\", \"flat\", got \"phong\"");
-    CHECK(error_of(scene_with(16, R"(    "shading": "flat", "tonemap": "sRGB")")) ==
+    CHECK(scene_error(scene_with(16, R"(    "shading": "flat", "tonemap": "sRGB")")) ==
           "t.json:16:35: render.tonemap must be one of \"clamp\", \"srgb\", got \"sRGB\"; did you mean \"srgb\"?");
-    CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "shlick"})")) ==
+    CHECK(scene_error(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "shlick"})")) ==
           "t.json:20:60: materials.glass.fresnel must be one of \"schlick\", \"constant\", got \"shlick\"; did you mean \"schlick\"?");
-    CHECK(error_of(scene_with(20, R"(    "glass": {"type": "glass", "ior": 1.5})")) ==
+    CHECK(scene_error(scene_with(20, R"(    "glass": {"type": "glass", "ior": 1.5})")) ==
           "t.json:20:23: materials.glass.type must be one of \"phong\", \"mirror\", \"dielectric\", got \"glass\"");
-    CHECK(error_of(scene_with(23, R"(    {"type": "sun", "position": [5, 5, 5], "intensity": [1, 1, 1]})")) ==
+    CHECK(scene_error(scene_with(23, R"(    {"type": "sun", "position": [5, 5, 5], "intensity": [1, 1, 1]})")) ==
           "t.json:23:14: lights[0].type must be one of \"point\", \"directional\", \"area\", \"spot\", got \"sun\"");
-    CHECK(error_of(scene_with(26, R"(    {"type": "spehre", "center": [0, 0, 0], "radius": 1, "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "spehre", "center": [0, 0, 0], "radius": 1, "material": "red"})")) ==
           "t.json:26:14: objects[0].type must be one of \"sphere\", \"triangle\", \"mesh\", \"plane\", got \"spehre\"; did you mean \"sphere\"?");
-    CHECK(error_of(scene_with(12, R"(    "sampler": 3,)")) ==
+    CHECK(scene_error(scene_with(12, R"(    "sampler": 3,)")) ==
           "t.json:12:16: render.sampler must be one of \"center\", \"jittered\", \"random\", got 3");
 }
 
 TEST_CASE("reflectance is required exactly when fresnel is constant, and lies between 0 and 1", "[scene]") {
-    CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "constant"})")) ==
+    CHECK(scene_error(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "constant"})")) ==
           "t.json:20:14: materials.glass.reflectance: missing required key (fresnel is \"constant\")");
-    CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "schlick", "reflectance": 0.5})")) ==
+    CHECK(scene_error(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "schlick", "reflectance": 0.5})")) ==
           "t.json:20:71: materials.glass.reflectance: only allowed when fresnel is \"constant\"");
-    CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "constant", "reflectance": 1.5})")) ==
+    CHECK(scene_error(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "constant", "reflectance": 1.5})")) ==
           "t.json:20:87: materials.glass.reflectance must be in [0, 1], got 1.5");
-    CHECK(error_of(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "constant", "reflectance": -0.1})")) ==
+    CHECK(scene_error(scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "constant", "reflectance": -0.1})")) ==
           "t.json:20:87: materials.glass.reflectance must be in [0, 1], got -0.1");
     const rt::Scene s = rt::parse_scene(
         scene_with(20, R"(    "glass": {"type": "dielectric", "ior": 1.5, "fresnel": "constant", "reflectance": 1})"), "t.json");
@@ -478,33 +470,33 @@ TEST_CASE("reflectance is required exactly when fresnel is constant, and lies be
 }
 
 TEST_CASE("an undefined material is an error naming it and the nearest defined one", "[scene]") {
-    CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "rde"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "rde"})")) ==
           "t.json:26:70: objects[0].material: undefined material \"rde\"; did you mean \"red\"?");
-    CHECK(error_of(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "steel"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "steel"})")) ==
           "t.json:26:70: objects[0].material: undefined material \"steel\"; defined materials are \"red\", \"glass\"");
-    CHECK(error_of(scene_with({{18, R"(  "materials": {},)"}, {19, ""}, {20, ""}, {21, ""}})) ==
+    CHECK(scene_error(scene_with({{18, R"(  "materials": {},)"}, {19, ""}, {20, ""}, {21, ""}})) ==
           "t.json:26:70: objects[0].material: undefined material \"red\"; no materials are defined");
 }
 
 TEST_CASE("a degenerate triangle written in the scene is an error", "[scene]") {
-    CHECK(error_of(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1, 1, 1], [2, 2, 2]], "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1, 1, 1], [2, 2, 2]], "material": "red"})")) ==
           "t.json:26:38: objects[0].vertices form a degenerate triangle (zero area: the vertices are collinear or coincide)");
-    CHECK(error_of(scene_with(26, R"(    {"type": "triangle", "vertices": [[1, 2, 3], [1, 2, 3], [0, 0, 1]], "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "triangle", "vertices": [[1, 2, 3], [1, 2, 3], [0, 0, 1]], "material": "red"})")) ==
           "t.json:26:38: objects[0].vertices form a degenerate triangle (zero area: the vertices are collinear or coincide)");
     // The cross product's squared length overflows float: no finite unit normal.
-    CHECK(error_of(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1e20, 0, 0], [0, 1e20, 0]], "material": "red"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "triangle", "vertices": [[0, 0, 0], [1e20, 0, 0], [0, 1e20, 0]], "material": "red"})")) ==
           "t.json:26:38: objects[0].vertices form a triangle whose normal is not finite in 32-bit floats (coordinates too large)");
 }
 
 TEST_CASE("mesh objects are checked: keys, values, and the file", "[scene]") {
-    CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "red", "scale": 2, "rotate_y": 90, "translate": [0, 1, 0]})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "red", "scale": 2, "rotate_y": 90, "translate": [0, 1, 0]})")) ==
           "t.json:26:30: objects[0].file: cannot load mesh \"bunny.obj\": cannot read bunny.obj: No such file or directory");
-    CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "red", "scael": 2})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "red", "scael": 2})")) ==
           "t.json:26:62: objects[0].scael: unknown key; did you mean \"scale\"?");
-    CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "material": "red"})")) == "t.json:26:5: objects[0].file: missing required key");
-    CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "red", "scale": 0})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "mesh", "material": "red"})")) == "t.json:26:5: objects[0].file: missing required key");
+    CHECK(scene_error(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "red", "scale": 0})")) ==
           "t.json:26:71: objects[0].scale must be > 0, got 0");
-    CHECK(error_of(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "rde"})")) ==
+    CHECK(scene_error(scene_with(26, R"(    {"type": "mesh", "file": "bunny.obj", "material": "rde"})")) ==
           "t.json:26:55: objects[0].material: undefined material \"rde\"; did you mean \"red\"?");
 }
 

@@ -14,44 +14,18 @@
 #include "core/error.h"
 #include "render/work_bound.h"
 #include "scene/load.h"
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Run {
-    int exit_code;
-    std::string out, err;
-};
+using rt::test::CliRun;
+using rt::test::run_raylanes;
+using rt::test::scratch_dir;
+using rt::test::file_bytes;
 
 const std::string data_dir = std::string(RT_SOURCE_DIR) + "/tests/data/work_bound/";
-
-/// Runs `PREFIX raylanes ARGS` in a fresh folder `dir` (PREFIX: e.g. a ulimit), capturing stdout and stderr.
-Run raylanes(const std::string& args, const fs::path& dir, const std::string& prefix = "") {
-    const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-    const std::string cmd = "cd '" + dir.string() + "' && " + prefix + " '" RT_RAYLANES_EXE "' " + args + " >'" +
-                            out.string() + "' 2>'" + err.string() + "'";
-    const int status = std::system(("bash -c \"" + cmd + "\"").c_str());
-    const auto slurp = [](const fs::path& p) {
-        std::ifstream f(p, std::ios::binary);
-        std::stringstream s;
-        s << f.rdbuf();
-        return s.str();
-    };
-    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
-
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("work_bound_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-std::string file_bytes(const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), {});
-}
 
 bool one_error_line(const std::string& err) {
     return err.rfind("raylanes: error: ", 0) == 0 && std::count(err.begin(), err.end(), '\n') == 1;
@@ -185,9 +159,9 @@ TEST_CASE("work bound: shadow rays count, one per light and samples per area lig
 }
 
 TEST_CASE("nested glass at max_depth 1000 and min_weight 0 ends at once with exit 2 and no image", "[work_bound][cli]") {
-    const fs::path dir = scratch("nested");
+    const fs::path dir = scratch_dir("work_bound_nested");
     // Without the bound this render runs for hours; `timeout` turns a hang into a failure.
-    const Run r = raylanes("render '" + data_dir + "nested_glass.json' -o out.png", dir, "timeout 60");
+    const CliRun r = run_raylanes("render '" + data_dir + "nested_glass.json' -o out.png", dir, "timeout 60");
     INFO(r.err);
     CHECK(r.exit_code == 2);
     CHECK(one_error_line(r.err));
@@ -197,17 +171,17 @@ TEST_CASE("nested glass at max_depth 1000 and min_weight 0 ends at once with exi
 }
 
 TEST_CASE("the rays-per-sample limit is raised by the scene key or the flag", "[work_bound][cli]") {
-    const fs::path dir = scratch("raise");
+    const fs::path dir = scratch_dir("work_bound_raise");
     const std::string scene = "'" + data_dir + "nested_glass_16.json' --width 2 --height 2 --quiet";
-    const Run refused = raylanes("render " + scene + " -o a.png", dir, "timeout 60");
+    const CliRun refused = run_raylanes("render " + scene + " -o a.png", dir, "timeout 60");
     INFO(refused.err);
     CHECK(refused.exit_code == 2);
     CHECK(refused.err.find("131071 rays per sample") != std::string::npos);
     // 131071 closest-hit rays and a shadow ray per hit: 262142 rays per sample in all.
-    CHECK(raylanes("render " + scene + " -o b.png --max-rays-per-sample 262142", dir, "timeout 120").exit_code == 0);
-    CHECK(raylanes("render " + scene + " -o c.png --max-rays-per-sample 262141", dir).exit_code == 2);
-    CHECK(raylanes("render " + scene + " -o d.png --max-rays-per-sample 0", dir).exit_code == 2);
-    const Run key = raylanes("render '" + data_dir + "nested_glass_16_raised.json' --width 2 --height 2 --quiet -o e.png",
+    CHECK(run_raylanes("render " + scene + " -o b.png --max-rays-per-sample 262142", dir, "timeout 120").exit_code == 0);
+    CHECK(run_raylanes("render " + scene + " -o c.png --max-rays-per-sample 262141", dir).exit_code == 2);
+    CHECK(run_raylanes("render " + scene + " -o d.png --max-rays-per-sample 0", dir).exit_code == 2);
+    const CliRun key = run_raylanes("render '" + data_dir + "nested_glass_16_raised.json' --width 2 --height 2 --quiet -o e.png",
                              dir, "timeout 120");
     INFO(key.err);
     CHECK(key.exit_code == 0);
@@ -215,9 +189,9 @@ TEST_CASE("the rays-per-sample limit is raised by the scene key or the flag", "[
 }
 
 TEST_CASE("a deep glass tree under the limit renders the same bytes in every mode", "[work_bound][cli]") {
-    const fs::path dir = scratch("modes");
+    const fs::path dir = scratch_dir("work_bound_modes");
     for (const char* mode : {"scalar", "packet", "wavefront"}) {
-        const Run r = raylanes("render '" + data_dir + "nested_glass_12.json' --quiet --threads 2 -o " + mode +
+        const CliRun r = run_raylanes("render '" + data_dir + "nested_glass_12.json' --quiet --threads 2 -o " + mode +
                                    ".png --mode " + mode,
                                dir, "timeout 120");
         INFO(r.err);
@@ -241,10 +215,10 @@ TEST_CASE("render.samples is limited to 1..2^20 like --samples", "[work_bound][s
 }
 
 TEST_CASE("progress updates during a one-tile render and never goes backwards", "[work_bound][cli]") {
-    const fs::path dir = scratch("progress");
+    const fs::path dir = scratch_dir("work_bound_progress");
     // One pixel, 2^20 samples, one thread, the scalar reference: about 1.2 s here, several
     // updates at 250 ms (the 2-thread wavefront render took 0.5 s on a quiet machine: too few).
-    const Run r = raylanes("render '" + data_dir + "many_samples.json' -o p.png --threads 1 --mode scalar --progress always", dir,
+    const CliRun r = run_raylanes("render '" + data_dir + "many_samples.json' -o p.png --threads 1 --mode scalar --progress always", dir,
                            "timeout 300");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
@@ -272,8 +246,8 @@ TEST_CASE("memory: the film of a 65536 x 4096 image under a 2 GiB address-space 
 #if defined(__SANITIZE_ADDRESS__)
     WARN("skipped under AddressSanitizer: its shadow memory does not fit under ulimit -v");
 #else
-    const fs::path dir = scratch("memory");
-    const Run r = raylanes("render '" + data_dir + "huge_image.json' -o big.png", dir, "ulimit -v 2097152 &&");
+    const fs::path dir = scratch_dir("work_bound_memory");
+    const CliRun r = run_raylanes("render '" + data_dir + "huge_image.json' -o big.png", dir, "ulimit -v 2097152 &&");
     INFO(r.err);
     CHECK(r.exit_code == 2);
     CHECK(one_error_line(r.err));
