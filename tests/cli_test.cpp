@@ -15,6 +15,7 @@ namespace fs = std::filesystem;
 namespace {
 
 using rt::test::CliRun;
+using rt::test::file_bytes;
 using rt::test::run_raylanes;
 using rt::test::scratch_dir;
 using rt::test::write_file;
@@ -30,11 +31,6 @@ const char* tiny_scene = R"({
   "objects": [ { "type": "sphere", "center": [0, 0, 0], "radius": 0.8, "material": "chrome" },
                { "type": "triangle", "vertices": [[-3, -0.8, -3], [-3, -0.8, 3], [3, -0.8, 3]], "material": "red" } ]
 })";
-
-std::string file_bytes(const fs::path& p) {
-    std::ifstream f(p, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), {});
-}
 
 }  // namespace
 
@@ -131,16 +127,17 @@ void expect_error(const std::string& scene_text, const std::string& extra_args, 
     CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
     for (const std::string& e : expect) CHECK(r.err.find(e) != std::string::npos);
     CHECK(file_bytes(dir / "keep.png") == "old bytes");
-    // No temporary file or other output is left behind.
+    // No temporary file or other output is left behind (the runner captures stdout and stderr
+    // outside the folder).
     int files = 0;
     for (const auto& e : fs::directory_iterator(dir)) {
         const std::string name = e.path().filename().string();
-        if (name != "s.json" && name != "keep.png" && name != "stdout.txt" && name != "stderr.txt") {
+        if (name != "s.json" && name != "keep.png") {
             FAIL_CHECK("unexpected file " << name);
         }
         ++files;
     }
-    CHECK(files == 4);
+    CHECK(files == 2);
 }
 
 std::string replace(std::string s, const std::string& from, const std::string& to) {
