@@ -23,24 +23,14 @@
 
 namespace {
 
+using rt::test::scratch_dir;
+using rt::test::write_file;
+
 using rt::test::render_with;
 using rt::test::scene_error;
 
 namespace fs = std::filesystem;
 using V = rt::Vec3<float>;
-
-/// A fresh, empty folder for one test case under RT_TEST_TMP (test cases may run in parallel).
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("features_test_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
-
-void write_file(const fs::path& path, const std::string& text) {
-    std::ofstream out(path, std::ios::binary);
-    out << text;
-}
 
 /// A scene with the given camera extras, render block, materials, lights and objects.
 std::string scene_text(const std::string& camera_extra, const std::string& materials, const std::string& lights,
@@ -230,7 +220,7 @@ TEST_CASE("OBJ vn: per-corner normal indices, quads split with their normals, mi
 }
 
 TEST_CASE("mesh vertex normals load rotated and unit, smooth false and missing normals stay flat", "[features][smooth][scene]") {
-    const fs::path dir = scratch("smooth_load");
+    const fs::path dir = scratch_dir("features_test_smooth_load");
     write_file(dir / "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 2\nvn 1 0 1\nvn 0 0 0\n"
                                 "f 1//1 2//2 3//1\nf 1//1 2//2 4//3\nf 1 3 4\n");
     const auto with = [&](const std::string& mesh_extra) {
@@ -261,7 +251,7 @@ TEST_CASE("a smooth quad shades like its interpolated normal, a flat one like it
     // A unit quad in z = 0 facing the camera, vertex normals tilted +-x at its left and right
     // edges. Directional light from +x: with smooth normals the right half is brighter than the
     // left; flat, both halves are equal (n.l the same everywhere).
-    const fs::path dir = scratch("smooth_render");
+    const fs::path dir = scratch_dir("features_test_smooth_render");
     write_file(dir / "quad.obj", "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvn -0.6 0 0.8\nvn 0.6 0 0.8\n"
                                  "f 1//1 2//2 3//2\nf 1//1 3//2 4//1\n");
     const auto scene_for = [&](const std::string& extra) {

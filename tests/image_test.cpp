@@ -14,21 +14,16 @@
 
 #include "core/error.h"
 #include "image/image.h"
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
+using rt::test::scratch_dir;
+
 constexpr float nan_value = std::numeric_limits<float>::quiet_NaN();
 constexpr float inf_value = std::numeric_limits<float>::infinity();
-
-/// A fresh, empty folder for one test case: $RT_TEST_TMP/image_test_<name>.
-fs::path fresh_folder(const std::string& name) {
-    const fs::path folder = fs::path(RT_TEST_TMP) / ("image_test_" + name);
-    fs::remove_all(folder);
-    fs::create_directories(folder);
-    return folder;
-}
 
 std::string file_text(const fs::path& path) {
     std::ifstream in(path, std::ios::binary);
@@ -116,7 +111,7 @@ TEST_CASE("to_8bit srgb applies the sRGB curve to the clamped value", "[image]")
 }
 
 TEST_CASE("PNG round trip is exact in 8 bits", "[image]") {
-    const fs::path folder = fresh_folder("png");
+    const fs::path folder = scratch_dir("image_test_png");
     const rt::Image image = ldr_pattern();
     const std::string path = (folder / "image_test_round.png").string();
     rt::write_image(path, image, rt::Tonemap::clamp);
@@ -142,7 +137,7 @@ TEST_CASE("PNG round trip is exact in 8 bits", "[image]") {
 }
 
 TEST_CASE("PPM round trip is exact in 8 bits", "[image]") {
-    const fs::path folder = fresh_folder("ppm");
+    const fs::path folder = scratch_dir("image_test_ppm");
     const rt::Image image = ldr_pattern();
     const std::string path = (folder / "image_test_round.ppm").string();
     rt::write_image(path, image, rt::Tonemap::clamp);
@@ -162,7 +157,7 @@ TEST_CASE("PPM round trip is exact in 8 bits", "[image]") {
 }
 
 TEST_CASE("PPM headers may carry comments", "[image]") {
-    const fs::path folder = fresh_folder("ppm_comments");
+    const fs::path folder = scratch_dir("image_test_ppm_comments");
     const fs::path path = folder / "image_test_comments.ppm";
     write_text(path, std::string("P6\n# made by hand\n2 # width\n1\n# maxval next\n255\n") +
                          std::string("\x00\x80\xff\x01\x02\x03", 6));
@@ -173,7 +168,7 @@ TEST_CASE("PPM headers may carry comments", "[image]") {
 }
 
 TEST_CASE("HDR round trip is linear, within RGBE precision", "[image]") {
-    const fs::path folder = fresh_folder("hdr");
+    const fs::path folder = scratch_dir("image_test_hdr");
     rt::Image image = filled(4, 2, 0.f);
     image.rgb = {0.f,  0.f,   0.f,    1.f,   0.5f, 0.25f, 3.75f, 1000.f, 0.001f, 0.3f, 0.6f, 0.9f,
                  12.5f, 1e-4f, 7e-3f, 2.f,   2.f,  2.f,   0.1f,  0.2f,   0.3f,   -1.f, nan_value, 0.5f};
@@ -205,7 +200,7 @@ TEST_CASE("HDR round trip is linear, within RGBE precision", "[image]") {
 }
 
 TEST_CASE("unknown extensions are bad usage, listing the known ones", "[image]") {
-    const fs::path folder = fresh_folder("extension");
+    const fs::path folder = scratch_dir("image_test_extension");
     const std::string path = (folder / "image_test_x.jpg").string();
     for (const auto& attempt : {std::function<void()>([&] { rt::write_image(path, filled(1, 1, 0.f), rt::Tonemap::clamp); }),
                                 std::function<void()>([&] { rt::check_output_path(path); })}) {
@@ -222,7 +217,7 @@ TEST_CASE("unknown extensions are bad usage, listing the known ones", "[image]")
 }
 
 TEST_CASE("writing into a missing folder throws and creates nothing", "[image]") {
-    const fs::path folder = fresh_folder("missing");
+    const fs::path folder = scratch_dir("image_test_missing");
     const std::string path = (folder / "no_such_folder" / "image_test_x.png").string();
     const auto error = error_of([&] { rt::write_image(path, filled(2, 2, 0.5f), rt::Tonemap::clamp); });
     REQUIRE(error);
@@ -237,7 +232,7 @@ TEST_CASE("writing into a missing folder throws and creates nothing", "[image]")
 }
 
 TEST_CASE("a failed write leaves an existing file byte-identical", "[image]") {
-    const fs::path folder = fresh_folder("atomic");
+    const fs::path folder = scratch_dir("image_test_atomic");
     const std::string old_bytes = "not an image, and it must survive\n";
     const rt::Image image = filled(3, 2, 0.25f);
 
@@ -293,7 +288,7 @@ TEST_CASE("a failed write leaves an existing file byte-identical", "[image]") {
 }
 
 TEST_CASE("a successful write replaces the file and leaves no temporary behind", "[image]") {
-    const fs::path folder = fresh_folder("replace");
+    const fs::path folder = scratch_dir("image_test_replace");
     const fs::path target = folder / "image_test_out.ppm";
     write_text(target, "old contents that are longer than the new image file, to catch a missing truncate\n");
     REQUIRE_NOTHROW(rt::check_output_path(target.string()));
@@ -303,7 +298,7 @@ TEST_CASE("a successful write replaces the file and leaves no temporary behind",
 }
 
 TEST_CASE("read_image names the file when it cannot read it", "[image]") {
-    const fs::path folder = fresh_folder("read_errors");
+    const fs::path folder = scratch_dir("image_test_read_errors");
     const auto expect_error = [](const std::string& path, const std::string& contains) {
         const auto error = error_of([&] { (void)rt::read_image(path); });
         REQUIRE(error);

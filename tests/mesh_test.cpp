@@ -14,18 +14,13 @@
 
 #include "core/error.h"
 #include "scene/load.h"
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-/// A fresh, empty folder for one test case: $RT_TEST_TMP/mesh_test_<name> (test cases may run in parallel).
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("mesh_test_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
+using rt::test::scratch_dir;
 
 void write_file(const fs::path& path, const std::string& text) {
     fs::create_directories(path.parent_path());
@@ -93,7 +88,7 @@ const std::string quad_obj = "# a unit quad in z = 0, counter-clockwise seen fro
 }  // namespace
 
 TEST_CASE("a quad becomes two triangles, placed by scale, rotate_y and translate", "[mesh]") {
-    const fs::path dir = scratch("quad");
+    const fs::path dir = scratch_dir("mesh_test_quad");
     write_file(dir / "meshes" / "quad.obj", quad_obj);
 
     SECTION("untransformed: the file's coordinates, and a normal that follows the winding") {
@@ -156,13 +151,13 @@ TEST_CASE("a quad becomes two triangles, placed by scale, rotate_y and translate
     }
 
     SECTION("an absolute path is used as it is") {
-        const rt::Scene s = load_mesh_scene(scratch("quad_elsewhere"), (dir / "meshes" / "quad.obj").string());
+        const rt::Scene s = load_mesh_scene(scratch_dir("mesh_test_quad_elsewhere"), (dir / "meshes" / "quad.obj").string());
         CHECK(s.triangles.size() == 2);
     }
 }
 
 TEST_CASE("a pentagon becomes three triangles that cover it", "[mesh]") {
-    const fs::path dir = scratch("pentagon");
+    const fs::path dir = scratch_dir("mesh_test_pentagon");
     // Convex, counter-clockwise seen from +z; shoelace area (0 + 1 + 1.58 + 0.98 + 0) / 2 = 1.78.
     write_file(dir / "pentagon.obj", "v 0 0 0\nv 1 0 0\nv 1.3 1 0\nv 0.5 1.6 0\nv -0.3 1 0\nf 1 2 3 4 5\n");
     const rt::Scene s = load_mesh_scene(dir, "pentagon.obj", R"(, "translate": [0, 0, -1])");
@@ -178,7 +173,7 @@ TEST_CASE("a pentagon becomes three triangles that cover it", "[mesh]") {
 }
 
 TEST_CASE("degenerate mesh faces are skipped and counted, not errors", "[mesh]") {
-    const fs::path dir = scratch("degenerate");
+    const fs::path dir = scratch_dir("mesh_test_degenerate");
     write_file(dir / "mixed.obj",
                "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\n"
                "f 1 2 3\n"    // fine
@@ -205,7 +200,7 @@ TEST_CASE("degenerate mesh faces are skipped and counted, not errors", "[mesh]")
 }
 
 TEST_CASE("missing materials and other harmless OBJ warnings are not errors", "[mesh]") {
-    const fs::path dir = scratch("warnings");
+    const fs::path dir = scratch_dir("mesh_test_warnings");
     write_file(dir / "box.obj", "mtllib no_such.mtl\nusemtl Nowhere\ng\n" + quad_obj +
                                     "vt 0 0\nvn 0 0 1\nl 1 2\np 3\ns off\no thing\nf 1/1/1 2/1/1 3/1/1\n");
     const rt::Scene s = load_mesh_scene(dir, "box.obj");
@@ -214,7 +209,7 @@ TEST_CASE("missing materials and other harmless OBJ warnings are not errors", "[
 }
 
 TEST_CASE("a bad mesh file is an rt::Error at the file value, naming the file and what is wrong", "[mesh]") {
-    const fs::path dir = scratch("bad");
+    const fs::path dir = scratch_dir("mesh_test_bad");
     const auto bad = [&](const std::string& name, const std::string& text) {
         write_file(dir / name, text);
         return error_of(dir, name);
@@ -283,7 +278,7 @@ TEST_CASE("every OBJ model of assimp's test set loads or is an rt::Error", "[mes
         WARN("skipping: " << models.string() << " is absent (Debian package assimp-testmodels)");
         return;
     }
-    const fs::path dir = scratch("assimp");
+    const fs::path dir = scratch_dir("mesh_test_assimp");
     std::size_t loaded = 0, rejected = 0;
     for (const auto& entry : fs::recursive_directory_iterator(models)) {
         std::string extension = entry.path().extension().string();

@@ -20,20 +20,15 @@
 #include "core/input_file.h"
 #include "scene/load.h"
 #include "scene/obj_parse.h"
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path data = fs::path(RT_SOURCE_DIR) / "tests" / "data" / "obj";
+using rt::test::scratch_dir;
 
-/// A fresh, empty folder for one test case: $RT_TEST_TMP/obj_strict_<name>.
-fs::path scratch(const std::string& name) {
-    const fs::path dir = fs::path(RT_TEST_TMP) / ("obj_strict_" + name);
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    return dir;
-}
+const fs::path data = fs::path(RT_SOURCE_DIR) / "tests" / "data" / "obj";
 
 /// A scene whose only object, on line 6, is a mesh of `file`; its "file" value starts at column 30.
 std::string scene_with_mesh(const std::string& file) {
@@ -71,7 +66,7 @@ std::string prefix(const fs::path& dir, const std::string& file) {
 
 /// The error of the data file tests/data/obj/`name`, after the prefix ("" if it had none).
 std::string data_error(const std::string& name) {
-    const fs::path dir = scratch("data");
+    const fs::path dir = scratch_dir("obj_strict_data");
     const std::string file = (data / name).string();
     const std::string message = error_of(dir, file);
     const std::string start = prefix(dir, file);
@@ -148,7 +143,7 @@ TEST_CASE("OBJ face corners are strict", "[obj]") {
 }
 
 TEST_CASE("OBJ number forms, blanks, comments, ignored commands and all three line ends are read", "[obj]") {
-    const fs::path dir = scratch("forms");
+    const fs::path dir = scratch_dir("obj_strict_forms");
     const rt::Scene s = load(dir, (data / "forms.obj").string());
     REQUIRE(s.triangles.size() == 3);
     CHECK(s.degenerate_triangles_skipped == 0);
@@ -170,7 +165,7 @@ TEST_CASE("a NUL byte is an error at its line, and a huge file of NULs fails at 
     CHECK(rt::parse_obj(std::string("\xfe\xff\0v\0 \0001", 8), mesh) == "line 1: a NUL byte: this is not a text OBJ file");
 
     // 256 MiB of NULs, one line: the parse stops at the first byte.
-    const fs::path dir = scratch("nuls");
+    const fs::path dir = scratch_dir("obj_strict_nuls");
     {
         std::ofstream out(dir / "nuls.obj", std::ios::binary);
         const std::string block(std::size_t{1} << 20, '\0');
@@ -266,7 +261,7 @@ TEST_CASE("every OBJ file of assimp's test models, valid or not, loads or fails 
         WARN("skipping: " << models.string() << " is absent (Debian package assimp-testmodels)");
         return;
     }
-    const fs::path dir = scratch("assimp");
+    const fs::path dir = scratch_dir("obj_strict_assimp");
     std::size_t loaded = 0, rejected = 0;
     for (const auto& entry : fs::recursive_directory_iterator(models)) {
         std::string extension = entry.path().extension().string();
