@@ -6,6 +6,9 @@
 // CTest smoke run) and shown at most `frame_width` pixels wide, keeping their aspect ratio and
 // their own samples per pixel. A missing scene file is reported as a skipped benchmark.
 // The Smoke set renders the built-in default scene tiny, so CTest can run it in well under a second.
+// BM_frame_threads renders the same frames with 1 and 2 threads in wall time (`/t1`, `/t2`: their
+// ratio is the thread scaling, docs/benchmarks.md "frames, session 5"), with the rendering threads'
+// busy share of the render as the counter `thread_util`.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -44,6 +47,8 @@ const SceneEntry frame_scenes[] = {
     {"shadows", "scenes/assignment/05_shadows.json", "shadow"},
     {"schlick_beer", "scenes/assignment/08_schlick_beer.json", "beer"},
     {"many_balls", "scenes/bench/many_spheres.json", nullptr},
+    // Issue 10's small frame: 200 triangles, 4 spheres, 1 spp (fixed costs weigh most here).
+    {"small_frame", "tests/data/frames/small_frame.json", nullptr},
 };
 
 /// `file`, or else the first scenes/assignment/*.json whose name contains `keyword`; "" if none.
@@ -100,11 +105,12 @@ std::uint64_t total_rays(const rt::RenderCounters& c) {
 }
 
 /// Renders `scene` once per iteration; items = rays (primary + secondary + shadow).
-void run_frames(benchmark::State& state, const rt::Scene& scene, Mode mode, Isa isa, const std::string& what) {
+void run_frames(benchmark::State& state, const rt::Scene& scene, Mode mode, Isa isa, const std::string& what,
+                int threads = 1) {
     rt::RenderOptions options;
     options.mode = mode;
     options.isa = isa;
-    options.threads = 1;
+    options.threads = threads;
     rt::RenderResult last;
     for (auto _ : state) {
         last = rt::render(scene, options);
@@ -120,6 +126,11 @@ void run_frames(benchmark::State& state, const rt::Scene& scene, Mode mode, Isa 
                    std::to_string(scene.render.samples) + " " + rt::mode_name(mode) + "/" +
                    rt::simd::isa_name(last.isa) + " x" + std::to_string(last.lanes) + ", rays/s");
     state.counters["rays_per_frame"] = double(rays);
+    if (threads > 1) {
+        double busy = 0;
+        for (const rt::ThreadTime& t : last.thread_times) busy += t.busy_seconds;
+        state.counters["thread_util"] = last.seconds > 0 ? busy / (last.seconds * double(threads)) : 0.0;
+    }
     for (std::size_t d = 0; d < last.counters.bounces.size(); ++d) {
         const rt::BounceStats& b = last.counters.bounces[d];
         if (b.lanes_issued == 0) continue;
@@ -138,6 +149,17 @@ void BM_frame(benchmark::State& state, const SceneEntry* entry, Mode mode, Isa i
         return;
     }
     run_frames(state, s.scene, mode, isa, s.path);
+}
+
+/// BM_frame with `threads` rendering threads.
+void BM_frame_threads(benchmark::State& state, const SceneEntry* entry, Mode mode, Isa isa, int threads) {
+    if (!rt::bench::isa_available(state, isa)) return;
+    const LoadedScene& s = load(*entry);
+    if (!s.error.empty()) {
+        state.SkipWithError(s.error.c_str());
+        return;
+    }
+    run_frames(state, s.scene, mode, isa, s.path, threads);
 }
 
 /// The built-in default scene (scenes/showcase.json as built in), 32 pixels wide, 1 sample.
@@ -181,6 +203,19 @@ void register_frames() {
             benchmark::RegisterBenchmark(("BM_frame/" + std::string(e.name) + "/" + suffix(mode, isa)).c_str(),
                                          BM_frame, &e, mode, isa)
                 ->Unit(benchmark::kMillisecond);
+    // Thread scaling: each mode at the widest ISA this CPU runs, 1 and 2 threads, wall time.
+    const Isa best = rt::simd::best_isa();
+    for (const SceneEntry& e : frame_scenes)
+        for (Mode mode : {Mode::scalar, Mode::packet, Mode::wavefront})
+            for (int threads : {1, 2})
+                benchmark::RegisterBenchmark(("BM_frame_threads/" + std::string(e.name) + "/" +
+                                              suffix(mode, mode == Mode::scalar ? Isa::scalar : best) + "/t" +
+                                              std::to_string(threads))
+                                                 .c_str(),
+                                             BM_frame_threads, &e, mode, mode == Mode::scalar ? Isa::scalar : best,
+                                             threads)
+                    ->Unit(benchmark::kMillisecond)
+                    ->UseRealTime();
     for (auto [mode, isa] : mode_isas())
         benchmark::RegisterBenchmark(("BM_Smoke_frame/" + suffix(mode, isa)).c_str(), BM_Smoke_frame, mode, isa)
             ->Unit(benchmark::kMicrosecond);

@@ -49,6 +49,9 @@ void check_stdout() {
                     1);
 }
 
+/// When run() started: `--stats` time_s.elapsed counts from here.
+Clock::time_point run_started = Clock::now();
+
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 /// Splits "--flag=value" and "--flag value" forms; `i` advances past what was consumed.
@@ -281,6 +284,9 @@ int cmd_render(RenderArgs r) {
     const bool show = r.progress == "always" || (r.progress == "auto" && !r.quiet && isatty(STDERR_FILENO));
     ProgressBar bar(show);
     options.progress = [&](double f) { bar.update(f); };
+    // PNG and PPM are written from 8-bit pixels: the rendering threads tonemap each tile as it
+    // finishes, so no single-threaded pass over the frame is left for after the render.
+    if (is_root() && !r.crop && is_8bit_format(r.output)) options.rgb8 = scene.render.tonemap;
 
     Frame frame = render_frame(scene, options);  // one process, or every rank of an MPI job
     bar.finish();
@@ -291,11 +297,16 @@ int cmd_render(RenderArgs r) {
     // Every output is staged first and renamed only when all were written (docs/security.md).
     OutputSet outputs;
     const auto t_write = Clock::now();
-    outputs.stage(r.output, encode_image(r.output, result.image, scene.render.tonemap));
+    if (!result.rgb8.empty()) {
+        stage_image_rgb8(outputs, r.output, result.image.width, result.image.height, result.rgb8.data());
+    } else {
+        outputs.stage(r.output, encode_image(r.output, result.image, scene.render.tonemap));
+    }
     const double write_s = seconds_since(t_write);
 
     std::vector<AovImage> aovs;
     if (!r.aovs.empty()) {
+        options.rgb8.reset();
         aovs = render_aovs(scene, options, r.aovs);
         if (r.crop)
             for (AovImage& aov : aovs) aov.values = cut_window(aov.values, *r.crop, 1);
@@ -313,7 +324,8 @@ int cmd_render(RenderArgs r) {
                             result.build_seconds,
                             result.seconds,
                             write_s,
-                            r.crop};
+                            r.crop,
+                            seconds_since(run_started)};
         const std::string text = stats_json(in, result, frame.distributed);
         if (r.stats == "-") {
             write_stdout(text);
@@ -442,6 +454,7 @@ int report_error(int code, std::string message) {
 }  // namespace
 
 int run(const std::vector<std::string>& all_argv) {
+    run_started = Clock::now();
     try {
         const std::vector<std::string> argv = take_input_limit(all_argv);
         Args args(argv);

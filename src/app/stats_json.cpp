@@ -1,6 +1,7 @@
 // --stats: counts, times and lane utilisation of a render as JSON.
 #include "app/stats_json.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -46,13 +47,31 @@ std::string stats_json(const StatsInput& in, const RenderResult& result, const n
     if (in.crop) j["crop"] = {in.crop->x0, in.crop->y0, in.crop->x1, in.crop->y1};
     j["rays"] = {{"primary", primary}, {"shadow", shadow}, {"secondary", secondary}, {"total", total}};
     j["time_s"] = {{"load", in.load_s}, {"build", in.build_s}, {"render", in.render_s}, {"write", in.write_s}};
+    if (in.elapsed_s > 0) j["time_s"]["elapsed"] = in.elapsed_s;
     j["mrays_per_s"] = in.render_s > 0 ? double(total) / in.render_s / 1e6 : 0.0;
     j["bounces"] = bounces;
+    if (!result.thread_times.empty()) {
+        ordered_json threads = ordered_json::array();
+        double busy = 0;
+        for (const ThreadTime& t : result.thread_times) {
+            threads.push_back({{"tiles", t.tiles}, {"busy_s", t.busy_seconds}, {"cpu_s", t.cpu_seconds}});
+            busy += t.busy_seconds;
+        }
+        j["per_thread"] = threads;
+        j["thread_utilization"] = thread_utilization(result);
+    }
     const Machine m = this_machine();
     j["machine"] = {{"cpu", m.cpu},       {"isas", m.isas},       {"compiler", m.compiler},
                     {"build_type", m.build_type}, {"version", m.version}, {"commit", m.commit}};
     if (!distributed.is_null()) j["distributed"] = distributed;
     return j.dump(2) + "\n";
+}
+
+double thread_utilization(const RenderResult& result) {
+    double busy = 0;
+    for (const ThreadTime& t : result.thread_times) busy += t.busy_seconds;
+    const double available = result.seconds * double(result.thread_times.size());
+    return available > 0 ? std::min(1.0, busy / available) : 0.0;
 }
 
 std::string summary_text(const StatsInput& in, const RenderResult& result) {
@@ -89,6 +108,12 @@ std::string summary_text(const StatsInput& in, const RenderResult& result) {
     out += "\n";
     add("time: load %.3f s, build %.3f s, render %.3f s, write %.3f s\n", in.load_s, in.build_s, in.render_s,
         in.write_s);
+    if (!result.thread_times.empty()) {
+        add("threads: %.1f%% busy (", 100.0 * thread_utilization(result));
+        for (std::size_t t = 0; t < result.thread_times.size(); ++t)
+            add("%s%d tiles %.3f s", t ? ", " : "", result.thread_times[t].tiles, result.thread_times[t].busy_seconds);
+        out += ")\n";
+    }
     add("%.2f Mrays/s (%s, %s, %d lanes, %d threads)\n", in.render_s > 0 ? double(total) / in.render_s / 1e6 : 0.0,
         mode_name(in.mode), simd::isa_name(result.isa), result.lanes, in.threads);
     return out;

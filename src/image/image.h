@@ -3,7 +3,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/tonemap.h"
@@ -11,8 +13,35 @@
 
 namespace rt {
 
-/// Pixel storage: a vector on huge pages once it is large (simd/aligned.h, LargeAllocator).
-using PixelVector = std::vector<float, simd::LargeAllocator<float>>;
+/// simd::LargeAllocator whose value-initialisation does nothing: `resize(n)` and `vector(n)` leave
+/// the new elements unset (assign(n, v) and initializer lists still set them). Pixel buffers are
+/// written in full by whoever makes them, so a frame's buffer is first touched by the threads that
+/// fill it, in parallel, instead of being zeroed by one thread first (docs/benchmarks.md).
+template <class T>
+struct DefaultInitAllocator : simd::LargeAllocator<T> {
+    template <class U>
+    struct rebind {
+        using other = DefaultInitAllocator<U>;
+    };
+    DefaultInitAllocator() = default;
+    template <class U>
+    DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+    /// Default-initialises (a no-op for float and bytes) where std::allocator would zero.
+    template <class U>
+    void construct(U* p) noexcept {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... Args>
+    void construct(U* p, Args&&... args) {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+    template <class U>
+    bool operator==(const DefaultInitAllocator<U>&) const noexcept { return true; }
+};
+
+/// Pixel storage: a vector on huge pages once it is large (simd/aligned.h, LargeAllocator), not
+/// zeroed by resize() (DefaultInitAllocator): every value must be written before it is read.
+using PixelVector = std::vector<float, DefaultInitAllocator<float>>;
 
 /// Linear RGB, row-major, pixel (0,0) top-left, 3 floats per pixel.
 struct Image {
@@ -35,6 +64,19 @@ void to_8bit(const float* rgb, std::size_t count, Tonemap tonemap, std::uint8_t*
 /// (image/atomic_file.h). Throws rt::Error(exit code 2) for an unknown extension, (1) for an
 /// empty or inconsistent image.
 [[nodiscard]] std::vector<std::uint8_t> encode_image(const std::string& path, const Image& image, Tonemap tonemap);
+
+class OutputSet;
+
+/// True when `path` names a format written from 8-bit pixels (.png, .ppm), so an 8-bit image
+/// made while rendering (RenderOptions::rgb8, render/renderer.h) can be written as it is.
+/// Throws rt::Error(2) for an unknown extension.
+[[nodiscard]] bool is_8bit_format(const std::string& path);
+
+/// Stages in `outputs` the PNG or PPM file of `rgb8`, `width` x `height` 8-bit RGB pixels, row-major
+/// (the bytes encode_image writes for an image whose to_8bit is `rgb8`). A PPM is written straight
+/// from `rgb8`, with no copy. Throws rt::Error(1) for an empty image or one that cannot be written,
+/// (2) for a path that is not .png or .ppm.
+void stage_image_rgb8(OutputSet& outputs, const std::string& path, int width, int height, const std::uint8_t* rgb8);
 
 /// Writes `image` alone to `path` (encode_image, then write_file_atomically): on failure no file
 /// appears and an existing one is untouched. Throws rt::Error(1) when writing fails, (2) for an

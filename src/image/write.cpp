@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
+#include <string>
 
 #include "core/error.h"
 #include "image/atomic_file.h"
@@ -32,9 +34,12 @@ Bytes encode_png(const Image& image, Tonemap tonemap) {
     });
 }
 
+std::string ppm_header(int width, int height) {
+    return "P6\n" + std::to_string(width) + " " + std::to_string(height) + "\n255\n";
+}
+
 Bytes encode_ppm(const Image& image, Tonemap tonemap) {
-    const std::string header =
-        "P6\n" + std::to_string(image.width) + " " + std::to_string(image.height) + "\n255\n";
+    const std::string header = ppm_header(image.width, image.height);
     Bytes out(header.size() + image.rgb.size());
     std::copy(header.begin(), header.end(), out.begin());
     to_8bit(image.rgb.data(), image.rgb.size(), tonemap, out.data() + header.size());
@@ -80,6 +85,30 @@ std::vector<std::uint8_t> encode_image(const std::string& path, const Image& ima
     }
     if (bytes.empty()) throw Error(path + ": cannot write: encoding failed", 1);
     return bytes;
+}
+
+bool is_8bit_format(const std::string& path) {
+    const ImageFormat format = image_format(path);
+    return format == ImageFormat::png || format == ImageFormat::ppm;
+}
+
+void stage_image_rgb8(OutputSet& outputs, const std::string& path, int width, int height, const std::uint8_t* rgb8) {
+    const ImageFormat format = image_format(path);
+    if (format != ImageFormat::png && format != ImageFormat::ppm)
+        throw Error(path + ": cannot write 8-bit pixels as " + path.substr(path.rfind('.') + 1) + " (only .png, .ppm)", 2);
+    if (width <= 0 || height <= 0 || rgb8 == nullptr)
+        throw Error(path + ": cannot write: the image is empty (" + std::to_string(width) + "x" + std::to_string(height) + ")", 1);
+    const std::span<const std::uint8_t> pixels(rgb8, std::size_t(width) * std::size_t(height) * 3);
+    if (format == ImageFormat::png) {
+        const Bytes bytes = encode_png_rgb8(rgb8, width, height);
+        if (bytes.empty()) throw Error(path + ": cannot write: encoding failed", 1);
+        outputs.stage(path, bytes);
+        return;
+    }
+    StagedFile& file = outputs.add(path);
+    file.write(ppm_header(width, height));
+    file.write(pixels);
+    file.finish();
 }
 
 void write_image(const std::string& path, const Image& image, Tonemap tonemap) {

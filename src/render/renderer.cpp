@@ -1,10 +1,14 @@
-// Tile-parallel rendering: an atomic tile counter, one film tile and one set of counters per thread.
+// Tile-parallel rendering: an atomic tile counter, one film tile and one set of counters per thread,
+// threads kept from one render to the next.
 #include "render/renderer.h"
+
+#include <time.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <exception>
 #include <mutex>
 #include <new>
@@ -63,6 +67,101 @@ private:
     std::thread thread_;
 };
 
+/// Rendering threads kept alive between renders: a frame does not pay for starting threads, and
+/// each thread keeps its thread_local queues (render/wavefront.h) and its malloc arena warm, so a
+/// benchmark's second frame does not first-touch them again on one thread only. One render uses
+/// the pool at a time; a render started while it is busy (from another thread, or from inside a
+/// tile) starts threads of its own, as before.
+class WorkerPool {
+public:
+    ~WorkerPool() {
+        {
+            const std::lock_guard<std::mutex> lock(mutex_);
+            stopping_ = true;
+        }
+        wake_.notify_all();
+        for (std::thread& t : threads_) t.join();
+    }
+
+    /// Runs job(0) on the caller and job(1) .. job(count - 1) on other threads, and returns when
+    /// all have returned. `job` must not throw. With fewer threads than asked (the system gave no
+    /// more), the jobs not started are skipped: callers share work through a counter.
+    void run(int count, const std::function<void(int)>& job) {
+        std::unique_lock<std::mutex> use(in_use_, std::try_to_lock);
+        if (!use.owns_lock()) return run_own_threads(count, job);
+        int helpers = 0;
+        {
+            std::unique_lock<std::mutex> lock(mutex_);
+            while (int(threads_.size()) < count - 1) {
+                try {
+                    const int index = int(threads_.size()) + 1;
+                    threads_.emplace_back([this, index, seen = generation_] { loop(index, seen); });
+                } catch (...) {
+                    break;  // no more threads (std::system_error): the ones there share the tiles
+                }
+            }
+            helpers = std::min(count - 1, int(threads_.size()));
+            job_ = &job;
+            wanted_ = helpers + 1;
+            running_ = helpers;
+            ++generation_;
+        }
+        wake_.notify_all();
+        job(0);
+        std::unique_lock<std::mutex> lock(mutex_);
+        done_.wait(lock, [this] { return running_ == 0; });
+        job_ = nullptr;
+    }
+
+private:
+    static void run_own_threads(int count, const std::function<void(int)>& job) {
+        std::vector<std::thread> pool;
+        try {
+            for (int t = 1; t < count; ++t) pool.emplace_back(job, t);
+        } catch (...) {
+            // No more threads (std::system_error): the ones started finish the tiles.
+        }
+        job(0);
+        for (std::thread& t : pool) t.join();
+    }
+
+    void loop(int index, std::uint64_t seen) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        while (true) {
+            wake_.wait(lock, [&] { return stopping_ || generation_ != seen; });
+            if (stopping_) return;
+            seen = generation_;
+            if (index >= wanted_) continue;
+            const std::function<void(int)>* job = job_;
+            lock.unlock();
+            (*job)(index);
+            lock.lock();
+            if (--running_ == 0) done_.notify_all();
+        }
+    }
+
+    std::mutex in_use_;  ///< held by the render using the pool
+    std::mutex mutex_;   ///< guards everything below
+    std::condition_variable wake_, done_;
+    std::vector<std::thread> threads_;  ///< threads_[i] runs job index i + 1
+    const std::function<void(int)>* job_ = nullptr;
+    std::uint64_t generation_ = 0;  ///< one more per run()
+    int wanted_ = 0, running_ = 0;
+    bool stopping_ = false;
+};
+
+WorkerPool& worker_pool() {
+    static WorkerPool pool;
+    return pool;
+}
+
+/// CPU seconds the calling thread has run.
+double thread_cpu_seconds() {
+    timespec ts{};
+    if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) return 0;
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 std::string scene_prefix(const Scene& scene) { return scene.path.empty() ? std::string() : scene.path + ": "; }
 
 }  // namespace
@@ -97,8 +196,18 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     result.lanes = kernels.lanes;
     result.image.width = width;
     result.image.height = height;
+    // With every tile rendered, every pixel is written by its tile: the image is not zeroed first
+    // (image/image.h, PixelVector), so its pages are first touched by the rendering threads.
+    const bool every_tile = !options.window && !options.next_tile;
+    const std::optional<Tonemap> rgb8 = options.next_tile ? std::nullopt : options.rgb8;
+    const std::size_t values = std::size_t(3) * std::size_t(width) * std::size_t(height);
     try {
-        result.image.rgb.assign(std::size_t(3) * std::size_t(width) * std::size_t(height), 0.f);
+        if (every_tile) result.image.rgb.resize(values);
+        else result.image.rgb.assign(values, 0.f);
+        if (rgb8) {
+            if (every_tile) result.rgb8.resize(values);
+            else result.rgb8.assign(values, 0);
+        }
     } catch (const std::bad_alloc&) {
         throw Error(scene_prefix(scene) + "out of memory for the " + std::to_string(width) + " x " +
                     std::to_string(height) + " image", 1);
@@ -121,11 +230,18 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
             pixels_wanted += std::uint64_t(std::min(ts, width - (tile % tiles_x) * ts)) *
                              std::uint64_t(std::min(ts, height - (tile / tiles_x) * ts));
     const std::uint64_t samples_total = pixels_wanted * std::uint64_t(scene.render.samples);
-    std::vector<RenderCounters> counters(static_cast<std::size_t>(threads));
+    // Per thread, on its own cache lines: the counters and times each thread updates as it goes.
+    struct alignas(64) PerThread {
+        RenderCounters counters;
+        ThreadTime time;
+    };
+    std::vector<PerThread> per_thread(static_cast<std::size_t>(threads));
     std::mutex error_mutex;
     std::exception_ptr error;
 
     const auto work = [&](int thread) {
+        PerThread& mine = per_thread[std::size_t(thread)];
+        const double cpu0 = thread_cpu_seconds();
         try {
             FilmTile film;
             film.progress = &samples_done;
@@ -133,17 +249,21 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
                 const int tile = options.next_tile ? options.next_tile(thread) : next_tile.fetch_add(1, std::memory_order_relaxed);
                 if (tile < 0 || tile >= tiles) break;
                 if (!wanted(tile)) continue;
+                const auto tile_start = std::chrono::steady_clock::now();
                 const int x0 = (tile % tiles_x) * ts, y0 = (tile / tiles_x) * ts;
                 film.reset(x0, y0, std::min(ts, width - x0), std::min(ts, height - y0));
-                kernels.render_tile(data, options.mode, film, counters[std::size_t(thread)]);
+                kernels.render_tile(data, options.mode, film, mine.counters);
                 // Each pixel belongs to one tile: threads write disjoint rows of the image.
                 for (int y = 0; y < film.height; ++y) {
-                    for (int x = 0; x < film.width; ++x) {
-                        const std::int64_t* s = film.sum.data() + std::size_t(3) * std::size_t(y * film.width + x);
-                        float* out = result.image.rgb.data() + std::size_t(3) * (std::size_t(y0 + y) * std::size_t(width) + std::size_t(x0 + x));
-                        for (int c = 0; c < 3; ++c) out[c] = film_value(s[c], inv_samples);
-                    }
+                    const std::size_t first = std::size_t(3) * (std::size_t(y0 + y) * std::size_t(width) + std::size_t(x0));
+                    const std::int64_t* s = film.sum.data() + std::size_t(3) * std::size_t(y * film.width);
+                    float* out = result.image.rgb.data() + first;
+                    const std::size_t row = std::size_t(3) * std::size_t(film.width);
+                    for (std::size_t c = 0; c < row; ++c) out[c] = film_value(s[c], inv_samples);
+                    if (rgb8) to_8bit(out, row, *rgb8, result.rgb8.data() + first);
                 }
+                ++mine.time.tiles;
+                mine.time.busy_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - tile_start).count();
             }
         } catch (...) {
             // A thread must not let an exception escape (std::terminate): keep the first, stop the others.
@@ -151,19 +271,13 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
             if (!error) error = std::current_exception();
             next_tile.store(tiles, std::memory_order_relaxed);
         }
+        mine.time.cpu_seconds = thread_cpu_seconds() - cpu0;
     };
 
     const auto t0 = std::chrono::steady_clock::now();
     {
         ProgressTicker ticker(options.progress, samples_done, std::max<std::uint64_t>(1, samples_total));
-        std::vector<std::thread> pool;
-        try {
-            for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
-        } catch (...) {
-            // No more threads (std::system_error): the ones started finish the tiles.
-        }
-        work(0);
-        for (std::thread& t : pool) t.join();
+        worker_pool().run(threads, work);
     }
     if (error) {
         try {
@@ -174,7 +288,10 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     }
     if (options.progress) options.progress(1.0);
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (const RenderCounters& c : counters) result.counters.add(c);
+    for (const PerThread& t : per_thread) {
+        result.counters.add(t.counters);
+        result.thread_times.push_back(t.time);
+    }
     return result;
 }
 

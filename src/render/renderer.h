@@ -1,8 +1,10 @@
 // The renderer: tiles handed to threads, each tile rendered by the chosen mode and ISA's kernels.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <optional>
+#include <vector>
 
 #include "image/image.h"
 #include "render/kernels.h"
@@ -35,7 +37,23 @@ struct RenderOptions {
     /// Pixels depend only on their own position and samples, so the window's pixels are the
     /// full render's (the CLI cuts them out: `--crop`).
     std::optional<PixelWindow> window;
+    /// When set (and `next_tile` is not), the rendering threads also tonemap each finished tile
+    /// into RenderResult::rgb8 with this curve, so an 8-bit image is ready when the render ends
+    /// instead of being made by one thread after it (docs/benchmarks.md, "frames, session 5").
+    std::optional<Tonemap> rgb8;
 };
+
+/// What one rendering thread did (`--stats` "per_thread"): tiles rendered, wall seconds spent
+/// inside them, and the CPU seconds the thread ran from its first tile request to its last.
+struct ThreadTime {
+    int tiles = 0;
+    double busy_seconds = 0;
+    double cpu_seconds = 0;
+};
+
+/// 8-bit pixel storage that large-page allocates and does not zero on resize (every byte is
+/// written by the tile that owns it).
+using Rgb8Vector = std::vector<std::uint8_t, DefaultInitAllocator<std::uint8_t>>;
 
 struct RenderResult {
     Image image;
@@ -44,6 +62,10 @@ struct RenderResult {
     int lanes = 1;
     double seconds = 0;        ///< rendering, BVH build excluded
     double build_seconds = 0;  ///< BVH build
+    /// With RenderOptions::rgb8: to_8bit(image, *options.rgb8), the same bytes, row-major;
+    /// empty otherwise.
+    Rgb8Vector rgb8;
+    std::vector<ThreadTime> thread_times;  ///< one per rendering thread, in thread order
 };
 
 /// Renders `scene` (its camera size and render settings as given). The image is the same,
