@@ -2,12 +2,14 @@
 // at 1 sample (docs/benchmarks.md, "Writing the picture"). The frame is rendered once; each
 // iteration encodes it as `raylanes render -o` does (encode_image: tonemap, filter, deflate).
 // bytes/s are of the 8-bit image (1920 * 1080 * 3 bytes); the label gives the file's size.
+// BM_EncodeRgb8_png starts from the 8-bit pixels, as the CLI does now that the rendering threads tonemap.
 #include <benchmark/benchmark.h>
 
 #include <string>
 #include <vector>
 
 #include "image/image.h"
+#include "image/png.h"
 #include "render/renderer.h"
 #include "scene/load.h"
 
@@ -54,6 +56,25 @@ void BM_Encode(benchmark::State& state, const char* name) {
     state.SetLabel("showcase 1920x1080, " + std::to_string(size) + " bytes");
 }
 
+/// What `raylanes render -o x.png` does since the rendering threads tonemap (docs/benchmarks.md,
+/// "frames, session 5"): the PNG of 8-bit pixels made beforehand (filter, deflate, chunks).
+void BM_EncodeRgb8_png(benchmark::State& state) {
+    const Frame& f = showcase_1080p();
+    if (!f.error.empty()) {
+        state.SkipWithError(f.error.c_str());
+        return;
+    }
+    const std::vector<std::uint8_t> rgb8 = rt::to_8bit(f.image, f.tonemap);
+    std::size_t size = 0;
+    for (auto _ : state) {
+        const std::vector<std::uint8_t> bytes = rt::encode_png_rgb8(rgb8.data(), f.image.width, f.image.height);
+        size = bytes.size();
+        benchmark::DoNotOptimize(bytes.data());
+    }
+    state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(rgb8.size()));
+    state.SetLabel("showcase 1920x1080, " + std::to_string(size) + " bytes");
+}
+
 /// The tonemap alone (float film to 8-bit RGB, one thread).
 void BM_Tonemap(benchmark::State& state) {
     const Frame& f = showcase_1080p();
@@ -71,6 +92,7 @@ void BM_Tonemap(benchmark::State& state) {
 
 BENCHMARK_CAPTURE(BM_Encode, png_1080p, "out.png")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_Encode, ppm_1080p, "out.ppm")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_EncodeRgb8_png)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Tonemap)->Unit(benchmark::kMillisecond);
 
 }  // namespace

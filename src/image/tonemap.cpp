@@ -48,12 +48,20 @@ public:
         }
     }
 
-    [[nodiscard]] std::uint8_t operator()(float c) const {
-        // Negative floats and NaN map to 0, everything from 1.0 up (and +inf) to 255.
-        if (!(c > 0.f)) return 0;
-        const std::uint32_t bits = std::min(std::bit_cast<std::uint32_t>(c), 0x3f800000u);
-        const std::uint8_t k = first_[bits >> shift];
-        return std::uint8_t(k + (bits >= threshold_[std::size_t(k) + 1]));
+    /// The bytes of `count` channels from `rgb` into `out`. Branch-free: zero, negative floats and
+    /// NaN take the bits of 0.0 (byte 0), everything from 1.0 up (and +inf) the bits of 1.0 (255).
+    /// The tables are read through local pointers and `out` is restrict: byte stores may alias
+    /// anything, and without that GCC reloaded the loop's pointers from the stack every channel.
+    void convert(const float* rgb, std::size_t count, std::uint8_t* __restrict out) const {
+        const std::uint8_t* const first = first_.data();
+        const std::uint32_t* const threshold = threshold_.data();
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::uint32_t u = std::bit_cast<std::uint32_t>(rgb[i]);
+            // 1 <= u <= bits of +inf: a positive float (denormals included); else 0.
+            const std::uint32_t bits = u - 1u < 0x7f800000u ? std::min(u, 0x3f800000u) : 0u;
+            const std::uint8_t k = first[bits >> shift];
+            out[i] = std::uint8_t(k + (bits >= threshold[std::size_t(k) + 1]));
+        }
     }
 
 private:
@@ -74,8 +82,7 @@ const ByteTable& table(Tonemap tonemap) {
 std::uint8_t tonemap_byte(float c, Tonemap tonemap) { return to_byte(c, tonemap); }
 
 void to_8bit(const float* rgb, std::size_t count, Tonemap tonemap, std::uint8_t* out) {
-    const ByteTable& t = table(tonemap);
-    std::transform(rgb, rgb + count, out, [&t](float c) { return t(c); });
+    table(tonemap).convert(rgb, count, out);
 }
 
 std::vector<std::uint8_t> to_8bit(const Image& image, Tonemap tonemap) {
