@@ -197,8 +197,8 @@ TEST_CASE("render --stats: per-thread tiles and times, thread utilisation, elaps
     int tiles = 0;
     for (const auto& t : threads) {
         tiles += t["tiles"].get<int>();
-        CHECK(t["busy_s"].get<double>() >= 0);
-        CHECK(t["busy_s"].get<double>() <= s["time_s"]["render"].get<double>());
+        CHECK(t["in_tiles_s"].get<double>() >= 0);
+        CHECK(t["in_tiles_s"].get<double>() <= s["time_s"]["render"].get<double>());
         CHECK(t["cpu_s"].get<double>() >= 0);
     }
     CHECK(tiles == 6 * 4);

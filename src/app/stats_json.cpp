@@ -52,11 +52,8 @@ std::string stats_json(const StatsInput& in, const RenderResult& result, const n
     j["bounces"] = bounces;
     if (!result.thread_times.empty()) {
         ordered_json threads = ordered_json::array();
-        double busy = 0;
-        for (const ThreadTime& t : result.thread_times) {
-            threads.push_back({{"tiles", t.tiles}, {"busy_s", t.busy_seconds}, {"cpu_s", t.cpu_seconds}});
-            busy += t.busy_seconds;
-        }
+        for (const ThreadTime& t : result.thread_times)
+            threads.push_back({{"tiles", t.tiles}, {"in_tiles_s", t.busy_seconds}, {"cpu_s", t.cpu_seconds}});
         j["per_thread"] = threads;
         j["thread_utilization"] = thread_utilization(result);
     }
