@@ -2,6 +2,7 @@
 // (The kinds themselves are listed in geometry/kinds.h.)
 #pragma once
 
+#include "geometry/list_scan.h"
 #include "geometry/prim_id.h"
 // One include per kind of PrimitiveKinds:
 #include "geometry/plane.h"
@@ -19,10 +20,7 @@ template <class Float>
     Hit<Float> hit;
     for_each_kind([&](auto kind) {
         using K = decltype(kind);
-        const auto& arrays = arrays_of<K>(set);
-        const auto& prepared = KindTests<K>::packet(ray);
-        for (std::size_t i = 0; i < K::size(arrays); ++i)
-            (void)intersect(KindTests<K>::at(arrays, i), ids.encode<K>(i), prepared, hit, active);
+        closest_in_list<K>(arrays_of<K>(set), ids.encode<K>(0), KindTests<K>::packet(ray), hit, active);
     });
     return hit;
 }

@@ -4,6 +4,7 @@
 
 #include "geometry/kind_tests.h"
 #include "geometry/leaf_group.h"
+#include "geometry/list_scan.h"
 #include "geometry/planes.h"
 
 namespace rt {
@@ -92,18 +93,14 @@ struct KindTests<PlaneKind> {
 template <class Float>
 RT_INLINE void planes_closest(const Planes& planes, std::int32_t first_id, const Ray<Float>& ray, Hit<Float>& hit,
                               const simd::Mask<Float>& active) {
-    for (std::size_t i = 0; i < planes.size(); ++i)
-        (void)intersect(plane_at(planes, i), first_id + std::int32_t(i), ray, hit, active);
+    closest_in_list<PlaneKind>(planes, first_id, KindTests<PlaneKind>::packet(ray), hit, active);
 }
 
 /// Lanes of `active` whose segment (t_min, t_max) some plane of `planes` blocks.
 template <class Float>
 [[nodiscard]] RT_INLINE simd::Mask<Float> planes_occlude(const Planes& planes, const Ray<Float>& ray,
                                                          const Float& t_max, simd::Mask<Float> active) {
-    simd::Mask<Float> blocked(false);
-    for (std::size_t i = 0; i < planes.size() && simd::any(active && !blocked); ++i)
-        blocked = blocked || occludes(plane_at(planes, i), ray, t_max, active && !blocked);
-    return blocked;
+    return occluded_in_list<PlaneKind>(planes, KindTests<PlaneKind>::packet(ray), t_max, active);
 }
 
 RT_ISA_END
