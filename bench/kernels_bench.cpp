@@ -131,10 +131,16 @@ void BM_primitive(benchmark::State& state, Isa isa, bool triangle, bool sorted) 
     set_kernel_counters(state, k, r.hit_share());
 }
 
+/// What a list benchmark runs: the list kernel (ProbeKernels::sphere_list_hits /
+/// triangle_list_hits) or its ceiling (sphere_list_ceiling / triangle_list_ceiling).
+enum class ListRun { kernel, ceiling };
+
 /// 1024 rays against a list of 64 primitives per iteration (ProbeKernels::sphere_list_hits /
-/// triangle_list_hits: what a BVH leaf loop runs). items = ray-primitive tests.
+/// triangle_list_hits: the brute-force scan of geometry/list_scan.h), or the kernel's ceiling on
+/// the same data, run in the same process so that the ratio of the two is a figure the
+/// machine's load cancels from. items = ray-primitive tests.
 // SIMD: the hit record stays in registers across the list.
-void BM_primitive_list(benchmark::State& state, Isa isa, bool triangle) {
+void BM_primitive_list(benchmark::State& state, Isa isa, bool triangle, ListRun run) {
     if (!rt::bench::isa_available(state, isa)) return;
     const rt::ProbeKernels& k = rt::probe_kernels(isa);
     constexpr int count = 64;
@@ -155,8 +161,13 @@ void BM_primitive_list(benchmark::State& state, Isa isa, bool triangle) {
     RaySet r = make_rays(1.2f, 3);
     for (auto _ : state) {
         r.reset_hits();
-        if (triangle) k.triangle_list_hits(tris, r.rays(), r.active.data(), r.hits());
-        else k.sphere_list_hits(spheres, r.rays(), r.active.data(), r.hits());
+        if (run == ListRun::ceiling) {
+            if (triangle) k.triangle_list_ceiling(tris, r.rays(), r.t.data());
+            else k.sphere_list_ceiling(spheres, r.rays(), r.t.data());
+        } else {
+            if (triangle) k.triangle_list_hits(tris, r.rays(), r.active.data(), r.hits());
+            else k.sphere_list_hits(spheres, r.rays(), r.active.data(), r.hits());
+        }
         benchmark::ClobberMemory();
     }
     state.SetItemsProcessed(std::int64_t(state.iterations()) * ray_count * count);
@@ -229,14 +240,23 @@ void register_kernels() {
     for (Isa isa : rt::bench::all_isas) {
         const std::string name = rt::simd::isa_name(isa);
         benchmark::RegisterBenchmark(("BM_sphere/" + name).c_str(), BM_primitive, isa, false, false);
-        benchmark::RegisterBenchmark(("BM_sphere_list64/" + name).c_str(), BM_primitive_list, isa, false);
-        benchmark::RegisterBenchmark(("BM_triangle_list64/" + name).c_str(), BM_primitive_list, isa, true);
+        benchmark::RegisterBenchmark(("BM_sphere_list64/" + name).c_str(), BM_primitive_list, isa, false,
+                                     ListRun::kernel);
+        benchmark::RegisterBenchmark(("BM_triangle_list64/" + name).c_str(), BM_primitive_list, isa, true,
+                                     ListRun::kernel);
         benchmark::RegisterBenchmark(("BM_triangle/" + name).c_str(), BM_primitive, isa, true, false);
     }
     for (Isa isa : rt::bench::all_isas) {
         const std::string name = rt::simd::isa_name(isa);
         benchmark::RegisterBenchmark(("BM_sphere_sorted/" + name).c_str(), BM_primitive, isa, false, true);
         benchmark::RegisterBenchmark(("BM_triangle_sorted/" + name).c_str(), BM_primitive, isa, true, true);
+    }
+    for (Isa isa : rt::bench::all_isas) {
+        const std::string name = rt::simd::isa_name(isa);
+        benchmark::RegisterBenchmark(("BM_sphere_list64_ceiling/" + name).c_str(), BM_primitive_list, isa, false,
+                                     ListRun::ceiling);
+        benchmark::RegisterBenchmark(("BM_triangle_list64_ceiling/" + name).c_str(), BM_primitive_list, isa, true,
+                                     ListRun::ceiling);
     }
     // Not "many_spheres" in the name: the CTest smoke filter matches "sphere".
     const std::pair<const char*, const char*> closest_scenes[] = {

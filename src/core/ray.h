@@ -40,12 +40,23 @@ template <class Float>
     return (t < best_t) || ((t == best_t) && lower_id);
 }
 
-/// Lanes where a candidate at distance `t` with id `prim` beats `hit` (the rule of `beats`).
-template <class Float>
+/// The order in which a closest-hit loop meets its candidates. `any`: ids in any order (a BVH
+/// leaf, whose ids come in the traversal's order): the whole rule of `beats`. `rising`: every
+/// candidate's id is above every id in the hit record (a list scanned in id order,
+/// geometry/list_scan.h). Then `id < best_id` is false, so `beats` is `t < best_t`: one compare
+/// decides (tests/kernels_test.cpp checks that both give the same mask).
+enum class IdOrder { any, rising };
+
+/// Lanes where a candidate at distance `t` with id `prim` beats `hit` (the rule of `beats`),
+/// for candidates met in `order`.
+template <class Float, IdOrder order = IdOrder::any>
 [[nodiscard]] inline simd::Mask<Float> closer(const Hit<Float>& hit, const Float& t, std::int32_t prim) {
     // A lane with no hit yet has prim == no_hit (-1), which no id is below: a candidate
     // exactly at t_max is rejected, as (t_min, t_max) is open.
-    return beats(t, simd::Int<Float>(prim), hit.t, hit.prim);
+    // SIMD: in rising order the hit record's id drops out of the chain that carries it from
+    // one primitive to the next: one compare into a mask instead of three and two mask ops.
+    if constexpr (order == IdOrder::rising) return t < hit.t;
+    else return beats(t, simd::Int<Float>(prim), hit.t, hit.prim);
 }
 
 RT_ISA_END

@@ -29,12 +29,12 @@ RT_INLINE simd::Mask<Float> plane_t(const Vec3<Float>& point, const Vec3<Float>&
 
 /// Nearest hit of each ray with plane `pl` (id `prim`): lanes in `active` whose crossing in
 /// (t_min, hit.t) is closer (see `closer`) are updated; returns those lanes.
-template <class Float>
+template <class Float, IdOrder order = IdOrder::any>
 [[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const PlaneData& pl, std::int32_t prim, const Ray<Float>& ray,
                                                     Hit<Float>& hit, simd::Mask<Float> active) {
     Float t(0.f);
     active = active && plane_t(Vec3<Float>(pl.point), Vec3<Float>(pl.normal), ray.org, ray.dir, t);
-    active = active && t > ray.t_min && closer(hit, t, prim);
+    active = active && t > ray.t_min && closer<Float, order>(hit, t, prim);
     hit.t = simd::select(active, t, hit.t);
     hit.prim = simd::select(active, simd::Int<Float>(prim), hit.prim);
     return active;

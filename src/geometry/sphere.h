@@ -46,13 +46,13 @@ RT_INLINE simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray,
 /// Nearest hit of each ray with sphere `s` (id `prim`); `ray.dir` must be unit length.
 /// Lanes in `active` whose hit in (t_min, hit.t) is closer (see `closer`) are updated;
 /// returns those lanes.
-template <class Float>
+template <class Float, IdOrder order = IdOrder::any>
 [[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const SphereData& s, std::int32_t prim, const Ray<Float>& ray,
                                                  Hit<Float>& hit, simd::Mask<Float> active) {
     Float t(0.f);
     active = active && sphere_t(s, ray, t);
     if (simd::none(active)) return active;
-    active = active && t > ray.t_min && closer(hit, t, prim);
+    active = active && t > ray.t_min && closer<Float, order>(hit, t, prim);
     hit.t = simd::select(active, t, hit.t);
     hit.prim = simd::select(active, simd::Int<Float>(prim), hit.prim);
     return active;

@@ -117,26 +117,26 @@ template <class Float>
 template <class Float>
 using Watertight = LaneHits<Float>;
 
-/// U, V, W of the lanes in `lanes` recomputed from the sheared vertices in double precision
-/// (products of floats are exact in double, so the sign is right), then rounded back to float.
+/// The sheared vertices (ax, ay, bx, by, cx, cy) and edge functions (u, v, w) of a packet, as
+/// floats in memory: what the double-precision fallback reads and rewrites.
 template <class Float>
-[[gnu::noinline]] void recompute_edges_in_double(const simd::Mask<Float>& lanes, const Float& ax, const Float& ay,
-                                      const Float& bx, const Float& by, const Float& cx, const Float& cy, Float& u,
-                                      Float& v, Float& w) {
-    constexpr int n = simd::lanes<Float>;
-    alignas(64) float s[6][n], out[3][n];
-    simd::store<Float>(s[0], ax); simd::store<Float>(s[1], ay); simd::store<Float>(s[2], bx);
-    simd::store<Float>(s[3], by); simd::store<Float>(s[4], cx); simd::store<Float>(s[5], cy);
-    simd::store<Float>(out[0], u); simd::store<Float>(out[1], v); simd::store<Float>(out[2], w);
+struct ShearedEdges {
+    alignas(64) float s[6][simd::lanes<Float>];
+    alignas(64) float e[3][simd::lanes<Float>];
+};
+
+/// U, V, W (e[0..2]) of the lanes in `lanes` recomputed from the sheared vertices in double
+/// precision (products of floats are exact in double, so the sign is right), then rounded back
+/// to float.
+template <class Float>
+[[gnu::noinline]] void recompute_edges_in_double(const simd::Mask<Float>& lanes, ShearedEdges<Float>& x) {
     simd::for_each_lane(lanes, [&](int k) {
-        const double dax = s[0][k], day = s[1][k], dbx = s[2][k], dby = s[3][k], dcx = s[4][k], dcy = s[5][k];
-        out[0][k] = float(dcx * dby - dcy * dbx);
-        out[1][k] = float(dax * dcy - day * dcx);
-        out[2][k] = float(dbx * day - dby * dax);
+        const double dax = x.s[0][k], day = x.s[1][k], dbx = x.s[2][k], dby = x.s[3][k], dcx = x.s[4][k],
+                     dcy = x.s[5][k];
+        x.e[0][k] = float(dcx * dby - dcy * dbx);
+        x.e[1][k] = float(dax * dcy - day * dcx);
+        x.e[2][k] = float(dbx * day - dby * dax);
     });
-    u = simd::load<Float>(out[0]);
-    v = simd::load<Float>(out[1]);
-    w = simd::load<Float>(out[2]);
 }
 
 /// The test proper, on vertices already relative to the origin and permuted to (kx, ky, kz),
@@ -157,7 +157,19 @@ template <class Float>
     // An edge function that rounds to exactly 0 may have the wrong sign: recompute those lanes
     // in double, as the paper does (rare: rays through edges and vertices, or edge-on slivers).
     const simd::Mask<Float> exact_zero = live && (u == zero || v == zero || w == zero);
-    if (simd::any(exact_zero)) recompute_edges_in_double(exact_zero, ax, ay, bx, by, cx, cy, u, v, w);
+    if (simd::any(exact_zero)) {
+        // SIMD: the values go to memory here, on this rare path, not before the test: a
+        // function taking them by reference would keep all nine in memory, nine vector stores
+        // per triangle on the common path.
+        ShearedEdges<Float> x;
+        simd::store<Float>(x.s[0], ax); simd::store<Float>(x.s[1], ay); simd::store<Float>(x.s[2], bx);
+        simd::store<Float>(x.s[3], by); simd::store<Float>(x.s[4], cx); simd::store<Float>(x.s[5], cy);
+        simd::store<Float>(x.e[0], u); simd::store<Float>(x.e[1], v); simd::store<Float>(x.e[2], w);
+        recompute_edges_in_double(exact_zero, x);
+        u = simd::load<Float>(x.e[0]);
+        v = simd::load<Float>(x.e[1]);
+        w = simd::load<Float>(x.e[2]);
+    }
     const simd::Mask<Float> inside = (u >= zero && v >= zero && w >= zero) || (u <= zero && v <= zero && w <= zero);
     const Float det = u + v + w;
     const Float t_scaled = u * (sz * a.z) + v * (sz * b.z) + w * (sz * c.z);
@@ -186,21 +198,21 @@ template <class Float>
 
 /// Nearest hit with triangle `tri` (id `prim`) by the watertight test; updates lanes in
 /// `active` that hit it closer than `hit` within (t_min, hit.t); returns those lanes.
-template <class Float>
+template <class Float, IdOrder order = IdOrder::any>
 [[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim,
                                                  const TriangleRay<Float>& ray, Hit<Float>& hit,
                                                  simd::Mask<Float> active) {
     const Watertight<Float> s = solve_watertight(tri, ray, active);
-    active = active && s.valid && s.t > ray.t_min && closer(hit, s.t, prim);
+    active = active && s.valid && s.t > ray.t_min && closer<Float, order>(hit, s.t, prim);
     hit.t = simd::select(active, s.t, hit.t);
     hit.prim = simd::select(active, simd::Int<Float>(prim), hit.prim);
     return active;
 }
 
-template <class Float>
+template <class Float, IdOrder order = IdOrder::any>
 [[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const TriangleData& tri, std::int32_t prim, const Ray<Float>& ray,
                                                  Hit<Float>& hit, simd::Mask<Float> active) {
-    return intersect(tri, prim, prepare_triangle_ray(ray), hit, active);
+    return intersect<Float, order>(tri, prim, prepare_triangle_ray(ray), hit, active);
 }
 
 /// Any hit in (t_min, t_max) for lanes in `active`.

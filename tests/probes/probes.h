@@ -65,6 +65,11 @@ struct ProbeKernels {
     void (*sphere_list_hits)(const Spheres& spheres, const ProbeRays& rays, const std::int32_t* active, ProbeHits hits);
     void (*triangle_list_hits)(const Triangles& triangles, const ProbeRays& rays, const std::int32_t* active,
                                ProbeHits hits);
+    /// Benchmarks only: the ceilings of the two list kernels on this core, their arithmetic on four
+    /// packets at once and nothing else (tests/probes/probes_impl.h says what is left out); each
+    /// ray's nearest t to `t_out`. `rays.count` must be a multiple of 4 x lanes.
+    void (*sphere_list_ceiling)(const Spheres& spheres, const ProbeRays& rays, float* t_out);
+    void (*triangle_list_ceiling)(const Triangles& triangles, const ProbeRays& rays, float* t_out);
     /// Runs one lane kernel element-wise over SoA columns (see Probe for each layout), in
     /// packets with the last one partial; outputs of lanes where active[i] == 0 are not written.
     void (*probe)(Probe kernel, const float* const* in, float* const* out, const std::int32_t* active, int count);

@@ -1,6 +1,8 @@
 // The body of every ISA's probe kernels: included by exactly one translation unit per ISA (isa_<isa>.cpp here).
 #pragma once
 
+#include <limits>
+
 #include "core/camera.h"
 #include "core/math.h"
 #include "core/rng.h"
@@ -119,6 +121,85 @@ void triangle_list_hits(const Triangles& triangles, const ProbeRays& rays, const
     list_hits<Float>(none, triangles, rays, active, hits);
 }
 
+/// The ceiling of sphere_list_hits (benchmarks only, not a closest-hit query): the arithmetic of
+/// sphere_t (geometry/sphere.h) and a distance compare per ray and sphere, on four packets at
+/// once, with nothing else: no active flags, no ids, no early exit, no tie rule. Writes each
+/// ray's nearest t. `rays.count` must be a multiple of 4 x lanes.
+template <class Float>
+void sphere_list_ceiling(const Spheres& s, const ProbeRays& rays, float* t_out) {
+    constexpr int w = simd::lanes<Float>, packets = 4;
+    const std::size_t n = s.size();
+    for (int i = 0; i < rays.count; i += packets * w) {
+        Ray<Float> ray[packets];
+        Float best[packets];
+        for (int p = 0; p < packets; ++p) {
+            ray[p] = probe_ray<Float>(rays, i + p * w);
+            best[p] = Float(std::numeric_limits<float>::infinity());
+        }
+        for (std::size_t j = 0; j < n; ++j) {
+            const Vec3<Float> center{Float(s.cx[j]), Float(s.cy[j]), Float(s.cz[j])};
+            const Float radius2(s.radius[j] * s.radius[j]);
+            for (int p = 0; p < packets; ++p) {
+                const Vec3<Float> oc = center - ray[p].org;
+                const Float h = dot(ray[p].dir, oc);
+                const Vec3<Float> off_axis = oc - ray[p].dir * h;
+                const Float disc = radius2 - dot(off_axis, off_axis);
+                const Float root = simd::sqrt(simd::max(disc, Float(0.f)));
+                const Float near = h - root;
+                const Float t = simd::select(near > ray[p].t_min, near, h + root);
+                best[p] = simd::select(disc >= Float(0.f) && t > ray[p].t_min && t < best[p], t, best[p]);
+            }
+        }
+        for (int p = 0; p < packets; ++p) simd::store<Float>(t_out + i + p * w, best[p]);
+    }
+}
+
+/// The ceiling of triangle_list_hits (benchmarks only, not a closest-hit query): the arithmetic
+/// of the watertight test (geometry/triangle.h, watertight_sheared) and a distance compare per
+/// ray and triangle, on four packets at once, with nothing else: no double-precision fallback,
+/// no active flags, no ids, no tie rule, and the first packet's axis permutation for all four
+/// (the benchmark's rays share one). Writes each ray's nearest t. `rays.count` must be a
+/// multiple of 4 x lanes.
+template <class Float>
+void triangle_list_ceiling(const Triangles& tris, const ProbeRays& rays, float* t_out) {
+    constexpr int w = simd::lanes<Float>, packets = 4;
+    const std::size_t n = tris.size();
+    const Float zero(0.f);
+    for (int i = 0; i < rays.count; i += packets * w) {
+        TriangleRay<Float> r[packets];
+        Float best[packets];
+        for (int p = 0; p < packets; ++p) {
+            r[p] = prepare_triangle_ray(probe_ray<Float>(rays, i + p * w));
+            best[p] = Float(std::numeric_limits<float>::infinity());
+        }
+        const int kx = r[0].kx, ky = r[0].ky, kz = r[0].kz;
+        for (std::size_t j = 0; j < n; ++j) {
+            const float v[3][3] = {{tris.ax[j], tris.ay[j], tris.az[j]},
+                                   {tris.bx[j], tris.by[j], tris.bz[j]},
+                                   {tris.cx[j], tris.cy[j], tris.cz[j]}};
+            const float vk[3][3] = {{v[0][kx], v[0][ky], v[0][kz]}, {v[1][kx], v[1][ky], v[1][kz]},
+                                    {v[2][kx], v[2][ky], v[2][kz]}};
+            for (int p = 0; p < packets; ++p) {
+                const auto rel = [&](int k) {
+                    return Vec3<Float>{Float(vk[k][0]) - r[p].org_k.x, Float(vk[k][1]) - r[p].org_k.y,
+                                       Float(vk[k][2]) - r[p].org_k.z};
+                };
+                const Vec3<Float> a = rel(0), b = rel(1), c = rel(2);
+                const Float ax = a.x - r[p].sx * a.z, ay = a.y - r[p].sy * a.z;
+                const Float bx = b.x - r[p].sx * b.z, by = b.y - r[p].sy * b.z;
+                const Float cx = c.x - r[p].sx * c.z, cy = c.y - r[p].sy * c.z;
+                const Float u = cx * by - cy * bx, v_ = ax * cy - ay * cx, w_ = bx * ay - by * ax;
+                const simd::Mask<Float> inside =
+                    (u >= zero && v_ >= zero && w_ >= zero) || (u <= zero && v_ <= zero && w_ <= zero);
+                const Float det = u + v_ + w_;
+                const Float t = (u * (r[p].sz * a.z) + v_ * (r[p].sz * b.z) + w_ * (r[p].sz * c.z)) / det;
+                best[p] = simd::select(inside && det != zero && t > r[p].t_min && t < best[p], t, best[p]);
+            }
+        }
+        for (int p = 0; p < packets; ++p) simd::store<Float>(t_out + i + p * w, best[p]);
+    }
+}
+
 template <class Float>
 void probe(Probe kernel, const float* const* in, float* const* out, const std::int32_t* active_in, int count) {
     using V = Vec3<Float>;
@@ -214,6 +295,8 @@ template <class Float>
                         &triangle_hits<Float>,
                         &sphere_list_hits<Float>,
                         &triangle_list_hits<Float>,
+                        &sphere_list_ceiling<Float>,
+                        &triangle_list_ceiling<Float>,
                         &probe<Float>,
                         &compact<Float>};
 }
