@@ -99,7 +99,7 @@ ListRays make_rays(Rng& rng, int n, Aim&& aim) {
 /// by the whole tie rule (IdOrder::any), after the ray's earlier hit.
 template <class Test>
 std::vector<rt::Hit<float>> reference(const ListRays& r, int count, std::uint32_t seed, Test&& test) {
-    std::vector<int> order(std::size_t(count));
+    std::vector<int> order(static_cast<std::size_t>(count));
     std::iota(order.begin(), order.end(), 0);
     std::mt19937 gen(seed);
     std::vector<rt::Hit<float>> out;
@@ -129,7 +129,7 @@ std::vector<rt::Hit<float>> run_probe(const ListRays& r, Call&& call) {
     }
     call(rt::ProbeRays{ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), n}, active.data(),
          rt::ProbeHits{t.data(), prim.data()});
-    std::vector<rt::Hit<float>> out(std::size_t(n));
+    std::vector<rt::Hit<float>> out(static_cast<std::size_t>(n));
     for (std::size_t i = 0; i < std::size_t(n); ++i) out[i].t = t[i], out[i].prim = prim[i];
     return out;
 }
