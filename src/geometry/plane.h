@@ -4,6 +4,7 @@
 
 #include "geometry/kind_tests.h"
 #include "geometry/leaf_group.h"
+#include "geometry/list_scan.h"
 #include "geometry/planes.h"
 
 namespace rt {
@@ -28,12 +29,12 @@ RT_INLINE simd::Mask<Float> plane_t(const Vec3<Float>& point, const Vec3<Float>&
 
 /// Nearest hit of each ray with plane `pl` (id `prim`): lanes in `active` whose crossing in
 /// (t_min, hit.t) is closer (see `closer`) are updated; returns those lanes.
-template <class Float>
+template <class Float, IdOrder order = IdOrder::any>
 [[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const PlaneData& pl, std::int32_t prim, const Ray<Float>& ray,
                                                     Hit<Float>& hit, simd::Mask<Float> active) {
     Float t(0.f);
     active = active && plane_t(Vec3<Float>(pl.point), Vec3<Float>(pl.normal), ray.org, ray.dir, t);
-    active = active && t > ray.t_min && closer(hit, t, prim);
+    active = active && t > ray.t_min && closer<Float, order>(hit, t, prim);
     hit.t = simd::select(active, t, hit.t);
     hit.prim = simd::select(active, simd::Int<Float>(prim), hit.prim);
     return active;
@@ -92,18 +93,14 @@ struct KindTests<PlaneKind> {
 template <class Float>
 RT_INLINE void planes_closest(const Planes& planes, std::int32_t first_id, const Ray<Float>& ray, Hit<Float>& hit,
                               const simd::Mask<Float>& active) {
-    for (std::size_t i = 0; i < planes.size(); ++i)
-        (void)intersect(plane_at(planes, i), first_id + std::int32_t(i), ray, hit, active);
+    closest_in_list<PlaneKind>(planes, first_id, KindTests<PlaneKind>::packet(ray), hit, active);
 }
 
 /// Lanes of `active` whose segment (t_min, t_max) some plane of `planes` blocks.
 template <class Float>
 [[nodiscard]] RT_INLINE simd::Mask<Float> planes_occlude(const Planes& planes, const Ray<Float>& ray,
                                                          const Float& t_max, simd::Mask<Float> active) {
-    simd::Mask<Float> blocked(false);
-    for (std::size_t i = 0; i < planes.size() && simd::any(active && !blocked); ++i)
-        blocked = blocked || occludes(plane_at(planes, i), ray, t_max, active && !blocked);
-    return blocked;
+    return occluded_in_list<PlaneKind>(planes, KindTests<PlaneKind>::packet(ray), t_max, active);
 }
 
 RT_ISA_END
