@@ -52,13 +52,38 @@ template <class K, class T>
 [[nodiscard]] RT_INLINE const T& slot(const KindSlot<K, T>& values) {
     return values.value;
 }
-
-/// One ray prepared for the group tests of every kind.
-template <class... K>
-[[nodiscard]] RT_INLINE auto one_rays(const Ray<float>& ray, KindList<K...>) {
-    return PerKind<KindSlot<K, typename KindTests<K>::One>...>{{KindTests<K>::one(ray)}...};
+template <class K, class T>
+[[nodiscard]] RT_INLINE T& slot(KindSlot<K, T>& values) {
+    return values.value;
 }
-using OneRays = decltype(one_rays(Ray<float>{}, PrimitiveKinds{}));
+
+/// One ray prepared for the group tests of kind K when a leaf first needs them: a query that
+/// reaches no group of the kind never prepares (the triangle test's permutation and shear are
+/// three divisions and a dozen selects), and the prepared values live in memory the leaf loop
+/// writes, so the compiler does not hoist them (and the row offsets they give) out of the
+/// traversal loop into spilled registers (docs/benchmarks.md, "BVH traversal, session 5").
+template <class K>
+class LazyOne {
+public:
+    [[nodiscard]] RT_INLINE const typename KindTests<K>::One& get(const Ray<float>& ray) {
+        if (!ready_) {
+            value_ = KindTests<K>::one(ray);
+            ready_ = true;
+        }
+        return value_;
+    }
+
+private:
+    typename KindTests<K>::One value_{};
+    bool ready_ = false;
+};
+
+/// One ray's preparations for every kind, each made on first use (LazyOne).
+template <class... K>
+[[nodiscard]] RT_INLINE auto one_rays(KindList<K...>) {
+    return PerKind<KindSlot<K, LazyOne<K>>...>{};
+}
+using OneRays = decltype(one_rays(PrimitiveKinds{}));
 
 /// Rays in lanes prepared for the broadcast tests of every kind.
 template <class Float, class... K>
@@ -66,13 +91,14 @@ template <class Float, class... K>
     return PerKind<KindSlot<K, decltype(KindTests<K>::packet(ray))>...>{{KindTests<K>::packet(ray)}...};
 }
 
-/// One ray against the groups of a leaf (SIMD: primitives in lanes), the last kind first. Closest hit
-/// (`any_hit` false): (t, id) updated in place, `t` the segment's far end so far; returns
-/// false. Any hit: returns true if something blocks (t_min, t). Counters::tests(n) counts the
-/// primitives tested (n per chunk of a group).
+/// One ray (`ray`, its preparations in `rays`) against the groups of a leaf (SIMD: primitives in
+/// lanes), the last kind first. Closest hit (`any_hit` false): (t, id) updated in place, `t` the
+/// segment's far end so far; returns false. Any hit: returns true if something blocks
+/// (t_min, t). Counters::tests(n) counts the primitives tested (n per chunk of a group).
 template <class Float, bool any_hit, class Counters = NoCounters>
-RT_INLINE bool one_ray_leaf(const WideBvh& bvh, const LeafGroups& leaf, const OneRays& rays, float t_min, float& t,
-                            std::int32_t& id) {
+RT_INLINE bool one_ray_leaf(const WideBvh& bvh, const LeafGroups& leaf, const Ray<float>& ray, OneRays& rays,
+                            float& t, std::int32_t& id) {
+    const float t_min = ray.t_min;
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
     bool blocked = false;
@@ -81,11 +107,11 @@ RT_INLINE bool one_ray_leaf(const WideBvh& bvh, const LeafGroups& leaf, const On
         const std::int32_t gi = leaf[kind_ordinal<K>];
         if (gi == 0 || blocked) return;
         const LeafGroup<K>& g = bvh.groups_of<K>()[std::size_t(gi)];
-        const auto& ray = slot<K>(rays);
+        const auto& prepared = slot<K>(rays).get(ray);
         for (int c = 0; c < g.count && !blocked; c += step) {
             if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
             Float t_hit;
-            const simd::Mask<Float> hits = KindTests<K>::template group<Float>(g, c, ray, live, t_hit);
+            const simd::Mask<Float> hits = KindTests<K>::template group<Float>(g, c, prepared, live, t_hit);
             const simd::Mask<Float> ahead = live && hits && t_hit > Float(t_min);
             if constexpr (any_hit) blocked = simd::any(ahead && t_hit < Float(t));
             else merge_closest<Float>(ahead && t_hit <= Float(t), t_hit, g.id + c, t, id);

@@ -74,8 +74,10 @@ template <class Float>
 inline constexpr int row_lanes = simd::lanes<Float> < wide_arity ? simd::lanes<Float> : wide_arity;
 
 /// One ray, children in lanes: bit k set for each child k of `node` that `r` may reach before
-/// `t_far`; near[k] is its entry distance. SIMD: an AVX-512 register tests the 8 children in its
-/// low half.
+/// `t_far`; near[k] is its entry distance (set for those children only). SIMD: an AVX-512
+/// register tests the 8 children in its low half; narrower lanes (SSE, width 1) test chunk by
+/// chunk and stop at the first chunk of unused slots (a node's children fill its first slots,
+/// bvh/wide.h), which no slab test would accept.
 template <class Float>
 [[nodiscard]] RT_INLINE std::uint32_t hit_children(const WideNode& node, const NodeRay& r, float t_far,
                                                    float* near /* 16, aligned 64 */) {
@@ -85,6 +87,7 @@ template <class Float>
     const Vec3<Float> inv{Float(r.inv[0]), Float(r.inv[1]), Float(r.inv[2])};
     std::uint32_t hits = 0;
     for (int c = 0; c < wide_arity; c += step) {
+        if (c > 0 && node.child[c] == wide_empty) break;  // at width 8 and 16 the compiler drops this
         const Vec3<Float> p0{simd::load_row<Float>(node.x + n[0] + c), simd::load_row<Float>(node.y + n[1] + c),
                              simd::load_row<Float>(node.z + n[2] + c)};
         const Vec3<Float> p1{simd::load_row<Float>(node.x + (wide_arity - n[0]) + c),

@@ -27,11 +27,11 @@ RT_ISA_BEGIN
 template <class Float, bool any_hit, class Counters = NoCounters>
 inline bool query_one(const WideBvh& bvh, const Ray<float>& ray, float& t, std::int32_t& id) {
     const NodeRay node_ray = prepare_node_ray(ray);
-    const OneRays rays = one_rays(ray, PrimitiveKinds{});
+    OneRays rays = one_rays(PrimitiveKinds{});  // each kind's part when a leaf first needs it
     const auto far = [&]() RT_INLINE_LAMBDA { return t; };
     bool blocked = false;
     traverse_single<Float, Counters>(bvh, node_ray, far, [&](const LeafGroups& leaf) RT_INLINE_LAMBDA {
-        blocked = one_ray_leaf<Float, any_hit, Counters>(bvh, leaf, rays, ray.t_min, t, id);
+        blocked = one_ray_leaf<Float, any_hit, Counters>(bvh, leaf, ray, rays, t, id);
         return blocked;
     });
     return blocked;

@@ -20,8 +20,8 @@ inline constexpr int wide_arity = group_lanes;
 
 /// An 8-child node. SIMD: per axis, the 8 children's low planes then their high planes, so a
 /// ray picks its near plane row with one offset (lo + 8 if the direction is negative). Unused
-/// child slots hold an inverted box (lo = +1e30, hi = -1e30) that no slab test accepts, and
-/// child == `wide_empty`. A child >= 0 is a node index; a child < 0 is a leaf: ~child is its
+/// child slots, which follow the used ones, hold an inverted box (lo = +1e30, hi = -1e30) that
+/// no slab test accepts, and child == `wide_empty`. A child >= 0 is a node index; a child < 0 is a leaf: ~child is its
 /// group of the last kind of PrimitiveKinds, group[j][k] its group of kind j (group 0 of each
 /// kind is empty).
 struct alignas(64) WideNode {
