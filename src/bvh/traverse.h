@@ -21,13 +21,15 @@
 namespace rt {
 RT_ISA_BEGIN
 
-/// One ray through the tree, children and primitives in lanes of `Float`. Closest hit
-/// (`any_hit` false): (t, id) updated in place, `t` starting at the segment's far end; returns
-/// false. Any hit: returns true if something blocks (t_min, t).
-template <class Float, bool any_hit, class Counters = NoCounters>
-inline bool query_one(const WideBvh& bvh, const Ray<float>& ray, float& t, std::int32_t& id) {
-    const NodeRay node_ray = prepare_node_ray(ray);
-    OneRays rays = one_rays(PrimitiveKinds{});  // each kind's part when a leaf first needs it
+/// The walk of query_one, its ray prepared for node tests (`node_ray`) and for the kinds'
+/// group tests (`rays`, each kind's part made when a leaf first needs it) in the caller's frame.
+/// Not inlined, and both read through references that a store to (t, id) might alias: the
+/// compiler then loads each value where a test needs it, instead of copying the prepared rays
+/// into registers held across the whole walk, which spilled and restored a dozen values around
+/// every leaf visited (docs/benchmarks.md, "BVH traversal, session 5").
+template <class Float, bool any_hit, class Counters>
+[[gnu::noinline]] bool walk_one(const WideBvh& bvh, const NodeRay& node_ray, const Ray<float>& ray, OneRays& rays,
+                                float& t, std::int32_t& id) {
     const auto far = [&]() RT_INLINE_LAMBDA { return t; };
     bool blocked = false;
     traverse_single<Float, Counters>(bvh, node_ray, far, [&](const LeafGroups& leaf) RT_INLINE_LAMBDA {
@@ -35,6 +37,16 @@ inline bool query_one(const WideBvh& bvh, const Ray<float>& ray, float& t, std::
         return blocked;
     });
     return blocked;
+}
+
+/// One ray through the tree, children and primitives in lanes of `Float`. Closest hit
+/// (`any_hit` false): (t, id) updated in place, `t` starting at the segment's far end; returns
+/// false. Any hit: returns true if something blocks (t_min, t).
+template <class Float, bool any_hit, class Counters = NoCounters>
+RT_INLINE bool query_one(const WideBvh& bvh, const Ray<float>& ray, float& t, std::int32_t& id) {
+    const NodeRay node_ray = prepare_node_ray(ray);
+    OneRays rays = one_rays(PrimitiveKinds{});
+    return walk_one<Float, any_hit, Counters>(bvh, node_ray, ray, rays, t, id);
 }
 
 /// The query of the lanes of `active` (closest hit: `hit` updated; any hit: returns the lanes
