@@ -76,8 +76,8 @@ inline constexpr int row_lanes = simd::lanes<Float> < wide_arity ? simd::lanes<F
 /// One ray, children in lanes: bit k set for each child k of `node` that `r` may reach before
 /// `t_far`; near[k] is its entry distance (set for those children only). SIMD: an AVX-512
 /// register tests the 8 children in its low half; narrower lanes (SSE, width 1) test chunk by
-/// chunk and stop at the first chunk of unused slots (a node's children fill its first slots,
-/// bvh/wide.h), which no slab test would accept.
+/// chunk up to the last used slot (a node's children fill its first slots, bvh/wide.h; unused
+/// slots would fail every slab test anyway).
 template <class Float>
 [[nodiscard]] RT_INLINE std::uint32_t hit_children(const WideNode& node, const NodeRay& r, float t_far,
                                                    float* near /* 16, aligned 64 */) {
@@ -85,9 +85,12 @@ template <class Float>
     const int n[3] = {r.near_row[0], r.near_row[1], r.near_row[2]};
     const Vec3<Float> org{Float(r.org[0]), Float(r.org[1]), Float(r.org[2])};
     const Vec3<Float> inv{Float(r.inv[0]), Float(r.inv[1]), Float(r.inv[2])};
+    // The slots up to the last used one (counted from the end: nodes are mostly full).
+    int used = wide_arity;
+    if constexpr (step < wide_arity)
+        while (used > 1 && node.child[used - 1] == wide_empty) --used;
     std::uint32_t hits = 0;
-    for (int c = 0; c < wide_arity; c += step) {
-        if (c > 0 && node.child[c] == wide_empty) break;  // at width 8 and 16 the compiler drops this
+    for (int c = 0; c < used; c += step) {
         const Vec3<Float> p0{simd::load_row<Float>(node.x + n[0] + c), simd::load_row<Float>(node.y + n[1] + c),
                              simd::load_row<Float>(node.z + n[2] + c)};
         const Vec3<Float> p1{simd::load_row<Float>(node.x + (wide_arity - n[0]) + c),
