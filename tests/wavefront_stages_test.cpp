@@ -137,8 +137,9 @@ TEST_CASE("binning sorts a chunk by key and keeps the queue's order within a bin
         hits.t[std::size_t(i)] = float(i) + 0.5f;
         hits.prim[std::size_t(i)] = 3 * i;
     }
-    std::vector<int> offsets;
-    rt::bin_by_key(key.data(), keys, rays, start, count, hits, offsets, sorted, sorted_hits);
+    std::vector<int> offsets, slots(count);
+    for (int i = 0; i < count; ++i) slots[std::size_t(i)] = i;
+    rt::bin_by_key(key.data(), keys, rays, start, slots, hits, offsets, sorted, sorted_hits);
     REQUIRE(sorted.size == count);
 
     // The expected order: a stable sort of the indices by key.
@@ -176,8 +177,9 @@ TEST_CASE("binning a chunk of one key leaves it in order", "[wavefront][bin]") {
         rt::store_rays<float>(rays, i, r);
         hits.prim[std::size_t(i)] = i;
     }
-    std::vector<int> offsets;
-    rt::bin_by_key(key.data(), 4, rays, 0, count, hits, offsets, sorted, sorted_hits);
+    std::vector<int> offsets, slots(count);
+    for (int i = 0; i < count; ++i) slots[std::size_t(i)] = i;
+    rt::bin_by_key(key.data(), 4, rays, 0, slots, hits, offsets, sorted, sorted_hits);
     for (int i = 0; i < count; ++i) {
         check_fields(rt::load_ray<float>(sorted, i), i);
         CHECK(sorted_hits.prim[std::size_t(i)] == i);

@@ -20,6 +20,7 @@ RT_ISA_BEGIN
 /// travels through (0 in vacuum), `pixel` the film pixel it adds to.
 template <class Float>
 struct PathRay {
+    using float_type = Float;
     Ray<Float> ray;
     Vec3<Float> weight, medium;
     simd::Int<Float> pixel;
@@ -28,6 +29,7 @@ struct PathRay {
 /// A shadow ray towards one light; `contribution` lands on the film if nothing blocks it.
 template <class Float>
 struct ShadowRay {
+    using float_type = Float;
     Ray<Float> ray;
     Float t_max;
     Vec3<Float> contribution;
@@ -42,7 +44,7 @@ struct Spawned {
 };
 
 template <class Float>
-[[nodiscard]] inline Vec3<Float> gather3(const std::vector<float>& x, const std::vector<float>& y,
+[[nodiscard]] RT_INLINE Vec3<Float> gather3(const std::vector<float>& x, const std::vector<float>& y,
                                          const std::vector<float>& z, const simd::Int<Float>& i) {
     return {simd::gather<Float>(x.data(), i), simd::gather<Float>(y.data(), i), simd::gather<Float>(z.data(), i)};
 }
@@ -81,7 +83,7 @@ private:
 /// (`c`), the checker at hit point `p` with `plain` as its colour a. Scenes without checkers
 /// return `plain` untouched.
 template <class Float>
-[[nodiscard]] inline Vec3<Float> textured(const MaterialLanes<Float>& fetch, const CheckerColumns& c,
+[[nodiscard]] RT_INLINE Vec3<Float> textured(const MaterialLanes<Float>& fetch, const CheckerColumns& c,
                                           const Vec3<Float>& p, const Vec3<Float>& plain,
                                           const simd::Mask<Float>& active) {
     if (!c.any) return plain;

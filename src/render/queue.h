@@ -40,54 +40,60 @@
     X(float, cb, contribution.z) \
     X(std::int32_t, pixel, pixel)
 
-// What each operation makes of a line of a field list. Queue code expands a list with one of these
-// (with `q`, `r`, `i`, ... in scope), so every field is handled in the list's order.
+// What a field list makes of each of its lines: an array, a count, and a visit of the array with
+// the ray member it holds (`f(q.name, r.member)`), or with the same array of another queue, in the list's order.
 #define RT_QUEUE_ARRAY(type, name, member) simd::AlignedArray<type> name;
-#define RT_QUEUE_RESET(type, name, member) name.reset(std::size_t(n));
-#define RT_QUEUE_LOAD(type, name, member) r.member = simd::load<Float>(q.name.data() + i);
-#define RT_QUEUE_STORE(type, name, member) simd::store<Float>(q.name.data() + i, r.member);
-#define RT_QUEUE_PUSH(type, name, member) n = simd::compress_store<Float>(q.name.data() + at, r.member, keep);
-#define RT_QUEUE_COPY(type, name, member) dst.name[t] = src.name[f];
 #define RT_QUEUE_COUNT(type, name, member) +1
+#define RT_QUEUE_VISIT(type, name, member) f(q.name, r.member);
+#define RT_QUEUE_VISIT_ARRAY(type, name, member) f(q.name);
+#define RT_QUEUE_VISIT_PAIR(type, name, member) f(q.name, r.name);
+
+// The arrays of one field list (`list`) for rays of type `ray_template<Float>`, with the
+// visits every queue operation is written with (arrays with ray members, arrays alone, arrays
+// of two queues).
+#define RT_QUEUE_FIELDS(struct_name, ray_template, list)                                  \
+    struct struct_name {                                                                  \
+        template <class Float>                                                            \
+        using Ray = ray_template<Float>;                                                  \
+        list(RT_QUEUE_ARRAY)                                                              \
+        static constexpr int fields = 0 list(RT_QUEUE_COUNT);                             \
+        template <class Q, class R, class F>                                              \
+        RT_INLINE static void each(Q& q, R& r, F&& f) { list(RT_QUEUE_VISIT) }            \
+        template <class Q, class F>                                                       \
+        RT_INLINE static void each_array(Q& q, F&& f) { list(RT_QUEUE_VISIT_ARRAY) }      \
+        template <class Q, class R, class F>                                              \
+        RT_INLINE static void each_pair(Q& q, R& r, F&& f) { list(RT_QUEUE_VISIT_PAIR) }  \
+    };
 
 namespace rt {
 RT_ISA_BEGIN
 
-/// Path rays in SoA form, one array per field of RT_PATH_RAY_FIELDS: `size` rays live, room
-/// for `capacity`.
+RT_QUEUE_FIELDS(PathRayFields, PathRay, RT_PATH_RAY_FIELDS)
+RT_QUEUE_FIELDS(ShadowRayFields, ShadowRay, RT_SHADOW_RAY_FIELDS)
+
+/// Rays in SoA form, one array per field of a field list (`Fields`: PathRayFields,
+/// ShadowRayFields): `size` rays live, room for `capacity`.
 // SIMD: every array is padded to the widest lane count plus one packet (simd/aligned.h), so the
 // last packet of a queue loads whole and a compress-store may write a full packet past `size`.
-struct RayQueue {
-    RT_PATH_RAY_FIELDS(RT_QUEUE_ARRAY)
+template <class Fields>
+struct Queue : Fields {
     int size = 0, capacity = 0;
-    /// Number of fields: a queued ray takes this many 4-byte slots.
-    static constexpr int fields = 0 RT_PATH_RAY_FIELDS(RT_QUEUE_COUNT);
 
     /// Reallocates every array for `n` rays (zeroed) and empties the queue. Cold (once per
-    /// thread): GCC then keeps its 13 allocations out of line instead of spending the translation
+    /// thread): GCC then keeps its allocations out of line instead of spending the translation
     /// unit's inlining budget on them, which the shading loop needs (docs/benchmarks.md).
     [[gnu::cold]] void reserve(int n) {
-        RT_PATH_RAY_FIELDS(RT_QUEUE_RESET)
+        Fields::each_array(*this, [n](auto& a) { a.reset(std::size_t(n)); });
         capacity = n;
         size = 0;
     }
 };
 
-/// Shadow rays in SoA form (origin, direction, segment end, the contribution they carry, their
-/// pixel), one array per field of RT_SHADOW_RAY_FIELDS.
-struct ShadowQueue {
-    RT_SHADOW_RAY_FIELDS(RT_QUEUE_ARRAY)
-    int size = 0, capacity = 0;
-    /// Number of fields: a queued ray takes this many 4-byte slots.
-    static constexpr int fields = 0 RT_SHADOW_RAY_FIELDS(RT_QUEUE_COUNT);
-
-    /// Reallocates every array for `n` rays (zeroed) and empties the queue (cold: see RayQueue).
-    [[gnu::cold]] void reserve(int n) {
-        RT_SHADOW_RAY_FIELDS(RT_QUEUE_RESET)
-        capacity = n;
-        size = 0;
-    }
-};
+/// Path rays (origin, direction, throughput, medium, pixel): RT_PATH_RAY_FIELDS.
+using RayQueue = Queue<PathRayFields>;
+/// Shadow rays (origin, direction, segment end, the contribution they carry, their pixel):
+/// RT_SHADOW_RAY_FIELDS.
+using ShadowQueue = Queue<ShadowRayFields>;
 
 /// Closest-hit results of a queue, index for index.
 struct HitQueue {
@@ -96,62 +102,46 @@ struct HitQueue {
     [[gnu::cold]] void reserve(int n) { t.reset(std::size_t(n)); prim.reset(std::size_t(n)); }
 };
 
-/// Path rays i .. i + lanes - 1 of `q` (i a multiple of the lane count), with t_min = 0.
-template <class Float>
-[[nodiscard]] inline PathRay<Float> load_ray(const RayQueue& q, int i) {
-    PathRay<Float> r;
-    RT_PATH_RAY_FIELDS(RT_QUEUE_LOAD)
+/// Rays i .. i + lanes - 1 of `q` (i a multiple of the lane count), with t_min = 0.
+template <class Float, class Fields>
+[[nodiscard]] RT_INLINE typename Fields::template Ray<Float> load_rays(const Queue<Fields>& q, int i) {
+    typename Fields::template Ray<Float> r;
+    Fields::each(q, r, [i](const auto& a, auto& m) RT_INLINE_LAMBDA { m = simd::load<Float>(a.data() + i); });
     r.ray.t_min = Float(0.f);
     return r;
 }
 
-/// Shadow rays i .. i + lanes - 1 of `q` (i a multiple of the lane count), with t_min = 0.
+/// Path rays i .. i + lanes - 1 of `q` (load_rays of a RayQueue).
 template <class Float>
-[[nodiscard]] inline ShadowRay<Float> load_shadow(const ShadowQueue& q, int i) {
-    ShadowRay<Float> r;
-    RT_SHADOW_RAY_FIELDS(RT_QUEUE_LOAD)
-    r.ray.t_min = Float(0.f);
-    return r;
-}
+[[nodiscard]] RT_INLINE PathRay<Float> load_ray(const RayQueue& q, int i) { return load_rays<Float>(q, i); }
+
+/// Shadow rays i .. i + lanes - 1 of `q` (load_rays of a ShadowQueue).
+template <class Float>
+[[nodiscard]] RT_INLINE ShadowRay<Float> load_shadow(const ShadowQueue& q, int i) { return load_rays<Float>(q, i); }
 
 /// Stores every lane of `r` at slots i .. i + lanes - 1 of `q`, live or not (no compaction).
-template <class Float>
-inline void store_rays(RayQueue& q, int i, const PathRay<Float>& r) {
-    RT_PATH_RAY_FIELDS(RT_QUEUE_STORE)
-}
-
-/// Stores every lane of `r` at slots i .. i + lanes - 1 of `q`, live or not (no compaction).
-template <class Float>
-inline void store_rays(ShadowQueue& q, int i, const ShadowRay<Float>& r) {
-    RT_SHADOW_RAY_FIELDS(RT_QUEUE_STORE)
+template <class Float, class Fields>
+RT_INLINE void store_rays(Queue<Fields>& q, int i, const typename Fields::template Ray<Float>& r) {
+    Fields::each(q, r, [i](auto& a, const auto& m) RT_INLINE_LAMBDA { simd::store<Float>(a.data() + i, m); });
 }
 
 /// Copies ray `from` of `src` to slot `to` of `dst` (one ray, every field: binning moves rays).
-inline void copy_ray(const RayQueue& src, int from, RayQueue& dst, int to) {
+template <class Fields>
+RT_INLINE void copy_ray(const Queue<Fields>& src, int from, Queue<Fields>& dst, int to) {
     const auto f = std::size_t(from), t = std::size_t(to);
-    RT_PATH_RAY_FIELDS(RT_QUEUE_COPY)
+    Fields::each_pair(src, dst, [f, t](const auto& a, auto& b) RT_INLINE_LAMBDA { b[t] = a[f]; });
 }
 
 /// Appends the lanes of `r` in `keep` to `q`, in lane order (compaction). Returns how many.
 // SIMD: each field is one compress-store (simd/compact.h: vcompressps at AVX-512, a table
 // permute below it), so the kept lanes land contiguously without a branch per lane.
-template <class Float>
-inline int push(RayQueue& q, const PathRay<Float>& r, const simd::Mask<Float>& keep) {
+template <class Fields, class R>
+RT_INLINE int push(Queue<Fields>& q, const R& r, const simd::Mask<typename R::float_type>& keep) {
+    using Float = typename R::float_type;
     const int at = q.size;
     RT_ASSERT(at + simd::lanes<Float> <= q.capacity + simd::max_lanes);
     int n = 0;
-    RT_PATH_RAY_FIELDS(RT_QUEUE_PUSH)
-    q.size += n;
-    return n;
-}
-
-/// Appends the lanes of `r` in `keep` to `q`, in lane order (compaction). Returns how many.
-template <class Float>
-inline int push(ShadowQueue& q, const ShadowRay<Float>& r, const simd::Mask<Float>& keep) {
-    const int at = q.size;
-    RT_ASSERT(at + simd::lanes<Float> <= q.capacity + simd::max_lanes);
-    int n = 0;
-    RT_SHADOW_RAY_FIELDS(RT_QUEUE_PUSH)
+    Fields::each(q, r, [&](auto& a, const auto& m) RT_INLINE_LAMBDA { n = simd::compress_store<Float>(a.data() + at, m, keep); });
     q.size += n;
     return n;
 }

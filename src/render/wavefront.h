@@ -23,10 +23,11 @@ inline constexpr int wavefront_chunk = 512;
 /// Queues of one thread, reused from tile to tile (sized to stay in L2).
 struct WavefrontQueues {
     std::vector<std::unique_ptr<RayQueue>> depth;  ///< ray queue per bounce, made on first use
-    HitQueue hits;
-    RayQueue sorted;                               ///< the chunk binned by material
+    HitQueue hits;                                 ///< closest hits of the chunk being traced
+    RayQueue sorted;                               ///< the chunk's mixed-material rays, binned
     HitQueue sorted_hits;
     simd::AlignedArray<std::int32_t> key;          ///< material + 1 per ray (0: escaped)
+    std::vector<int> mixed;                        ///< chunk slots of the rays in mixed packets
     std::vector<int> offsets;
     ShadowQueue shadow;
     int lights = -1;
@@ -44,6 +45,7 @@ struct WavefrontQueues {
         sorted.reserve(wavefront_chunk);
         sorted_hits.reserve(wavefront_chunk);
         key.reset(wavefront_chunk);
+        mixed.reserve(wavefront_chunk);
         shadow.reserve(wavefront_chunk);
         lights = light_count;
     }
@@ -56,16 +58,44 @@ public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
         : scene_(scene), film_(film), counters_(counters), q_(q) {}
 
-    /// Generate: camera rays for every sample of every pixel of the tile, queued and traced a
-    /// chunk at a time.
+    /// Generate and intersect: the camera rays of every sample of every pixel of the tile go
+    /// straight from the camera into the closest-hit query, packet by packet; the queue then
+    /// holds them with their hits, and each full chunk runs the rest of its bounce.
     void render_tile() {
         RayQueue& primary = q_.at(0);
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
+        BounceStats& stats = counters_.at(0);
+        auto filling = std::chrono::steady_clock::now();  // generation and intersection time this chunk
+        const auto finish_chunk = [&] {
+            const auto now = std::chrono::steady_clock::now();
+            stats.seconds_intersect += std::chrono::duration<double>(now - filling).count();
+            after_intersect(0, primary, 0, primary.size);
+            primary.size = 0;
+            if (scene_.render.max_depth > 0 && q_.at(1).size > 0) flush(1);
+            filling = std::chrono::steady_clock::now();
+        };
         for_each_primary_packet<Float>(scene_, film_, [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) {
-            push(primary, rays, inside);
-            if (primary.size >= wavefront_chunk) flush(0);
+            // SIMD: a full packet is stored as it is; only a tile's edge packets are compacted.
+            const int live = simd::popcount(inside);
+            stats.rays += std::uint64_t(live);
+            stats.lanes_live += std::uint64_t(live);
+            stats.lanes_issued += std::uint64_t(w);
+            if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, inside, 0);
+            const Hit<Float> h = intersect_closest<Float, Counters>(scene_, rays.ray, inside);
+            const int at = primary.size;
+            if (live == w) {
+                store_rays<Float>(primary, at, rays);
+                primary.size += w;
+                simd::store<Float>(q_.hits.t.data() + at, h.t);
+                simd::store<Float>(q_.hits.prim.data() + at, h.prim);
+            } else {
+                push(primary, rays, inside);
+                simd::compress_store<Float>(q_.hits.t.data() + at, h.t, inside);
+                simd::compress_store<Float>(q_.hits.prim.data() + at, h.prim, inside);
+            }
+            if (primary.size + w > wavefront_chunk) finish_chunk();
         });
-        flush(0);
+        if (primary.size > 0) finish_chunk();
     }
 
 private:
@@ -82,29 +112,32 @@ private:
         return stage();
     }
 
-    /// Traces every ray queued at `depth`, chunk by chunk. Children go to depth + 1, which is
-    /// flushed (depth first) whenever it holds more than a chunk: its size stays below 3 chunks.
+    /// Traces every ray queued at `depth` (>= 1), chunk by chunk. Children go to depth + 1, which
+    /// is flushed (depth first) whenever it holds more than a chunk: its size stays below 3 chunks.
     void flush(int depth) {
         RayQueue& q = q_.at(depth);
         for (int start = 0; start < q.size; start += wavefront_chunk) {
-            bounce(depth, q, start, std::min(wavefront_chunk, q.size - start));
+            const int count = std::min(wavefront_chunk, q.size - start);
+            BounceStats& stats = counters_.at(depth);
+            count_issued(stats, count);
+            timed(stats.seconds_intersect, [&] { intersect_chunk(q, start, count, depth, q_.hits); });
+            after_intersect(depth, q, start, count);
             if (depth < scene_.render.max_depth && q_.at(depth + 1).size > wavefront_chunk) flush(depth + 1);
         }
         q.size = 0;
         if (depth < scene_.render.max_depth && q_.at(depth + 1).size > 0) flush(depth + 1);
     }
 
-    /// One bounce over rays [start, start + count) of `q`: the stages in order, each timed under
-    /// its --stats name (binning counts as compaction; compaction itself runs inside shading).
-    void bounce(int depth, const RayQueue& q, int start, int count) {
+    /// The bounce of rays [start, start + count) of `q` after their closest hits are in q_.hits:
+    /// material keys and binning, shading, then the shadow queue, each timed under its --stats
+    /// name (binning counts as compaction; compaction itself runs inside shading).
+    void after_intersect(int depth, const RayQueue& q, int start, int count) {
         BounceStats& stats = counters_.at(depth);
-        count_issued(stats, count);
-        timed(stats.seconds_intersect, [&] { intersect_chunk(q, start, count, depth, q_.hits); });
-        timed(stats.seconds_compact, [&] { bin_by_material(q, start, count, q_.hits, q_.sorted, q_.sorted_hits); });
         RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
         BounceStats& child = counters_.at(depth + 1);
+        timed(stats.seconds_compact, [&] { bin_mixed(q, start, count); });
         timed(stats.seconds_shade, [&] {
-            shade_chunk(q_.sorted, q_.sorted_hits, depth, stats, q_.shadow, next, child);
+            shade_chunk(q, start, count, depth, stats, next, child);
         });
         trace_shadows(q_.shadow, stats);
     }
@@ -129,39 +162,79 @@ private:
         }
     }
 
-    /// Bin: the chunk and its hits sorted by key = material + 1 (0 = escaped) into `sorted`, so
-    /// each material's rays are contiguous (render/bin.h).
-    RT_INLINE void bin_by_material(const RayQueue& q, int start, int count, const HitQueue& hits,
-                                   RayQueue& sorted, HitQueue& sorted_hits) {
-        // SIMD: most packets then shade one material (its fields broadcast, not gathered:
-        // MaterialLanes in render/path.h); a packet straddling two materials is shaded under both masks.
-        for (int i = 0; i < count; i += w)
-            simd::store<Float>(q_.key.data() + i, material_key(simd::load<Float>(hits.prim.data() + i)));
-        bin_by_key(q_.key.data(), scene_.materials.type.size() + 1, q, start, count, hits, q_.offsets, sorted,
-                   sorted_hits);
+    /// Bin: packets whose live lanes share one material stay where they are (shaded in place);
+    /// the rays of the other (mixed) packets, and only they, are sorted by key = material + 1
+    /// (0 = escaped) into q_.sorted (render/bin.h), so each material's mixed rays are contiguous.
+    RT_INLINE void bin_mixed(const RayQueue& q, int start, int count) {
+        // SIMD: a packet of one material is shaded with its fields broadcast, not gathered
+        // (MaterialLanes in render/path.h); binning only the mixed packets moves each ray at
+        // most once per bounce, and most rays not at all.
+        q_.mixed.clear();
+        for (int i = 0; i < count; i += w) {
+            // Lanes that hit one primitive (or all escaped) share its material: no key needed.
+            const simd::Int<Float> prim = simd::load<Float>(q_.hits.prim.data() + i);
+            const simd::Mask<Float> live = simd::first_lanes<Float>(count - i);
+            if (all_same(prim, live)) continue;
+            const simd::Int<Float> key = material_key(prim);
+            if (all_same(key, live)) continue;
+            simd::store<Float>(q_.key.data() + i, key);
+            for (int k = i; k < std::min(i + w, count); ++k) q_.mixed.push_back(k);
+        }
+        bin_by_key(q_.key.data(), scene_.materials.type.size() + 1, q, start, q_.mixed, q_.hits, q_.offsets,
+                   q_.sorted, q_.sorted_hits);
     }
 
-    /// Shade: every sorted ray with its hit. Shadow rays go to `shadow` (traced whenever it is
-    /// full); the reflect/refract rays each packet spawns are compacted into `next` as they come.
-    RT_INLINE void shade_chunk(const RayQueue& sorted, const HitQueue& hits, int depth, BounceStats& stats,
-                               ShadowQueue& shadow, RayQueue& next, BounceStats& child) {
+    /// Whether the lanes in `live` all hold the same value (none live: true).
+    [[nodiscard]] RT_INLINE static bool all_same(const simd::Int<Float>& key, const simd::Mask<Float>& live) {
+        const std::uint32_t bits = simd::bitmask(live);
+        if (bits == 0) return true;
+        const std::int32_t first = simd::lane(key, __builtin_ctz(bits));
+        return simd::all(!live || simd::float_mask<Float>(key == simd::Int<Float>(first)));
+    }
+
+    /// Shade: first every packet of the chunk whose live lanes share one material, read
+    /// straight from the queue with its hits, then the binned mixed rays of q_.sorted.
+    RT_INLINE void shade_chunk(const RayQueue& q, int start, int count, int depth, BounceStats& stats,
+                               RayQueue& next, BounceStats& child) {
+        // One call site of shade_packet for both passes: GCC inlines it once, and the unit's
+        // inlining budget stays for shade()'s own helpers (docs/benchmarks.md).
+        for (int pass = 0; pass < 2; ++pass) {
+            const bool in_place = pass == 0;
+            const RayQueue& rays = in_place ? q : q_.sorted;
+            const HitQueue& hits = in_place ? q_.hits : q_.sorted_hits;
+            const int base = in_place ? start : 0, n = in_place ? count : q_.sorted.size;
+            std::size_t m = 0;  // the next mixed slot: mixed packets are listed lane by lane, in order
+            for (int i = 0; i < n; i += w) {
+                if (in_place && m < q_.mixed.size() && q_.mixed[m] == i) {
+                    m += std::size_t(std::min(w, n - i));
+                    continue;
+                }
+                shade_packet(rays, hits, base + i, i, simd::first_lanes<Float>(n - i), depth, stats, next, child);
+            }
+        }
+    }
+
+    /// Shades rays at slot `at` of `rays` whose hits are at slot `hit_at` of `hits`, lanes `live`.
+    /// Shadow rays go to q_.shadow (traced whenever it is full); the reflect/refract rays are
+    /// compacted into `next` as they come.
+    RT_INLINE void shade_packet(const RayQueue& rays, const HitQueue& hits, int at, int hit_at,
+                                const simd::Mask<Float>& live, int depth, BounceStats& stats, RayQueue& next,
+                                BounceStats& child) {
         // SIMD: no calls (timers included) inside the packet loops: every call spills the
         // vector registers, as the ABI makes them caller-saved. So stages time whole loops.
-        for (int i = 0; i < sorted.size; i += w) {
-            const simd::Mask<Float> live = simd::first_lanes<Float>(sorted.size - i);
-            const PathRay<Float> r = load_ray<Float>(sorted, i);
-            Hit<Float> h;
-            h.t = simd::load<Float>(hits.t.data() + i);
-            h.prim = simd::load<Float>(hits.prim.data() + i);
-            const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
-                stats.shadow_rays += std::uint64_t(simd::popcount(lit));
-                push(shadow, s, lit);
-                if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats);
-            };
-            const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
-            compact(spawned.reflect, spawned.reflect_active, next, child);
-            compact(spawned.refract, spawned.refract_active, next, child);
-        }
+        ShadowQueue& shadow = q_.shadow;
+        const PathRay<Float> r = load_ray<Float>(rays, at);
+        Hit<Float> h;
+        h.t = simd::load<Float>(hits.t.data() + hit_at);
+        h.prim = simd::load<Float>(hits.prim.data() + hit_at);
+        const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
+            stats.shadow_rays += std::uint64_t(simd::popcount(lit));
+            push(shadow, s, lit);
+            if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats);
+        };
+        const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
+        compact(spawned.reflect, spawned.reflect_active, next, child);
+        compact(spawned.refract, spawned.refract_active, next, child);
     }
 
     /// Compact: the live lanes of a packet of spawned rays appended to `next`, in lane order, so

@@ -1,0 +1,157 @@
+// The wavefront's binning of mixed packets and its primary rays traced straight from the camera:
+// binning is a stable permutation of the slots it is given, and renders keep every ray and bit.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "render/bin.h"
+#include "render/queue.h"
+#include "render/renderer.h"
+#include "scene/load.h"
+#include "simd/isa.h"
+
+namespace {
+
+/// A ray whose every field is derived from `id` (so a moved ray can be recognised).
+rt::PathRay<float> ray_of(int id) {
+    rt::PathRay<float> r{};
+    const float f = float(id);
+    r.ray.org = {f, f + 0.25f, f + 0.5f};
+    r.ray.dir = {-f, 2 * f, 0.125f * f};
+    r.weight = {f / 64, f / 32, f / 16};
+    r.medium = {f * 3, f * 5, f * 7};
+    r.pixel = 1000 + id;
+    return r;
+}
+
+void check_ray(const rt::PathRay<float>& r, int id) {
+    const rt::PathRay<float> e = ray_of(id);
+    INFO("ray " << id);
+    CHECK(r.ray.org.x == e.ray.org.x);
+    CHECK(r.ray.org.y == e.ray.org.y);
+    CHECK(r.ray.org.z == e.ray.org.z);
+    CHECK(r.ray.dir.x == e.ray.dir.x);
+    CHECK(r.ray.dir.y == e.ray.dir.y);
+    CHECK(r.ray.dir.z == e.ray.dir.z);
+    CHECK(r.weight.x == e.weight.x);
+    CHECK(r.weight.y == e.weight.y);
+    CHECK(r.weight.z == e.weight.z);
+    CHECK(r.medium.x == e.medium.x);
+    CHECK(r.medium.y == e.medium.y);
+    CHECK(r.medium.z == e.medium.z);
+    CHECK(r.pixel == e.pixel);
+}
+
+/// Index of the first float whose bits differ, or -1.
+long first_difference(const rt::Image& a, const rt::Image& b) {
+    if (a.rgb.size() != b.rgb.size()) return 0;
+    for (std::size_t i = 0; i < a.rgb.size(); ++i)
+        if (std::memcmp(&a.rgb[i], &b.rgb[i], sizeof(float)) != 0) return long(i);
+    return -1;
+}
+
+rt::RenderResult render(const rt::Scene& scene, rt::Mode mode, rt::simd::Isa isa) {
+    rt::RenderOptions o;
+    o.mode = mode;
+    o.isa = isa;
+    o.threads = 1;
+    return rt::render(scene, o);
+}
+
+}  // namespace
+
+TEST_CASE("binning a subset of a chunk is a stable permutation of that subset", "[wave][bin]") {
+    constexpr int count = 512, start = 40;
+    constexpr std::size_t keys = 7;
+    std::mt19937 gen(7);
+    INFO("seed 7");
+    rt::RayQueue rays, sorted;
+    rays.reserve(start + count);
+    sorted.reserve(count);
+    rt::HitQueue hits, sorted_hits;
+    hits.reserve(count);
+    sorted_hits.reserve(count);
+    std::vector<std::int32_t> key(count);
+    std::vector<int> slots;
+    for (int i = 0; i < count; ++i) {
+        key[std::size_t(i)] = std::int32_t(gen() % keys);
+        rt::store_rays<float>(rays, start + i, ray_of(start + i));
+        hits.t[std::size_t(i)] = float(i) + 0.5f;
+        hits.prim[std::size_t(i)] = 3 * i;
+        if (gen() % 3 == 0) slots.push_back(i);  // the mixed packets' slots, ascending
+    }
+    REQUIRE(slots.size() > 100);
+    std::vector<int> offsets;
+    rt::bin_by_key(key.data(), keys, rays, start, slots, hits, offsets, sorted, sorted_hits);
+    REQUIRE(sorted.size == int(slots.size()));
+
+    // Each listed slot lands exactly once, in a stable sort of the list by key.
+    std::vector<int> order = slots;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return key[std::size_t(a)] < key[std::size_t(b)]; });
+    std::vector<int> seen(count, 0);
+    for (int slot = 0; slot < sorted.size; ++slot) {
+        const int from = order[std::size_t(slot)];
+        INFO("slot " << slot << " from " << from);
+        check_ray(rt::load_ray<float>(sorted, slot), start + from);
+        CHECK(sorted_hits.t[std::size_t(slot)] == float(from) + 0.5f);
+        CHECK(sorted_hits.prim[std::size_t(slot)] == 3 * from);
+        ++seen[std::size_t(from)];
+    }
+    for (int i = 0; i < count; ++i) {
+        const bool listed = std::binary_search(slots.begin(), slots.end(), i);
+        INFO("chunk slot " << i);
+        CHECK(seen[std::size_t(i)] == (listed ? 1 : 0));
+    }
+    // offsets[k] ends bin k, counting only the listed slots.
+    int end = 0;
+    for (std::size_t k = 0; k < keys; ++k) {
+        end += int(std::count_if(slots.begin(), slots.end(), [&](int s) { return key[std::size_t(s)] == std::int32_t(k); }));
+        CHECK(offsets[k] == end);
+    }
+}
+
+TEST_CASE("binning no slots leaves the sorted queue empty", "[wave][bin]") {
+    rt::RayQueue rays, sorted;
+    rays.reserve(16);
+    sorted.reserve(16);
+    sorted.size = 5;
+    rt::HitQueue hits, sorted_hits;
+    hits.reserve(16);
+    sorted_hits.reserve(16);
+    const std::vector<std::int32_t> key(16, 1);
+    std::vector<int> offsets;
+    rt::bin_by_key(key.data(), 3, rays, 0, {}, hits, offsets, sorted, sorted_hits);
+    CHECK(sorted.size == 0);
+}
+
+TEST_CASE("primary rays traced from the camera: edge packets, mixed packets, same rays and bits as packet mode",
+          "[wave][render]") {
+    // 45 x 27 pixels: no block width or height divides it, so every tile row ends in a partial
+    // packet; the showcase's many materials side by side make mixed-material packets.
+    for (const char* file : {"/scenes/showcase.json", "/scenes/bench/glass_heavy.json"}) {
+        rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + file);
+        scene.camera.width = 45;
+        scene.camera.height = 27;
+        scene.render.samples = 2;
+        for (rt::simd::Isa isa : rt::simd::built_isas()) {
+            if (!rt::simd::cpu_supports(isa)) continue;
+            INFO(file << " isa " << rt::simd::isa_name(isa));
+            const rt::RenderResult p = render(scene, rt::Mode::packet, isa);
+            const rt::RenderResult wf = render(scene, rt::Mode::wavefront, isa);
+            CHECK(first_difference(p.image, wf.image) == -1);
+            REQUIRE(wf.counters.bounces.size() >= 2);
+            CHECK(wf.counters.bounces[0].rays == 45u * 27u * 2u);
+            for (std::size_t d = 0; d < p.counters.bounces.size(); ++d) {
+                INFO("depth " << d);
+                CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);
+                CHECK(wf.counters.bounces[d].shadow_rays == p.counters.bounces[d].shadow_rays);
+            }
+            // Primary packets are issued whole, one per pixel block and sample, as in packet mode.
+            CHECK(wf.counters.bounces[0].lanes_issued == p.counters.bounces[0].lanes_issued);
+        }
+    }
+}
