@@ -1,5 +1,6 @@
 // The wavefront's binning of mixed packets and its primary rays traced straight from the camera:
-// binning is a stable permutation of the slots it is given, and renders keep every ray and bit.
+// binning is a stable permutation of the slots it is given, shading reads rays through it, and
+// renders keep every ray and bit.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -64,42 +65,34 @@ rt::RenderResult render(const rt::Scene& scene, rt::Mode mode, rt::simd::Isa isa
 }  // namespace
 
 TEST_CASE("binning a subset of a chunk is a stable permutation of that subset", "[wave][bin]") {
-    constexpr int count = 512, start = 40;
+    constexpr int count = 512;
     constexpr std::size_t keys = 7;
     std::mt19937 gen(7);
     INFO("seed 7");
-    rt::RayQueue rays, sorted;
-    rays.reserve(start + count);
-    sorted.reserve(count);
-    rt::HitQueue hits, sorted_hits;
-    hits.reserve(count);
-    sorted_hits.reserve(count);
     std::vector<std::int32_t> key(count);
     std::vector<int> slots;
     for (int i = 0; i < count; ++i) {
         key[std::size_t(i)] = std::int32_t(gen() % keys);
-        rt::store_rays<float>(rays, start + i, ray_of(start + i));
-        hits.t[std::size_t(i)] = float(i) + 0.5f;
-        hits.prim[std::size_t(i)] = 3 * i;
         if (gen() % 3 == 0) slots.push_back(i);  // the mixed packets' slots, ascending
     }
     REQUIRE(slots.size() > 100);
     std::vector<int> offsets;
-    rt::bin_by_key(key.data(), keys, rays, start, slots, hits, offsets, sorted, sorted_hits);
-    REQUIRE(sorted.size == int(slots.size()));
+    std::vector<std::int32_t> order(count + 1, -1);
+    rt::bin_by_key(key.data(), keys, slots, offsets, order.data());
+    CHECK(order[slots.size()] == -1);  // nothing written past the listed slots
 
-    // Each listed slot lands exactly once, in a stable sort of the list by key.
-    std::vector<int> order = slots;
-    std::stable_sort(order.begin(), order.end(),
+    // Each listed slot appears exactly once, in a stable sort of the list by key.
+    std::vector<int> expected = slots;
+    std::stable_sort(expected.begin(), expected.end(),
                      [&](int a, int b) { return key[std::size_t(a)] < key[std::size_t(b)]; });
     std::vector<int> seen(count, 0);
-    for (int slot = 0; slot < sorted.size; ++slot) {
-        const int from = order[std::size_t(slot)];
-        INFO("slot " << slot << " from " << from);
-        check_ray(rt::load_ray<float>(sorted, slot), start + from);
-        CHECK(sorted_hits.t[std::size_t(slot)] == float(from) + 0.5f);
-        CHECK(sorted_hits.prim[std::size_t(slot)] == 3 * from);
-        ++seen[std::size_t(from)];
+    for (std::size_t k = 0; k < slots.size(); ++k) {
+        INFO("position " << k);
+        CHECK(order[k] == expected[k]);
+        if (k > 0) CHECK(key[std::size_t(order[k - 1])] <= key[std::size_t(order[k])]);
+        REQUIRE(order[k] >= 0);
+        REQUIRE(order[k] < count);
+        ++seen[std::size_t(order[k])];
     }
     for (int i = 0; i < count; ++i) {
         const bool listed = std::binary_search(slots.begin(), slots.end(), i);
@@ -114,18 +107,20 @@ TEST_CASE("binning a subset of a chunk is a stable permutation of that subset", 
     }
 }
 
-TEST_CASE("binning no slots leaves the sorted queue empty", "[wave][bin]") {
-    rt::RayQueue rays, sorted;
-    rays.reserve(16);
-    sorted.reserve(16);
-    sorted.size = 5;
-    rt::HitQueue hits, sorted_hits;
-    hits.reserve(16);
-    sorted_hits.reserve(16);
+TEST_CASE("binning no slots writes nothing", "[wave][bin]") {
     const std::vector<std::int32_t> key(16, 1);
     std::vector<int> offsets;
-    rt::bin_by_key(key.data(), 3, rays, 0, {}, hits, offsets, sorted, sorted_hits);
-    CHECK(sorted.size == 0);
+    std::vector<std::int32_t> order(16, -1);
+    rt::bin_by_key(key.data(), 3, {}, offsets, order.data());
+    CHECK(std::count(order.begin(), order.end(), -1) == 16);
+}
+
+TEST_CASE("gather_rays reads every field of the rays at the given slots", "[wave][queue]") {
+    rt::RayQueue q;
+    q.reserve(64);
+    for (int i = 0; i < 64; ++i) rt::store_rays<float>(q, i, ray_of(i));
+    // Width 1 here; the SIMD widths run the same gather through the renders below.
+    for (const int slot : {0, 17, 63, 5}) check_ray(rt::gather_rays<float>(q, slot), slot);
 }
 
 TEST_CASE("primary rays traced from the camera: edge packets, mixed packets, same rays and bits as packet mode",

@@ -118,40 +118,27 @@ TEST_CASE("copy_ray moves every field of one ray", "[wavefront][queue]") {
 }
 
 TEST_CASE("binning sorts a chunk by key and keeps the queue's order within a bin", "[wavefront][bin]") {
-    constexpr int count = 300, start = 17;
+    constexpr int count = 300;
     constexpr std::size_t keys = 5;
     std::mt19937 gen(42);
     INFO("seed 42");
-    rt::RayQueue rays, sorted;
-    rays.reserve(start + count);
-    sorted.reserve(count);
-    rt::HitQueue hits, sorted_hits;
-    hits.reserve(count);
-    sorted_hits.reserve(count);
     std::vector<std::int32_t> key(count);
+    std::vector<int> slots(count);
     for (int i = 0; i < count; ++i) {
         key[std::size_t(i)] = std::int32_t(gen() % keys);
-        rt::PathRay<float> r{};
-        fill_fields(r, start + i);
-        rt::store_rays<float>(rays, start + i, r);
-        hits.t[std::size_t(i)] = float(i) + 0.5f;
-        hits.prim[std::size_t(i)] = 3 * i;
+        slots[std::size_t(i)] = i;
     }
-    std::vector<int> offsets, slots(count);
-    for (int i = 0; i < count; ++i) slots[std::size_t(i)] = i;
-    rt::bin_by_key(key.data(), keys, rays, start, slots, hits, offsets, sorted, sorted_hits);
-    REQUIRE(sorted.size == count);
+    std::vector<int> offsets;
+    std::vector<std::int32_t> order(count, -1);
+    rt::bin_by_key(key.data(), keys, slots, offsets, order.data());
 
     // The expected order: a stable sort of the indices by key.
-    std::vector<int> order(count);
-    for (int i = 0; i < count; ++i) order[std::size_t(i)] = i;
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[std::size_t(a)] < key[std::size_t(b)]; });
-    for (int slot = 0; slot < count; ++slot) {
-        const int from = order[std::size_t(slot)];
-        INFO("slot " << slot << " from " << from);
-        check_fields(rt::load_ray<float>(sorted, slot), start + from);
-        CHECK(sorted_hits.t[std::size_t(slot)] == float(from) + 0.5f);
-        CHECK(sorted_hits.prim[std::size_t(slot)] == 3 * from);
+    std::vector<int> expected = slots;
+    std::stable_sort(expected.begin(), expected.end(),
+                     [&](int a, int b) { return key[std::size_t(a)] < key[std::size_t(b)]; });
+    for (int k = 0; k < count; ++k) {
+        INFO("position " << k);
+        CHECK(order[std::size_t(k)] == expected[std::size_t(k)]);
     }
     // offsets[k] ends bin k.
     REQUIRE(offsets.size() >= keys);
@@ -164,26 +151,13 @@ TEST_CASE("binning sorts a chunk by key and keeps the queue's order within a bin
 
 TEST_CASE("binning a chunk of one key leaves it in order", "[wavefront][bin]") {
     constexpr int count = 40;
-    rt::RayQueue rays, sorted;
-    rays.reserve(count);
-    sorted.reserve(count);
-    rt::HitQueue hits, sorted_hits;
-    hits.reserve(count);
-    sorted_hits.reserve(count);
     const std::vector<std::int32_t> key(count, 2);
-    for (int i = 0; i < count; ++i) {
-        rt::PathRay<float> r{};
-        fill_fields(r, i);
-        rt::store_rays<float>(rays, i, r);
-        hits.prim[std::size_t(i)] = i;
-    }
-    std::vector<int> offsets, slots(count);
+    std::vector<int> slots(count);
     for (int i = 0; i < count; ++i) slots[std::size_t(i)] = i;
-    rt::bin_by_key(key.data(), 4, rays, 0, slots, hits, offsets, sorted, sorted_hits);
-    for (int i = 0; i < count; ++i) {
-        check_fields(rt::load_ray<float>(sorted, i), i);
-        CHECK(sorted_hits.prim[std::size_t(i)] == i);
-    }
+    std::vector<int> offsets;
+    std::vector<std::int32_t> order(count, -1);
+    rt::bin_by_key(key.data(), 4, slots, offsets, order.data());
+    for (int i = 0; i < count; ++i) CHECK(order[std::size_t(i)] == i);
 }
 
 TEST_CASE("primary generation emits every pixel of a tile once per sample and counts progress", "[wavefront][primary]") {

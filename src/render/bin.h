@@ -1,34 +1,28 @@
-// Binning a wavefront chunk: a stable counting sort of some of its rays and their hits by a small
-// key (the material), so each bin is contiguous (pbrt-v4's per-material queues; render/wavefront.h).
+// Binning a wavefront chunk: a stable counting sort of some of its slots by a small key (the
+// material), so each bin's rays are contiguous in the permutation shading reads them through
+// (pbrt-v4's per-material queues; render/wavefront.h).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
-#include "render/queue.h"
+#include "simd/isa_namespace.h"
 
 namespace rt {
 RT_ISA_BEGIN
 
-/// Sorts the rays at chunk slots `slots` (ray start + s of `rays`, hit s of `hits`, key keys[s],
-/// each key in [0, key_count)) into `sorted` and `sorted_hits` (slots 0 .. slots.size()):
-/// ascending keys and, within a key, the order of `slots` (stable). Each ray is copied once.
-/// `offsets` is scratch; on return (slots non-empty) offsets[k] is the end of bin k. Sets `sorted.size`.
-RT_INLINE void bin_by_key(const std::int32_t* keys, std::size_t key_count, const RayQueue& rays, int start,
-                          const std::vector<int>& slots, const HitQueue& hits, std::vector<int>& offsets,
-                          RayQueue& sorted, HitQueue& sorted_hits) {
-    sorted.size = int(slots.size());
+/// Sorts the chunk slots `slots` (slot s has key keys[s], in [0, key_count)) into `order`:
+/// order[0 .. slots.size()) lists them by ascending key and, within a key, in the order of
+/// `slots` (stable). No ray moves: shading reads ray order[k] through the permutation.
+/// `offsets` is scratch; on return (slots non-empty) offsets[k] is the end of bin k.
+RT_INLINE void bin_by_key(const std::int32_t* keys, std::size_t key_count, const std::vector<int>& slots,
+                          std::vector<int>& offsets, std::int32_t* order) {
     if (slots.empty()) return;
     offsets.assign(key_count + 1, 0);
     for (const int s : slots) ++offsets[std::size_t(keys[s]) + 1];
     for (std::size_t k = 0; k < key_count; ++k) offsets[k + 1] += offsets[k];
-    for (const int s : slots) {
-        const int to = offsets[std::size_t(keys[s])]++;
-        copy_ray(rays, start + s, sorted, to);
-        sorted_hits.t[std::size_t(to)] = hits.t[std::size_t(s)];
-        sorted_hits.prim[std::size_t(to)] = hits.prim[std::size_t(s)];
-    }
+    for (const int s : slots) order[offsets[std::size_t(keys[s])]++] = s;
 }
 
 RT_ISA_END

@@ -1,8 +1,11 @@
 // Wavefront queues: SoA arrays of path rays and shadow rays, pushed to with compaction (pbrt-v4 wavefront/workitems.h).
 #pragma once
 
+#include <immintrin.h>
+
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "core/assert.h"
 #include "render/path.h"
@@ -118,6 +121,38 @@ template <class Float>
 /// Shadow rays i .. i + lanes - 1 of `q` (load_rays of a ShadowQueue).
 template <class Float>
 [[nodiscard]] RT_INLINE ShadowRay<Float> load_shadow(const ShadowQueue& q, int i) { return load_rays<Float>(q, i); }
+
+/// base[idx] per lane: the hardware gather where the ISA has one (AVX2, AVX-512: one instruction
+/// per packet), else simd::gather's lane loop. For reading queued rays through a permutation.
+template <class Float, class T>
+[[nodiscard]] RT_INLINE auto gather_lanes(const T* base, const simd::Int<Float>& idx) {
+    static_assert(sizeof(T) == 4);
+    if constexpr (simd::is_scalar<Float>) {
+        return base[idx];
+    } else {
+        using Arch = typename Float::arch_type;
+        using Int = simd::Int<Float>;
+        if constexpr (std::is_base_of_v<xsimd::avx512f, Arch>) {
+            if constexpr (std::is_same_v<T, float>) return Float(_mm512_i32gather_ps(idx, base, 4));
+            else return Int(_mm512_i32gather_epi32(idx, base, 4));
+        } else if constexpr (std::is_base_of_v<xsimd::avx2, Arch>) {
+            if constexpr (std::is_same_v<T, float>) return Float(_mm256_i32gather_ps(base, idx, 4));
+            else return Int(_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), idx, 4));
+        } else {
+            return simd::gather<Float>(base, idx);
+        }
+    }
+}
+
+/// The rays of `q` at slots `slot` (one per lane, each < q.capacity), with t_min = 0.
+template <class Float, class Fields>
+[[nodiscard]] RT_INLINE typename Fields::template Ray<Float> gather_rays(const Queue<Fields>& q,
+                                                                         const simd::Int<Float>& slot) {
+    typename Fields::template Ray<Float> r;
+    Fields::each(q, r, [&slot](const auto& a, auto& m) RT_INLINE_LAMBDA { m = gather_lanes<Float>(a.data(), slot); });
+    r.ray.t_min = Float(0.f);
+    return r;
+}
 
 /// Stores every lane of `r` at slots i .. i + lanes - 1 of `q`, live or not (no compaction).
 template <class Float, class Fields>

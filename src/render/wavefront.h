@@ -24,10 +24,9 @@ inline constexpr int wavefront_chunk = 512;
 struct WavefrontQueues {
     std::vector<std::unique_ptr<RayQueue>> depth;  ///< ray queue per bounce, made on first use
     HitQueue hits;                                 ///< closest hits of the chunk being traced
-    RayQueue sorted;                               ///< the chunk's mixed-material rays, binned
-    HitQueue sorted_hits;
     simd::AlignedArray<std::int32_t> key;          ///< material + 1 per ray (0: escaped)
     std::vector<int> mixed;                        ///< chunk slots of the rays in mixed packets
+    simd::AlignedArray<std::int32_t> order;        ///< the mixed slots binned by key (render/bin.h)
     std::vector<int> offsets;
     ShadowQueue shadow;
     int lights = -1;
@@ -42,9 +41,8 @@ struct WavefrontQueues {
     void prepare(int light_count) {
         if (lights == light_count) return;
         hits.reserve(wavefront_chunk);
-        sorted.reserve(wavefront_chunk);
-        sorted_hits.reserve(wavefront_chunk);
         key.reset(wavefront_chunk);
+        order.reset(wavefront_chunk);
         mixed.reserve(wavefront_chunk);
         shadow.reserve(wavefront_chunk);
         lights = light_count;
@@ -163,12 +161,13 @@ private:
     }
 
     /// Bin: packets whose live lanes share one material stay where they are (shaded in place);
-    /// the rays of the other (mixed) packets, and only they, are sorted by key = material + 1
-    /// (0 = escaped) into q_.sorted (render/bin.h), so each material's mixed rays are contiguous.
+    /// the slots of the other (mixed) packets, and only they, are sorted by key = material + 1
+    /// (0 = escaped) into q_.order (render/bin.h), so each material's mixed rays are contiguous
+    /// in the order shading reads them through. No ray is moved.
     RT_INLINE void bin_mixed(const RayQueue& q, int start, int count) {
         // SIMD: a packet of one material is shaded with its fields broadcast, not gathered
-        // (MaterialLanes in render/path.h); binning only the mixed packets moves each ray at
-        // most once per bounce, and most rays not at all.
+        // (MaterialLanes in render/path.h). Binning indices instead of rays: a mixed ray costs
+        // its key and one int, and shading gathers its fields (one instruction each at AVX2+).
         q_.mixed.clear();
         for (int i = 0; i < count; i += w) {
             // Lanes that hit one primitive (or all escaped) share its material: no key needed.
@@ -180,8 +179,9 @@ private:
             simd::store<Float>(q_.key.data() + i, key);
             for (int k = i; k < std::min(i + w, count); ++k) q_.mixed.push_back(k);
         }
-        bin_by_key(q_.key.data(), scene_.materials.type.size() + 1, q, start, q_.mixed, q_.hits, q_.offsets,
-                   q_.sorted, q_.sorted_hits);
+        bin_by_key(q_.key.data(), scene_.materials.type.size() + 1, q_.mixed, q_.offsets, q_.order.data());
+        // The last packet's lanes past the mixed rays read slot 0: in range, and masked off.
+        for (std::size_t k = q_.mixed.size(); k < q_.mixed.size() + std::size_t(w); ++k) q_.order[k] = 0;
     }
 
     /// Whether the lanes in `live` all hold the same value (none live: true).
@@ -193,40 +193,52 @@ private:
     }
 
     /// Shade: first every packet of the chunk whose live lanes share one material, read
-    /// straight from the queue with its hits, then the binned mixed rays of q_.sorted.
+    /// straight from the queue with its hits, then the mixed rays in their binned order, read
+    /// through q_.order.
     RT_INLINE void shade_chunk(const RayQueue& q, int start, int count, int depth, BounceStats& stats,
                                RayQueue& next, BounceStats& child) {
+        using Int = simd::Int<Float>;
         // One call site of shade_packet for both passes: GCC inlines it once, and the unit's
         // inlining budget stays for shade()'s own helpers (docs/benchmarks.md).
+        const int mixed = int(q_.mixed.size());
+        std::size_t m = 0;  // the next mixed slot: mixed packets are listed lane by lane, in order
         for (int pass = 0; pass < 2; ++pass) {
             const bool in_place = pass == 0;
-            const RayQueue& rays = in_place ? q : q_.sorted;
-            const HitQueue& hits = in_place ? q_.hits : q_.sorted_hits;
-            const int base = in_place ? start : 0, n = in_place ? count : q_.sorted.size;
-            std::size_t m = 0;  // the next mixed slot: mixed packets are listed lane by lane, in order
+            const int n = in_place ? count : mixed;
             for (int i = 0; i < n; i += w) {
                 if (in_place && m < q_.mixed.size() && q_.mixed[m] == i) {
                     m += std::size_t(std::min(w, n - i));
                     continue;
                 }
-                shade_packet(rays, hits, base + i, i, simd::first_lanes<Float>(n - i), depth, stats, next, child);
+                // SIMD: in place, lanes i .. i + lanes - 1 are loaded; else the permutation's
+                // slots are gathered.
+                const Int slot = in_place ? Int(0) : simd::load<Float>(q_.order.data() + i);
+                shade_packet(q, start, slot, in_place, i, simd::first_lanes<Float>(n - i), depth, stats, next, child);
             }
         }
     }
 
-    /// Shades rays at slot `at` of `rays` whose hits are at slot `hit_at` of `hits`, lanes `live`.
+    /// Shades, lanes `live`, the chunk's rays (ray start + s of `q`, hit s) at slots s = i .. i +
+    /// lanes - 1 when `contiguous` (loaded), else at the slots `slot` (gathered).
     /// Shadow rays go to q_.shadow (traced whenever it is full); the reflect/refract rays are
     /// compacted into `next` as they come.
-    RT_INLINE void shade_packet(const RayQueue& rays, const HitQueue& hits, int at, int hit_at,
+    RT_INLINE void shade_packet(const RayQueue& q, int start, const simd::Int<Float>& slot, bool contiguous, int i,
                                 const simd::Mask<Float>& live, int depth, BounceStats& stats, RayQueue& next,
                                 BounceStats& child) {
         // SIMD: no calls (timers included) inside the packet loops: every call spills the
         // vector registers, as the ABI makes them caller-saved. So stages time whole loops.
         ShadowQueue& shadow = q_.shadow;
-        const PathRay<Float> r = load_ray<Float>(rays, at);
+        PathRay<Float> r;
         Hit<Float> h;
-        h.t = simd::load<Float>(hits.t.data() + hit_at);
-        h.prim = simd::load<Float>(hits.prim.data() + hit_at);
+        if (contiguous) {
+            r = load_ray<Float>(q, start + i);
+            h.t = simd::load<Float>(q_.hits.t.data() + i);
+            h.prim = simd::load<Float>(q_.hits.prim.data() + i);
+        } else {
+            r = gather_rays<Float>(q, slot + simd::Int<Float>(start));
+            h.t = gather_lanes<Float>(q_.hits.t.data(), slot);
+            h.prim = gather_lanes<Float>(q_.hits.prim.data(), slot);
+        }
         const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
             stats.shadow_rays += std::uint64_t(simd::popcount(lit));
             push(shadow, s, lit);
@@ -243,7 +255,9 @@ private:
                                   BounceStats& child) {
         // SIMD: push's compress-stores squeeze out the dead lanes (render/queue.h). Before
         // compaction each branch with a live lane would occupy a packet of its own.
-        if (simd::any(keep)) child.lanes_uncompacted += std::uint64_t(w);
+        // Most packets spawn nothing (matte hits): their push is skipped whole.
+        if (simd::none(keep)) return;
+        child.lanes_uncompacted += std::uint64_t(w);
         push(next, r, keep);
     }
 
