@@ -131,7 +131,7 @@ TEST_CASE("primary rays traced from the camera: edge packets, mixed packets, sam
         rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + file);
         scene.camera.width = 45;
         scene.camera.height = 27;
-        scene.render.samples = 2;
+        scene.render.samples = 4;
         for (rt::simd::Isa isa : rt::simd::built_isas()) {
             if (!rt::simd::cpu_supports(isa)) continue;
             INFO(file << " isa " << rt::simd::isa_name(isa));
@@ -139,7 +139,7 @@ TEST_CASE("primary rays traced from the camera: edge packets, mixed packets, sam
             const rt::RenderResult wf = render(scene, rt::Mode::wavefront, isa);
             CHECK(first_difference(p.image, wf.image) == -1);
             REQUIRE(wf.counters.bounces.size() >= 2);
-            CHECK(wf.counters.bounces[0].rays == 45u * 27u * 2u);
+            CHECK(wf.counters.bounces[0].rays == 45u * 27u * 4u);
             for (std::size_t d = 0; d < p.counters.bounces.size(); ++d) {
                 INFO("depth " << d);
                 CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);

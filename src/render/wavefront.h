@@ -73,7 +73,8 @@ public:
             filling = std::chrono::steady_clock::now();
         };
         for_each_primary_packet<Float>(scene_, film_, [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) {
-            // SIMD: a full packet is stored as it is; only a tile's edge packets are compacted.
+            // SIMD: a full packet is stored as it is (aligned stores: only at a slot that is a
+            // multiple of the width); a tile's edge packets, and the packets after them, are compacted.
             const int live = simd::popcount(inside);
             stats.rays += std::uint64_t(live);
             stats.lanes_live += std::uint64_t(live);
@@ -81,7 +82,7 @@ public:
             if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, inside, 0);
             const Hit<Float> h = intersect_closest<Float, Counters>(scene_, rays.ray, inside);
             const int at = primary.size;
-            if (live == w) {
+            if (live == w && at % w == 0) {
                 store_rays<Float>(primary, at, rays);
                 primary.size += w;
                 simd::store<Float>(q_.hits.t.data() + at, h.t);
@@ -133,7 +134,7 @@ private:
         BounceStats& stats = counters_.at(depth);
         RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
         BounceStats& child = counters_.at(depth + 1);
-        timed(stats.seconds_compact, [&] { bin_mixed(q, start, count); });
+        timed(stats.seconds_compact, [&] { bin_mixed(count); });
         timed(stats.seconds_shade, [&] {
             shade_chunk(q, start, count, depth, stats, next, child);
         });
@@ -164,7 +165,7 @@ private:
     /// the slots of the other (mixed) packets, and only they, are sorted by key = material + 1
     /// (0 = escaped) into q_.order (render/bin.h), so each material's mixed rays are contiguous
     /// in the order shading reads them through. No ray is moved.
-    RT_INLINE void bin_mixed(const RayQueue& q, int start, int count) {
+    RT_INLINE void bin_mixed(int count) {
         // SIMD: a packet of one material is shaded with its fields broadcast, not gathered
         // (MaterialLanes in render/path.h). Binning indices instead of rays: a mixed ray costs
         // its key and one int, and shading gathers its fields (one instruction each at AVX2+).
