@@ -23,10 +23,10 @@ inline constexpr int wavefront_chunk = 512;
 /// Queues of one thread, reused from tile to tile (sized to stay in L2).
 struct WavefrontQueues {
     std::vector<std::unique_ptr<RayQueue>> depth;  ///< ray queue per bounce, made on first use
-    HitQueue hits;
-    RayQueue sorted;                               ///< the chunk binned by material
-    HitQueue sorted_hits;
+    HitQueue hits;                                 ///< closest hits of the chunk being traced
     simd::AlignedArray<std::int32_t> key;          ///< material + 1 per ray (0: escaped)
+    std::vector<int> mixed;                        ///< chunk slots of the rays in mixed packets
+    simd::AlignedArray<std::int32_t> order;        ///< the mixed slots binned by key (render/bin.h)
     std::vector<int> offsets;
     ShadowQueue shadow;
     int lights = -1;
@@ -41,9 +41,9 @@ struct WavefrontQueues {
     void prepare(int light_count) {
         if (lights == light_count) return;
         hits.reserve(wavefront_chunk);
-        sorted.reserve(wavefront_chunk);
-        sorted_hits.reserve(wavefront_chunk);
         key.reset(wavefront_chunk);
+        order.reset(wavefront_chunk);
+        mixed.reserve(wavefront_chunk);
         shadow.reserve(wavefront_chunk);
         lights = light_count;
     }
@@ -56,16 +56,45 @@ public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
         : scene_(scene), film_(film), counters_(counters), q_(q) {}
 
-    /// Generate: camera rays for every sample of every pixel of the tile, queued and traced a
-    /// chunk at a time.
+    /// Generate and intersect: the camera rays of every sample of every pixel of the tile go
+    /// straight from the camera into the closest-hit query, packet by packet; the queue then
+    /// holds them with their hits, and each full chunk runs the rest of its bounce.
     void render_tile() {
         RayQueue& primary = q_.at(0);
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
+        BounceStats& stats = counters_.at(0);
+        auto filling = std::chrono::steady_clock::now();  // generation and intersection time this chunk
+        const auto finish_chunk = [&] {
+            const auto now = std::chrono::steady_clock::now();
+            stats.seconds_intersect += std::chrono::duration<double>(now - filling).count();
+            after_intersect(0, primary, 0, primary.size);
+            primary.size = 0;
+            if (scene_.render.max_depth > 0 && q_.at(1).size > 0) flush(1);
+            filling = std::chrono::steady_clock::now();
+        };
         for_each_primary_packet<Float>(scene_, film_, [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) {
-            push(primary, rays, inside);
-            if (primary.size >= wavefront_chunk) flush(0);
+            // SIMD: a full packet is stored as it is (aligned stores: only at a slot that is a
+            // multiple of the width); a tile's edge packets, and the packets after them, are compacted.
+            const int live = simd::popcount(inside);
+            stats.rays += std::uint64_t(live);
+            stats.lanes_live += std::uint64_t(live);
+            stats.lanes_issued += std::uint64_t(w);
+            if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, inside, 0);
+            const Hit<Float> h = intersect_closest<Float, Counters>(scene_, rays.ray, inside);
+            const int at = primary.size;
+            if (live == w && at % w == 0) {
+                store_rays<Float>(primary, at, rays);
+                primary.size += w;
+                simd::store<Float>(q_.hits.t.data() + at, h.t);
+                simd::store<Float>(q_.hits.prim.data() + at, h.prim);
+            } else {
+                push(primary, rays, inside);
+                simd::compress_store<Float>(q_.hits.t.data() + at, h.t, inside);
+                simd::compress_store<Float>(q_.hits.prim.data() + at, h.prim, inside);
+            }
+            if (primary.size + w > wavefront_chunk) finish_chunk();
         });
-        flush(0);
+        if (primary.size > 0) finish_chunk();
     }
 
 private:
@@ -82,29 +111,32 @@ private:
         return stage();
     }
 
-    /// Traces every ray queued at `depth`, chunk by chunk. Children go to depth + 1, which is
-    /// flushed (depth first) whenever it holds more than a chunk: its size stays below 3 chunks.
+    /// Traces every ray queued at `depth` (>= 1), chunk by chunk. Children go to depth + 1, which
+    /// is flushed (depth first) whenever it holds more than a chunk: its size stays below 3 chunks.
     void flush(int depth) {
         RayQueue& q = q_.at(depth);
         for (int start = 0; start < q.size; start += wavefront_chunk) {
-            bounce(depth, q, start, std::min(wavefront_chunk, q.size - start));
+            const int count = std::min(wavefront_chunk, q.size - start);
+            BounceStats& stats = counters_.at(depth);
+            count_issued(stats, count);
+            timed(stats.seconds_intersect, [&] { intersect_chunk(q, start, count, depth, q_.hits); });
+            after_intersect(depth, q, start, count);
             if (depth < scene_.render.max_depth && q_.at(depth + 1).size > wavefront_chunk) flush(depth + 1);
         }
         q.size = 0;
         if (depth < scene_.render.max_depth && q_.at(depth + 1).size > 0) flush(depth + 1);
     }
 
-    /// One bounce over rays [start, start + count) of `q`: the stages in order, each timed under
-    /// its --stats name (binning counts as compaction; compaction itself runs inside shading).
-    void bounce(int depth, const RayQueue& q, int start, int count) {
+    /// The bounce of rays [start, start + count) of `q` after their closest hits are in q_.hits:
+    /// material keys and binning, shading, then the shadow queue, each timed under its --stats
+    /// name (binning counts as compaction; compaction itself runs inside shading).
+    void after_intersect(int depth, const RayQueue& q, int start, int count) {
         BounceStats& stats = counters_.at(depth);
-        count_issued(stats, count);
-        timed(stats.seconds_intersect, [&] { intersect_chunk(q, start, count, depth, q_.hits); });
-        timed(stats.seconds_compact, [&] { bin_by_material(q, start, count, q_.hits, q_.sorted, q_.sorted_hits); });
         RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
         BounceStats& child = counters_.at(depth + 1);
+        timed(stats.seconds_compact, [&] { bin_mixed(count); });
         timed(stats.seconds_shade, [&] {
-            shade_chunk(q_.sorted, q_.sorted_hits, depth, stats, q_.shadow, next, child);
+            shade_chunk(q, start, count, depth, stats, next, child);
         });
         trace_shadows(q_.shadow, stats);
     }
@@ -129,39 +161,93 @@ private:
         }
     }
 
-    /// Bin: the chunk and its hits sorted by key = material + 1 (0 = escaped) into `sorted`, so
-    /// each material's rays are contiguous (render/bin.h).
-    RT_INLINE void bin_by_material(const RayQueue& q, int start, int count, const HitQueue& hits,
-                                   RayQueue& sorted, HitQueue& sorted_hits) {
-        // SIMD: most packets then shade one material (its fields broadcast, not gathered:
-        // MaterialLanes in render/path.h); a packet straddling two materials is shaded under both masks.
-        for (int i = 0; i < count; i += w)
-            simd::store<Float>(q_.key.data() + i, material_key(simd::load<Float>(hits.prim.data() + i)));
-        bin_by_key(q_.key.data(), scene_.materials.type.size() + 1, q, start, count, hits, q_.offsets, sorted,
-                   sorted_hits);
+    /// Bin: packets whose live lanes share one material stay where they are (shaded in place);
+    /// the slots of the other (mixed) packets, and only they, are sorted by key = material + 1
+    /// (0 = escaped) into q_.order (render/bin.h), so each material's mixed rays are contiguous
+    /// in the order shading reads them through. No ray is moved.
+    RT_INLINE void bin_mixed(int count) {
+        // SIMD: a packet of one material is shaded with its fields broadcast, not gathered
+        // (MaterialLanes in render/path.h). Binning indices instead of rays: a mixed ray costs
+        // its key and one int, and shading gathers its fields (one instruction each at AVX2+).
+        q_.mixed.clear();
+        for (int i = 0; i < count; i += w) {
+            // Lanes that hit one primitive (or all escaped) share its material: no key needed.
+            const simd::Int<Float> prim = simd::load<Float>(q_.hits.prim.data() + i);
+            const simd::Mask<Float> live = simd::first_lanes<Float>(count - i);
+            if (all_same(prim, live)) continue;
+            const simd::Int<Float> key = material_key(prim);
+            if (all_same(key, live)) continue;
+            simd::store<Float>(q_.key.data() + i, key);
+            for (int k = i; k < std::min(i + w, count); ++k) q_.mixed.push_back(k);
+        }
+        bin_by_key(q_.key.data(), scene_.materials.type.size() + 1, q_.mixed, q_.offsets, q_.order.data());
+        // The last packet's lanes past the mixed rays read slot 0: in range, and masked off.
+        for (std::size_t k = q_.mixed.size(); k < q_.mixed.size() + std::size_t(w); ++k) q_.order[k] = 0;
     }
 
-    /// Shade: every sorted ray with its hit. Shadow rays go to `shadow` (traced whenever it is
-    /// full); the reflect/refract rays each packet spawns are compacted into `next` as they come.
-    RT_INLINE void shade_chunk(const RayQueue& sorted, const HitQueue& hits, int depth, BounceStats& stats,
-                               ShadowQueue& shadow, RayQueue& next, BounceStats& child) {
+    /// Whether the lanes in `live` all hold the same value (none live: true).
+    [[nodiscard]] RT_INLINE static bool all_same(const simd::Int<Float>& key, const simd::Mask<Float>& live) {
+        const std::uint32_t bits = simd::bitmask(live);
+        if (bits == 0) return true;
+        const std::int32_t first = simd::lane(key, __builtin_ctz(bits));
+        return simd::all(!live || simd::float_mask<Float>(key == simd::Int<Float>(first)));
+    }
+
+    /// Shade: first every packet of the chunk whose live lanes share one material, read
+    /// straight from the queue with its hits, then the mixed rays in their binned order, read
+    /// through q_.order.
+    RT_INLINE void shade_chunk(const RayQueue& q, int start, int count, int depth, BounceStats& stats,
+                               RayQueue& next, BounceStats& child) {
+        using Int = simd::Int<Float>;
+        // One call site of shade_packet for both passes: GCC inlines it once, and the unit's
+        // inlining budget stays for shade()'s own helpers (docs/benchmarks.md).
+        const int mixed = int(q_.mixed.size());
+        std::size_t m = 0;  // the next mixed slot: mixed packets are listed lane by lane, in order
+        for (int pass = 0; pass < 2; ++pass) {
+            const bool in_place = pass == 0;
+            const int n = in_place ? count : mixed;
+            for (int i = 0; i < n; i += w) {
+                if (in_place && m < q_.mixed.size() && q_.mixed[m] == i) {
+                    m += std::size_t(std::min(w, n - i));
+                    continue;
+                }
+                // SIMD: in place, lanes i .. i + lanes - 1 are loaded; else the permutation's
+                // slots are gathered.
+                const Int slot = in_place ? Int(0) : simd::load<Float>(q_.order.data() + i);
+                shade_packet(q, start, slot, in_place, i, simd::first_lanes<Float>(n - i), depth, stats, next, child);
+            }
+        }
+    }
+
+    /// Shades, lanes `live`, the chunk's rays (ray start + s of `q`, hit s) at slots s = i .. i +
+    /// lanes - 1 when `contiguous` (loaded), else at the slots `slot` (gathered).
+    /// Shadow rays go to q_.shadow (traced whenever it is full); the reflect/refract rays are
+    /// compacted into `next` as they come.
+    RT_INLINE void shade_packet(const RayQueue& q, int start, const simd::Int<Float>& slot, bool contiguous, int i,
+                                const simd::Mask<Float>& live, int depth, BounceStats& stats, RayQueue& next,
+                                BounceStats& child) {
         // SIMD: no calls (timers included) inside the packet loops: every call spills the
         // vector registers, as the ABI makes them caller-saved. So stages time whole loops.
-        for (int i = 0; i < sorted.size; i += w) {
-            const simd::Mask<Float> live = simd::first_lanes<Float>(sorted.size - i);
-            const PathRay<Float> r = load_ray<Float>(sorted, i);
-            Hit<Float> h;
-            h.t = simd::load<Float>(hits.t.data() + i);
-            h.prim = simd::load<Float>(hits.prim.data() + i);
-            const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
-                stats.shadow_rays += std::uint64_t(simd::popcount(lit));
-                push(shadow, s, lit);
-                if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats);
-            };
-            const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
-            compact(spawned.reflect, spawned.reflect_active, next, child);
-            compact(spawned.refract, spawned.refract_active, next, child);
+        ShadowQueue& shadow = q_.shadow;
+        PathRay<Float> r;
+        Hit<Float> h;
+        if (contiguous) {
+            r = load_ray<Float>(q, start + i);
+            h.t = simd::load<Float>(q_.hits.t.data() + i);
+            h.prim = simd::load<Float>(q_.hits.prim.data() + i);
+        } else {
+            r = gather_rays<Float>(q, slot + simd::Int<Float>(start));
+            h.t = gather_lanes<Float>(q_.hits.t.data(), slot);
+            h.prim = gather_lanes<Float>(q_.hits.prim.data(), slot);
         }
+        const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
+            stats.shadow_rays += std::uint64_t(simd::popcount(lit));
+            push(shadow, s, lit);
+            if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats);
+        };
+        const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
+        compact(spawned.reflect, spawned.reflect_active, next, child);
+        compact(spawned.refract, spawned.refract_active, next, child);
     }
 
     /// Compact: the live lanes of a packet of spawned rays appended to `next`, in lane order, so
@@ -170,7 +256,9 @@ private:
                                   BounceStats& child) {
         // SIMD: push's compress-stores squeeze out the dead lanes (render/queue.h). Before
         // compaction each branch with a live lane would occupy a packet of its own.
-        if (simd::any(keep)) child.lanes_uncompacted += std::uint64_t(w);
+        // Most packets spawn nothing (matte hits): their push is skipped whole.
+        if (simd::none(keep)) return;
+        child.lanes_uncompacted += std::uint64_t(w);
         push(next, r, keep);
     }
 
