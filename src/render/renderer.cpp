@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "image/temp_cleanup.h"
 #include "render/scene_data.h"
 #include "render/work_bound.h"
 
@@ -92,6 +93,11 @@ public:
         int helpers = 0;
         {
             std::unique_lock<std::mutex> lock(mutex_);
+            // The kept threads outlive the render, so they start (and stay) with the cleanup
+            // signals blocked (image/temp_cleanup.h): a SIGTERM sent to the process is then taken
+            // by the thread that writes the outputs, never by an idle worker while the writer is
+            // between creating a temp file and registering it.
+            const SignalsHeld held;
             while (int(threads_.size()) < count - 1) {
                 try {
                     const int index = int(threads_.size()) + 1;
