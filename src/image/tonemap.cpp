@@ -41,10 +41,15 @@ public:
             threshold_[std::size_t(k)] = hi;
         }
         threshold_[256] = std::numeric_limits<std::uint32_t>::max();
-        std::uint32_t k = 0;
-        for (std::uint32_t b = 0; b < buckets; ++b) {
-            while (k < 255 && threshold_[k + 1] <= (b << shift)) ++k;
-            first_[b] = std::uint8_t(k);
+        // first_[b] = the largest k with threshold_[k] <= the bucket's first bits: the thresholds
+        // rise with k, so byte k fills the buckets from the one its threshold starts in up to the
+        // next threshold's (one pass of fills, not a compare per bucket).
+        std::uint32_t from = 0;
+        for (int k = 0; k < 256; ++k) {
+            const std::uint32_t to =
+                k == 255 ? buckets : std::min(buckets, (threshold_[std::size_t(k) + 1] + (1u << shift) - 1) >> shift);
+            if (to > from) std::fill(first_.begin() + from, first_.begin() + to, std::uint8_t(k));
+            from = std::max(from, to);
         }
     }
 
@@ -71,10 +76,15 @@ private:
     std::array<std::uint8_t, buckets> first_{};   ///< byte of the first float of each bucket
 };
 
+/// Each table is built on first use: a process writes one tonemap, and building the other cost
+/// it about half of the tables' instructions (docs/benchmarks.md, "Fixed costs").
 const ByteTable& table(Tonemap tonemap) {
+    if (tonemap == Tonemap::srgb) {
+        static const std::unique_ptr<ByteTable> srgb = std::make_unique<ByteTable>(Tonemap::srgb);
+        return *srgb;
+    }
     static const std::unique_ptr<ByteTable> clamp = std::make_unique<ByteTable>(Tonemap::clamp);
-    static const std::unique_ptr<ByteTable> srgb = std::make_unique<ByteTable>(Tonemap::srgb);
-    return tonemap == Tonemap::srgb ? *srgb : *clamp;
+    return *clamp;
 }
 
 }  // namespace
