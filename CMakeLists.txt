@@ -20,7 +20,7 @@ find_package(Threads REQUIRED)
 find_package(xsimd REQUIRED)            # Debian 12: xsimd 8.1, target `xsimd`
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(ZLIB REQUIRED)              # the PNG writer (src/image/png.cpp)
-find_package(OpenEXR 3 QUIET)            # optional: `-o out.exr` (src/image/exr.cpp)
+find_package(OpenEXR 3 QUIET)            # optional: `-o out.exr` (the module raylanes_exr.so, src/image/exr_module.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 
@@ -182,6 +182,7 @@ file(GLOB RT_LAYER_SOURCES_geometry CONFIGURE_DEPENDS src/geometry/*.cpp)
 file(GLOB RT_LAYER_SOURCES_bvh CONFIGURE_DEPENDS src/bvh/*.cpp)
 file(GLOB RT_LAYER_SOURCES_shading CONFIGURE_DEPENDS src/shading/*.cpp)
 file(GLOB RT_LAYER_SOURCES_image CONFIGURE_DEPENDS src/image/*.cpp)
+list(FILTER RT_LAYER_SOURCES_image EXCLUDE REGEX "/exr_module\\.cpp$")  # the module raylanes_exr.so
 
 # The built-in default scene is scenes/showcase.json, embedded at build time.
 file(READ ${PROJECT_SOURCE_DIR}/scenes/showcase.json RT_SHOWCASE_JSON)
@@ -225,7 +226,8 @@ endforeach()
 
 # The app layer: everything of the raylanes executable but main().
 file(GLOB RT_LAYER_SOURCES_app CONFIGURE_DEPENDS src/app/*.cpp)
-list(FILTER RT_LAYER_SOURCES_app EXCLUDE REGEX "/(main|distributed_mpi|distributed_none)\\.cpp$")
+list(FILTER RT_LAYER_SOURCES_app EXCLUDE REGEX "/(main|distributed_mpi)\\.cpp$")
+set(RT_LAYER_UNCHECKED_app mpi_tile_counter.h)  # it includes <mpi.h>: checked by the module raylanes_mpi.so
 
 # ---- MPI: one frame over the ranks of an mpirun job (docs/distributed.md) ------------------
 # Optional: without MPI (Debian: openmpi-bin, libopenmpi-dev) raylanes renders in one process.
@@ -236,32 +238,47 @@ if(CMAKE_C_COMPILER)
   enable_language(C)
   find_package(MPI COMPONENTS C QUIET)
 endif()
-if(MPI_C_FOUND)
-  list(APPEND RT_LAYER_SOURCES_app src/app/distributed_mpi.cpp)
-  list(APPEND RT_LAYER_LIBS_app MPI::MPI_C)
-else()
-  list(APPEND RT_LAYER_SOURCES_app src/app/distributed_none.cpp)
-  set(RT_LAYER_UNCHECKED_app mpi_tile_counter.h)  # it includes <mpi.h>
-endif()
 
 foreach(layer IN LISTS RT_LAYERS)
   rt_add_layer(${layer})
 endforeach()
-target_link_libraries(rt_core PRIVATE Threads::Threads)
+target_link_libraries(rt_core PRIVATE Threads::Threads ${CMAKE_DL_LIBS})
 target_link_libraries(rt_image PRIVATE PkgConfig::STB ZLIB::ZLIB)
+
+# ---- optional libraries as modules (docs/design-notes.md, "Optional libraries as modules") --------
+# OpenEXR and MPI are linked into shared modules next to the executable, not into it: a run opens
+# raylanes_exr.so only to write a .exr and raylanes_mpi.so only when mpirun started several ranks,
+# so no other run pays for loading and relocating those libraries (docs/benchmarks.md, "frames, session 6").
+# `source` built as the module `name`.so in the executable's folder, compiled with the include
+# root of `layer`; it may use nothing of raylanes that is not inline (--no-undefined).
+function(rt_add_module name layer source)
+  add_library(${name} MODULE ${source})
+  rt_use_layer_root(${name} ${layer})
+  set_target_properties(${name} PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}
+                        CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  target_link_options(${name} PRIVATE -Wl,--no-undefined)
+  target_link_libraries(${name} PRIVATE ${ARGN} rt_warnings rt_fp)
+endfunction()
 if(OpenEXR_FOUND)
-  target_link_libraries(rt_image PRIVATE OpenEXR::OpenEXR)
+  rt_add_module(raylanes_exr image src/image/exr_module.cpp OpenEXR::OpenEXR)
   set_property(SOURCE src/image/exr.cpp APPEND PROPERTY COMPILE_DEFINITIONS RT_HAVE_OPENEXR=1)
 endif()
 if(MPI_C_FOUND)
+  rt_add_module(raylanes_mpi app src/app/distributed_mpi.cpp MPI::MPI_C nlohmann_json::nlohmann_json rt_xsimd
+                Threads::Threads)
   # The C API from C++: no deprecated C++ bindings (Open MPI: OMPI_SKIP_MPICXX, MPICH: MPICH_SKIP_MPICXX).
-  target_compile_definitions(rt_app PUBLIC OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
-  target_compile_definitions(rt_app_headers PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  target_compile_definitions(raylanes_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+  set_property(SOURCE src/app/distributed.cpp APPEND PROPERTY COMPILE_DEFINITIONS RT_HAVE_MPI_MODULE=1)
 endif()
 
 add_executable(raylanes src/app/main.cpp)
 rt_use_layer_root(raylanes app)
 target_link_libraries(raylanes PRIVATE rt_app rt_warnings)
+foreach(module IN ITEMS raylanes_exr raylanes_mpi)
+  if(TARGET ${module})
+    add_dependencies(raylanes ${module})  # built with the executable it belongs beside
+  endif()
+endforeach()
 # The machine block of --stats and --report (src/app/machine.cpp): version, build type, commit.
 find_package(Git QUIET)
 set(RT_GIT_COMMIT unknown)

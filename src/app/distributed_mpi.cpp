@@ -1,4 +1,4 @@
-// Distributed rendering with MPI: agreement before the frame, tiles from a shared counter, a gather onto rank 0.
+// Distributed rendering with MPI: agreement before the frame, tiles from a shared counter, a gather onto rank 0; built as the module raylanes_mpi.so.
 #include <mpi.h>
 
 #include <algorithm>
@@ -15,12 +15,16 @@
 #include <vector>
 
 #include "app/distributed.h"
+#include "app/distributed_module.h"
 #include "app/mpi_tile_counter.h"
 #include "core/error.h"
 #include "render/scene_data.h"
 
 namespace rt::app {
 namespace {
+
+/// The executable's functions (given when the module is opened): the module links only MPI.
+const DistributedHost* host = nullptr;
 
 using Clock = std::chrono::steady_clock;
 double seconds_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
@@ -220,7 +224,7 @@ SceneData build_and_agree(const Scene& scene, const RenderOptions& options) {
     SceneData data;
     Outcome local;
     try {
-        data = make_scene_data(scene, std::max(1, options.threads));
+        data = host->make_scene_data(scene, std::max(1, options.threads));
     } catch (const Error& e) {
         local = {e.exit_code(), e.what()};
     } catch (const std::bad_alloc&) {
@@ -308,7 +312,7 @@ nlohmann::ordered_json per_rank_json(const std::vector<RankRecord>& records, con
         nlohmann::ordered_json j;
         j["rank"] = r;
         j["host"] = hosts[r];
-        j["isa"] = simd::isa_name(simd::Isa(int(rec.isa)));
+        j["isa"] = host->isa_name(simd::Isa(int(rec.isa)));
         j["lanes"] = int(rec.lanes);
         j["threads"] = int(rec.threads);
         j["tiles"] = std::uint64_t(rec.tiles);
@@ -323,10 +327,7 @@ nlohmann::ordered_json per_rank_json(const std::vector<RankRecord>& records, con
     return per_rank;
 }
 
-}  // namespace
-
-MpiSession::MpiSession() {
-    if (!launched_as_ranks()) return;
+void start() {
     int provided = 0;
     MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided);
     state.initialised = true;
@@ -341,7 +342,7 @@ MpiSession::MpiSession() {
     }
 }
 
-MpiSession::~MpiSession() {
+void finish() {
     if (!state.initialised) return;
     // A rank that ends well without rendering a frame (info, diff, --help) still meets the
     // agreement that a failing rank entered, so that neither waits forever.
@@ -381,7 +382,7 @@ int on_error(int code, std::string& message, bool& print) {
 }
 
 Frame render_frame(const Scene& scene, const RenderOptions& options) {
-    if (state.phase == Phase::single) return Frame{render(scene, options), nullptr};
+    if (state.phase == Phase::single) return Frame{host->render(scene, options), nullptr};
     const SceneData data = build_and_agree(scene, options);
     state.phase = Phase::rendering;
 
@@ -398,7 +399,7 @@ Frame render_frame(const Scene& scene, const RenderOptions& options) {
         o.prebuilt = &data;
         o.next_tile = [&](int thread) { return taker.next(thread); };
         o.progress = nullptr;  // the taker reports the whole frame's progress on rank 0
-        frame.result = render(scene, o);
+        frame.result = host->render(scene, o);
         frame.result.build_seconds = data.bvh.stats.build_seconds;
         std::uint64_t rays = 0;
         for (const BounceStats& b : frame.result.counters.bounces) rays += b.rays + b.shadow_rays;
@@ -430,4 +431,14 @@ Frame render_frame(const Scene& scene, const RenderOptions& options) {
     return frame;
 }
 
+const DistributedModule module_table{start, finish, rank, render_frame, on_error};
+
+}  // namespace
 }  // namespace rt::app
+
+extern "C" __attribute__((visibility("default"))) const rt::app::DistributedModule* rt_distributed_module(
+    const rt::app::DistributedHost* host, int version) {
+    if (version != rt::app::distributed_module_version || host == nullptr) return nullptr;
+    rt::app::host = host;
+    return &rt::app::module_table;
+}

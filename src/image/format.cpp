@@ -27,7 +27,7 @@ ImageFormat image_format(const std::string& path) {
     if (key == ".ppm") return ImageFormat::ppm;
     if (key == ".hdr") return ImageFormat::hdr;
     if (key == ".exr") {
-        if (!exr_supported()) throw Error(path + ": this build of raylanes has no OpenEXR support (.exr)", 2);
+        if (!exr_supported()) throw Error(path + ": " + exr_unavailable(), 2);
         return ImageFormat::exr;
     }
     if (ext.empty()) throw Error(path + ": no image extension (" + known_extensions + ")", 2);

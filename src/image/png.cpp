@@ -18,6 +18,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "core/worker_pool.h"
+
 namespace rt {
 
 namespace {
@@ -123,12 +125,10 @@ Bytes encode_png_rows(int width, int height, const Rgb8Rows& rows) {
             next = band_count;
         }
     };
-    const int helpers = std::min(band_count, int(std::max(1u, std::thread::hardware_concurrency()))) - 1;
-    std::vector<std::thread> pool;
-    pool.reserve(std::size_t(std::max(0, helpers)));
-    for (int t = 0; t < helpers; ++t) pool.emplace_back(work);
-    work();
-    for (std::thread& t : pool) t.join();
+    // The process's kept threads (core/worker_pool.h): after a render they are there already,
+    // their malloc arenas warm, so an encode starts no thread and first-touches no new arena.
+    const int threads = std::min(band_count, int(std::max(1u, std::thread::hardware_concurrency())));
+    worker_pool().run(threads, [&](int) { work(); });
     if (failure) std::rethrow_exception(failure);
 
     std::size_t deflated = 0;

@@ -15,7 +15,7 @@
 #include <thread>
 
 #include "core/error.h"
-#include "image/temp_cleanup.h"
+#include "core/worker_pool.h"
 #include "render/scene_data.h"
 #include "render/work_bound.h"
 
@@ -67,99 +67,6 @@ private:
     bool stopping_ = false;
     std::thread thread_;
 };
-
-/// Rendering threads kept alive between renders: a frame does not pay for starting threads, and
-/// each thread keeps its thread_local queues (render/wavefront.h) and its malloc arena warm, so a
-/// benchmark's second frame does not first-touch them again on one thread only. One render uses
-/// the pool at a time; a render started while it is busy (from another thread, or from inside a
-/// tile) starts threads of its own, as before.
-class WorkerPool {
-public:
-    ~WorkerPool() {
-        {
-            const std::lock_guard<std::mutex> lock(mutex_);
-            stopping_ = true;
-        }
-        wake_.notify_all();
-        for (std::thread& t : threads_) t.join();
-    }
-
-    /// Runs job(0) on the caller and job(1) .. job(count - 1) on other threads, and returns when
-    /// all have returned. `job` must not throw. With fewer threads than asked (the system gave no
-    /// more), the jobs not started are skipped: callers share work through a counter.
-    void run(int count, const std::function<void(int)>& job) {
-        std::unique_lock<std::mutex> use(in_use_, std::try_to_lock);
-        if (!use.owns_lock()) return run_own_threads(count, job);
-        int helpers = 0;
-        {
-            std::unique_lock<std::mutex> lock(mutex_);
-            // The kept threads outlive the render, so they start (and stay) with the cleanup
-            // signals blocked (image/temp_cleanup.h): a SIGTERM sent to the process is then taken
-            // by the thread that writes the outputs, never by an idle worker while the writer is
-            // between creating a temp file and registering it.
-            const SignalsHeld held;
-            while (int(threads_.size()) < count - 1) {
-                try {
-                    const int index = int(threads_.size()) + 1;
-                    threads_.emplace_back([this, index, seen = generation_] { loop(index, seen); });
-                } catch (...) {
-                    break;  // no more threads (std::system_error): the ones there share the tiles
-                }
-            }
-            helpers = std::min(count - 1, int(threads_.size()));
-            job_ = &job;
-            wanted_ = helpers + 1;
-            running_ = helpers;
-            ++generation_;
-        }
-        wake_.notify_all();
-        job(0);
-        std::unique_lock<std::mutex> lock(mutex_);
-        done_.wait(lock, [this] { return running_ == 0; });
-        job_ = nullptr;
-    }
-
-private:
-    static void run_own_threads(int count, const std::function<void(int)>& job) {
-        std::vector<std::thread> pool;
-        try {
-            for (int t = 1; t < count; ++t) pool.emplace_back(job, t);
-        } catch (...) {
-            // No more threads (std::system_error): the ones started finish the tiles.
-        }
-        job(0);
-        for (std::thread& t : pool) t.join();
-    }
-
-    void loop(int index, std::uint64_t seen) {
-        std::unique_lock<std::mutex> lock(mutex_);
-        while (true) {
-            wake_.wait(lock, [&] { return stopping_ || generation_ != seen; });
-            if (stopping_) return;
-            seen = generation_;
-            if (index >= wanted_) continue;
-            const std::function<void(int)>* job = job_;
-            lock.unlock();
-            (*job)(index);
-            lock.lock();
-            if (--running_ == 0) done_.notify_all();
-        }
-    }
-
-    std::mutex in_use_;  ///< held by the render using the pool
-    std::mutex mutex_;   ///< guards everything below
-    std::condition_variable wake_, done_;
-    std::vector<std::thread> threads_;  ///< threads_[i] runs job index i + 1
-    const std::function<void(int)>* job_ = nullptr;
-    std::uint64_t generation_ = 0;  ///< one more per run()
-    int wanted_ = 0, running_ = 0;
-    bool stopping_ = false;
-};
-
-WorkerPool& worker_pool() {
-    static WorkerPool pool;
-    return pool;
-}
 
 /// CPU seconds the calling thread has run.
 double thread_cpu_seconds() {
