@@ -20,10 +20,15 @@ namespace {
 
 const std::string small_scene = std::string(RT_SOURCE_DIR) + "/tests/data/frames/small_frame.json";
 
-/// The shared objects the dynamic loader opened in one run (LD_DEBUG=files: one "file=NAME [0];
-/// needed by" or "file=NAME [0];  dynamically loaded by" line per object, on stderr).
+/// Whether the dynamic loader opened a shared object whose name or path contains `library` in
+/// one run (LD_DEBUG=files: one "file=NAME [0];  needed by ..." or "file=PATH [0];  dynamically
+/// loaded by ..." line per object, on stderr).
 bool loaded(const rt::test::CliRun& run, const std::string& library) {
-    return run.err.find("file=" + library) != std::string::npos;
+    for (std::size_t at = run.err.find("file="); at != std::string::npos; at = run.err.find("file=", at + 1)) {
+        const std::size_t end = run.err.find_first_of(" \n", at);
+        if (run.err.substr(at, end - at).find(library) != std::string::npos) return true;
+    }
+    return false;
 }
 
 }  // namespace
@@ -61,7 +66,9 @@ TEST_CASE("without its modules beside it, raylanes refuses .exr and mpirun ranks
     const fs::path alone = dir / "bin" / "raylanes";
     fs::create_directories(alone.parent_path());
     fs::copy_file(rt::test::raylanes_exe(), alone);
-    const std::string exe = "'" + alone.string() + "' </dev/null ";
+    std::string exe = "'";  // appended piecewise: GCC 12's -Wrestrict misfires on "'" + std::string
+    exe += alone.string();
+    exe += "' </dev/null ";
     const std::string args = "render '" + small_scene + "' --width 64 --height 48 --quiet";
 
     const auto png = rt::test::run_in(dir, exe + args + " -o a.png");
