@@ -60,7 +60,7 @@ TEST_CASE("a render that writes no .exr and runs under no mpirun loads neither O
     CHECK_FALSE(loaded(exr, "libmpi"));
 }
 
-TEST_CASE("without its modules beside it, raylanes refuses .exr and mpirun ranks with one line, exit 2, no file",
+TEST_CASE("without its modules beside it raylanes refuses .exr and mpirun ranks with one line and exit 2 and writes no file",
           "[frames][cli]") {
     const fs::path dir = rt::test::scratch_dir("frames_modules_missing");
     const fs::path alone = dir / "bin" / "raylanes";
@@ -90,7 +90,7 @@ TEST_CASE("without its modules beside it, raylanes refuses .exr and mpirun ranks
     CHECK_FALSE(fs::exists(dir / "b.png"));
 }
 
-TEST_CASE("PNGs encoded on the kept threads, also from several threads at once, are the same bytes", "[frames][image]") {
+TEST_CASE("PNGs encoded on the kept threads are the same bytes also when several threads encode at once", "[frames][image]") {
     const int width = 97, height = 301;  // five bands of 64 rows, the last one short
     std::vector<std::uint8_t> rgb(std::size_t(width) * height * 3);
     for (std::size_t i = 0; i < rgb.size(); ++i) rgb[i] = std::uint8_t((i * 7 + i / 291) & 0xff);
@@ -106,7 +106,7 @@ TEST_CASE("PNGs encoded on the kept threads, also from several threads at once, 
     for (const auto& out : each) CHECK(out == first);
 }
 
-TEST_CASE("the kept threads run every job index once, and a busy pool gives a caller threads of its own",
+TEST_CASE("the kept threads run every job index once and a busy pool gives a caller threads of its own",
           "[frames]") {
     std::vector<int> runs(4, 0);
     rt::worker_pool().run(4, [&](int i) { ++runs[std::size_t(i)]; });
