@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstdint>
 #include <filesystem>
+#include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -104,6 +106,10 @@ TEST_CASE("PNGs encoded on the kept threads are the same bytes also when several
         for (auto& t : threads) t.join();
     }
     for (const auto& out : each) CHECK(out == first);
+    for (int threads : {1, 2, 3, 8}) {
+        INFO("threads " << threads);
+        CHECK(rt::encode_png_rgb8(rgb.data(), width, height, threads) == first);
+    }
 }
 
 TEST_CASE("the kept threads run every job index once and a busy pool gives a caller threads of its own",
@@ -116,4 +122,23 @@ TEST_CASE("the kept threads run every job index once and a busy pool gives a cal
     rt::worker_pool().run(2, [&](int i) { rt::worker_pool().run(3, [&](int j) { ++inner[std::size_t(i)][std::size_t(j)]; }); });
     CHECK(inner[0] == std::vector<int>{1, 1, 1});
     CHECK(inner[1] == std::vector<int>{1, 1, 1});
+}
+
+TEST_CASE("a PNG encoded with threads 1 is compressed on the calling thread alone", "[frames][image]") {
+    const int width = 40, height = 640;  // ten bands
+    std::mutex lock;
+    std::set<std::thread::id> seen;
+    const rt::Rgb8Rows rows = [&](int row0, int count, std::uint8_t* out) {
+        {
+            const std::lock_guard<std::mutex> hold(lock);
+            seen.insert(std::this_thread::get_id());
+        }
+        for (int i = 0; i < count * width * 3; ++i) out[i] = std::uint8_t(row0 + i);
+    };
+    const std::vector<std::uint8_t> one = rt::encode_png_rows(width, height, rows, 1);
+    CHECK(seen == std::set<std::thread::id>{std::this_thread::get_id()});
+    seen.clear();
+    CHECK(rt::encode_png_rows(width, height, rows, 2) == one);
+    CHECK(seen.size() <= 2);
+    CHECK(seen.count(std::this_thread::get_id()) <= 1);
 }

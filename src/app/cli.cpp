@@ -298,7 +298,9 @@ int cmd_render(RenderArgs r) {
     OutputSet outputs;
     const auto t_write = Clock::now();
     if (!result.rgb8.empty()) {
-        stage_image_rgb8(outputs, r.output, result.image.width, result.image.height, result.rgb8.data());
+        // --threads bounds the PNG's compressing threads too: a 1-thread run uses one core.
+        stage_image_rgb8(outputs, r.output, result.image.width, result.image.height, result.rgb8.data(),
+                         options.threads);
     } else {
         outputs.stage(r.output, encode_image(r.output, result.image, scene.render.tonemap));
     }

@@ -75,8 +75,10 @@ class OutputSet;
 /// Stages in `outputs` the PNG or PPM file of `rgb8`, `width` x `height` 8-bit RGB pixels, row-major
 /// (the bytes encode_image writes for an image whose to_8bit is `rgb8`). A PPM is written straight
 /// from `rgb8`, with no copy. Throws rt::Error(1) for an empty image or one that cannot be written,
-/// (2) for a path that is not .png or .ppm.
-void stage_image_rgb8(OutputSet& outputs, const std::string& path, int width, int height, const std::uint8_t* rgb8);
+/// (2) for a path that is not .png or .ppm. A PNG is compressed on at most `threads` threads (0: one
+/// per hardware thread); the bytes do not depend on it.
+void stage_image_rgb8(OutputSet& outputs, const std::string& path, int width, int height, const std::uint8_t* rgb8,
+                      int threads = 0);
 
 /// Writes `image` alone to `path` (encode_image, then write_file_atomically): on failure no file
 /// appears and an existing one is untouched. Throws rt::Error(1) when writing fails, (2) for an

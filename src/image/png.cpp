@@ -105,7 +105,7 @@ void put_chunk(Bytes& out, const char* type, const std::uint8_t* data, std::size
 
 }  // namespace
 
-Bytes encode_png_rows(int width, int height, const Rgb8Rows& rows) {
+Bytes encode_png_rows(int width, int height, const Rgb8Rows& rows, int threads) {
     const int band_count = (height + band_rows - 1) / band_rows;
     std::vector<Band> bands(static_cast<std::size_t>(band_count));
     std::atomic<int> next{0};
@@ -127,8 +127,8 @@ Bytes encode_png_rows(int width, int height, const Rgb8Rows& rows) {
     };
     // The process's kept threads (core/worker_pool.h): after a render they are there already,
     // their malloc arenas warm, so an encode starts no thread and first-touches no new arena.
-    const int threads = std::min(band_count, int(std::max(1u, std::thread::hardware_concurrency())));
-    worker_pool().run(threads, [&](int) { work(); });
+    const int hardware = int(std::max(1u, std::thread::hardware_concurrency()));
+    worker_pool().run(std::min(band_count, threads > 0 ? threads : hardware), [&](int) { work(); });
     if (failure) std::rethrow_exception(failure);
 
     std::size_t deflated = 0;
@@ -157,11 +157,11 @@ Bytes encode_png_rows(int width, int height, const Rgb8Rows& rows) {
     return out;
 }
 
-Bytes encode_png_rgb8(const std::uint8_t* rgb, int width, int height) {
+Bytes encode_png_rgb8(const std::uint8_t* rgb, int width, int height, int threads) {
     const std::size_t stride = std::size_t(width) * 3;
     return encode_png_rows(width, height, [rgb, stride](int row0, int rows, std::uint8_t* out) {
         std::memcpy(out, rgb + std::size_t(row0) * stride, std::size_t(rows) * stride);
-    });
+    }, threads);
 }
 
 }  // namespace rt

@@ -92,7 +92,8 @@ bool is_8bit_format(const std::string& path) {
     return format == ImageFormat::png || format == ImageFormat::ppm;
 }
 
-void stage_image_rgb8(OutputSet& outputs, const std::string& path, int width, int height, const std::uint8_t* rgb8) {
+void stage_image_rgb8(OutputSet& outputs, const std::string& path, int width, int height, const std::uint8_t* rgb8,
+                      int threads) {
     const ImageFormat format = image_format(path);
     if (format != ImageFormat::png && format != ImageFormat::ppm)
         throw Error(path + ": cannot write 8-bit pixels as " + path.substr(path.rfind('.') + 1) + " (only .png, .ppm)", 2);
@@ -100,7 +101,7 @@ void stage_image_rgb8(OutputSet& outputs, const std::string& path, int width, in
         throw Error(path + ": cannot write: the image is empty (" + std::to_string(width) + "x" + std::to_string(height) + ")", 1);
     const std::span<const std::uint8_t> pixels(rgb8, std::size_t(width) * std::size_t(height) * 3);
     if (format == ImageFormat::png) {
-        const Bytes bytes = encode_png_rgb8(rgb8, width, height);
+        const Bytes bytes = encode_png_rgb8(rgb8, width, height, threads);
         if (bytes.empty()) throw Error(path + ": cannot write: encoding failed", 1);
         outputs.stage(path, bytes);
         return;
