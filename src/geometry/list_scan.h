@@ -4,11 +4,72 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 #include "geometry/kind_tests.h"
 
 namespace rt {
 RT_ISA_BEGIN
+
+/// Kinds whose broadcast test comes in two stages (KindTests<K>::first, second: the part before
+/// the test's long-latency operation, and the rest, which gives the lanes hit after t_min).
+template <class K, class Float, class Prepared>
+concept StagedTest = requires(const typename K::Arrays& arrays, const Prepared& ray, const simd::Mask<Float>& m,
+                              Float& t) {
+    KindTests<K>::template second<Float>(KindTests<K>::template first<Float>(KindTests<K>::at(arrays, 0), ray, m),
+                                         ray, t);
+};
+
+/// The second stage of one primitive's test (id `id`, first stage `stage`) merged into `hit`:
+/// what `intersect` does for the lanes whose best distance is not -inf, without its early exit
+/// when no lane meets the primitive (a mask of no lanes changes nothing).
+template <class K, class Float, class Prepared, class Stage>
+RT_INLINE void finish_closest(const Stage& stage, std::int32_t id, const Prepared& ray, Hit<Float>& hit) {
+    Float t;
+    const simd::Mask<Float> found =
+        KindTests<K>::template second<Float>(stage, ray, t) && closer<Float, IdOrder::rising>(hit, t, id);
+    hit.t = simd::select(found, t, hit.t);
+    hit.prim = simd::select(found, simd::Int<Float>(id), hit.prim);
+}
+
+/// closest_in_list for kinds with a two-stage test and at least two primitives.
+template <class K, class Float, class Prepared>
+RT_INLINE void closest_in_list_staged(const typename K::Arrays& arrays, std::int32_t first_id, const Prepared& ray,
+                                      Hit<Float>& hit, const simd::Mask<Float>& active) {
+    using T = KindTests<K>;
+    const std::size_t n = K::size(arrays);
+    // SIMD: lanes outside `active` scan with a best distance of -inf, which no t beats (NaN
+    // neither), and get their own back at the end: no mask of `active` on every primitive's
+    // chain. Two hit records, over the even and the odd primitives, as in closest_in_list.
+    const Float kept_t = hit.t;
+    hit.t = simd::select(active, hit.t, Float(-std::numeric_limits<float>::infinity()));
+    Hit<Float> odd = hit;
+    // SIMD: software-pipelined: the first stage of primitives i + 2, i + 3 is issued before the
+    // second stage (square root, division) of i, i + 1, so that the out-of-order window holds
+    // independent work rather than one primitive's whole dependent chain (docs/benchmarks.md,
+    // "Primitive kernels, kern session 6"). No early exit: whether any lane meets a primitive
+    // is unpredictable in a list scan.
+    auto even_stage = T::template first<Float>(T::at(arrays, 0), ray, active);
+    auto odd_stage = T::template first<Float>(T::at(arrays, 1), ray, active);
+    std::size_t i = 0;
+    for (; i + 3 < n; i += 2) {
+        const auto next_even = T::template first<Float>(T::at(arrays, i + 2), ray, active);
+        const auto next_odd = T::template first<Float>(T::at(arrays, i + 3), ray, active);
+        const std::int32_t id = first_id + std::int32_t(i);
+        finish_closest<K>(even_stage, id, ray, hit);
+        finish_closest<K>(odd_stage, id + 1, ray, odd);
+        even_stage = next_even;
+        odd_stage = next_odd;
+    }
+    finish_closest<K>(even_stage, first_id + std::int32_t(i), ray, hit);
+    finish_closest<K>(odd_stage, first_id + std::int32_t(i) + 1, ray, odd);
+    i += 2;
+    const simd::Mask<Float> odd_wins = beats(odd.t, odd.prim, hit.t, hit.prim);
+    hit.t = simd::select(odd_wins, odd.t, hit.t);
+    hit.prim = simd::select(odd_wins, odd.prim, hit.prim);
+    if (i < n) finish_closest<K>(T::template first<Float>(T::at(arrays, i), ray, active), first_id + std::int32_t(i), ray, hit);
+    hit.t = simd::select(active, hit.t, kept_t);
+}
 
 /// Every primitive of kind `K` in `arrays` (ids first_id + i) against the rays of `active`,
 /// closest hit: `hit` updated by the tie rule. `ray` is the kind's preparation of the rays
@@ -18,6 +79,9 @@ template <class K, class Float, class Prepared>
 RT_INLINE void closest_in_list(const typename K::Arrays& arrays, std::int32_t first_id, const Prepared& ray,
                                Hit<Float>& hit, const simd::Mask<Float>& active) {
     const std::size_t n = K::size(arrays);
+    if constexpr (StagedTest<K, Float, Prepared>) {
+        if (n >= 2) return closest_in_list_staged<K>(arrays, first_id, ray, hit, active);
+    }
     std::size_t i = 0;
     if (n >= 2) {
         // SIMD: two hit records, over the even and the odd primitives, so that two independent

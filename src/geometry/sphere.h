@@ -20,19 +20,51 @@ struct SphereData {
 /// (the squared distance from the centre to the line), not h^2 - (|oc|^2 - r^2): the textbook
 /// form cancels catastrophically for far-away spheres and reports grazing hits that miss by
 /// more than the sphere's radius (Haines et al., Ray Tracing Gems ch. 7).
+///
+/// The test is two stages (sphere_meet, then sphere_root): list scans run the first stage of the
+/// next spheres while the square root of earlier ones is in flight (geometry/list_scan.h).
 template <class Float>
-RT_INLINE simd::Mask<Float> sphere_t(const Vec3<Float>& center, const Float& radius2, const Vec3<Float>& org,
-                                  const Vec3<Float>& dir, const Float& t_min, Float& t) {
+struct SphereMeet {
+    Float h;                  ///< d.(c - e)
+    Float disc;               ///< r^2 - |oc - h d|^2: the line meets the sphere where disc >= 0
+    simd::Mask<Float> meets;  ///< disc >= 0
+};
+
+template <class Float>
+[[nodiscard]] RT_INLINE SphereMeet<Float> sphere_meet(const Vec3<Float>& center, const Float& radius2,
+                                                   const Vec3<Float>& org, const Vec3<Float>& dir) {
     const Vec3<Float> oc = center - org;
     const Float h = dot(dir, oc);
     const Vec3<Float> off_axis = oc - dir * h;
     const Float disc = radius2 - dot(off_axis, off_axis);
-    const simd::Mask<Float> meets = disc >= Float(0.f);
-    if (simd::none(meets)) return meets;  // SIMD: skips sqrt only when every lane missed
-    const Float root = simd::sqrt(simd::max(disc, Float(0.f)));
-    const Float near = h - root;
-    t = simd::select(near > t_min, near, h + root);
-    return meets;
+    return {h, disc, disc >= Float(0.f)};
+}
+
+/// The near root if it lies after t_min, else the far one (meaningful where m.meets), and in
+/// `ahead` the lanes where that root lies after t_min.
+template <class Float>
+[[nodiscard]] RT_INLINE Float sphere_root(const SphereMeet<Float>& m, const Float& t_min, simd::Mask<Float>& ahead) {
+    // SIMD: maxps, not max's compare and select: maxps(a, b) is a > b ? a : b, max's own rule,
+    // for every input (NaN and signed zeros included), without the compare into a mask register
+    // and the masked move on the chain to the square root (about 5 cycles on AVX-512).
+    const Float root = simd::sqrt(simd::fast_max(m.disc, Float(0.f)));
+    const Float near = m.h - root, far = m.h + root;
+    const simd::Mask<Float> near_ahead = near > t_min;
+    // The lanes where select(near_ahead, near, far) > t_min, from the two roots side by side
+    // rather than one compare after the select.
+    ahead = near_ahead || far > t_min;
+    return simd::select(near_ahead, near, far);
+}
+
+/// The whole test (the two stages above): the lanes that meet the sphere, and their t.
+template <class Float>
+RT_INLINE simd::Mask<Float> sphere_t(const Vec3<Float>& center, const Float& radius2, const Vec3<Float>& org,
+                                  const Vec3<Float>& dir, const Float& t_min, Float& t) {
+    const SphereMeet<Float> m = sphere_meet(center, radius2, org, dir);
+    if (simd::none(m.meets)) return m.meets;  // SIMD: skips sqrt only when every lane missed
+    simd::Mask<Float> ahead;
+    t = sphere_root(m, t_min, ahead);
+    return m.meets;
 }
 
 /// The same with one sphere broadcast to every lane (rays in lanes). SIMD: the BVH's leaf groups
@@ -49,10 +81,12 @@ RT_INLINE simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray,
 template <class Float, IdOrder order = IdOrder::any>
 [[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const SphereData& s, std::int32_t prim, const Ray<Float>& ray,
                                                  Hit<Float>& hit, simd::Mask<Float> active) {
-    Float t(0.f);
-    active = active && sphere_t(s, ray, t);
-    if (simd::none(active)) return active;
-    active = active && t > ray.t_min && closer<Float, order>(hit, t, prim);
+    const SphereMeet<Float> m = sphere_meet(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir);
+    active = active && m.meets;
+    if (simd::none(active)) return active;  // SIMD: skips sqrt only when every lane missed
+    simd::Mask<Float> ahead;
+    const Float t = sphere_root(m, ray.t_min, ahead);
+    active = active && ahead && closer<Float, order>(hit, t, prim);
     hit.t = simd::select(active, t, hit.t);
     hit.prim = simd::select(active, simd::Int<Float>(prim), hit.prim);
     return active;
@@ -62,10 +96,12 @@ template <class Float, IdOrder order = IdOrder::any>
 template <class Float>
 [[nodiscard]] RT_INLINE simd::Mask<Float> occludes(const SphereData& s, const Ray<Float>& ray, const Float& t_max,
                                                 simd::Mask<Float> active) {
-    Float t(0.f);
-    active = active && sphere_t(s, ray, t);
+    const SphereMeet<Float> m = sphere_meet(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir);
+    active = active && m.meets;
     if (simd::none(active)) return active;
-    return active && t > ray.t_min && t < t_max;
+    simd::Mask<Float> ahead;
+    const Float t = sphere_root(m, ray.t_min, ahead);
+    return active && ahead && t < t_max;
 }
 
 [[nodiscard]] inline SphereData sphere_at(const Spheres& s, std::size_t i) {
@@ -99,6 +135,23 @@ struct KindTests<SphereKind> {
     template <class Float>
     [[nodiscard]] RT_INLINE static const Ray<Float>& packet(const Ray<Float>& ray) {
         return ray;
+    }
+    /// The broadcast test in two stages, for list scans that overlap consecutive spheres
+    /// (geometry/list_scan.h): `first` up to the discriminant, `second` the lanes that meet the
+    /// sphere after t_min and their t, the square root included: the lanes and t of sphere_t with
+    /// t > t_min, without its early exit (which changes no lane's answer).
+    template <class Float>
+    using Stage = SphereMeet<Float>;
+    template <class Float>
+    [[nodiscard]] RT_INLINE static Stage<Float> first(const SphereData& s, const Ray<Float>& ray,
+                                                      const simd::Mask<Float>& /*live*/) {
+        return sphere_meet(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir);
+    }
+    template <class Float>
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> second(const Stage<Float>& m, const Ray<Float>& ray, Float& t) {
+        simd::Mask<Float> ahead;
+        t = sphere_root(m, ray.t_min, ahead);
+        return m.meets && t > ray.t_min;
     }
     [[nodiscard]] RT_INLINE static SphereData in_group(const SphereGroup& g, int k) {
         return {{g.v[0][k], g.v[1][k], g.v[2][k]}, g.v[3][k]};

@@ -143,10 +143,19 @@ template <class Float>
 /// with the shear (sx, sy, sz). Lanes outside `live` are never recomputed in double. Rays in
 /// lanes (solve_watertight below) and triangles in lanes (the BVH's leaf groups) both call
 /// this, so a ray and a triangle give the same bits whichever is in the lanes.
+///
+/// Two stages (watertight_stage, then watertight_finish): list scans run the first stage of the
+/// next triangles while the division of earlier ones is in flight (geometry/list_scan.h).
 template <class Float>
-[[nodiscard]] RT_INLINE Watertight<Float> watertight_sheared(const Vec3<Float>& a, const Vec3<Float>& b,
-                                                          const Vec3<Float>& c, const Float& sx, const Float& sy,
-                                                          const Float& sz, const simd::Mask<Float>& live) {
+struct WatertightStage {
+    Float t_scaled, det;      ///< t = t_scaled / det
+    simd::Mask<Float> valid;  ///< inside the edges, and det != 0
+};
+
+template <class Float>
+[[nodiscard]] RT_INLINE WatertightStage<Float> watertight_stage(const Vec3<Float>& a, const Vec3<Float>& b,
+                                                             const Vec3<Float>& c, const Float& sx, const Float& sy,
+                                                             const Float& sz, const simd::Mask<Float>& live) {
     const Float ax = a.x - sx * a.z, ay = a.y - sy * a.z;
     const Float bx = b.x - sx * b.z, by = b.y - sy * b.z;
     const Float cx = c.x - sx * c.z, cy = c.y - sy * c.z;
@@ -173,27 +182,86 @@ template <class Float>
     const simd::Mask<Float> inside = (u >= zero && v >= zero && w >= zero) || (u <= zero && v <= zero && w <= zero);
     const Float det = u + v + w;
     const Float t_scaled = u * (sz * a.z) + v * (sz * b.z) + w * (sz * c.z);
+    return {t_scaled, det, inside && det != zero};
+}
+
+template <class Float>
+[[nodiscard]] RT_INLINE Watertight<Float> watertight_finish(const WatertightStage<Float>& s) {
     Watertight<Float> out;
-    out.valid = inside && det != zero;
-    out.t = t_scaled / det;
+    out.valid = s.valid;
+    out.t = s.t_scaled / s.det;
     return out;
+}
+
+template <class Float>
+[[nodiscard]] RT_INLINE Watertight<Float> watertight_sheared(const Vec3<Float>& a, const Vec3<Float>& b,
+                                                          const Vec3<Float>& c, const Float& sx, const Float& sy,
+                                                          const Float& sz, const simd::Mask<Float>& live) {
+    return watertight_finish(watertight_stage(a, b, c, sx, sy, sz, live));
+}
+
+/// An axis permutation (kx, ky, kz) known at compile time.
+template <int Kx, int Ky, int Kz>
+struct Axes {
+    static constexpr int kx = Kx, ky = Ky, kz = Kz;
+};
+
+/// Coordinate `k` (0 x, 1 y, 2 z) of `v`, `k` known at compile time.
+template <int k>
+[[nodiscard]] RT_INLINE float coord(const Float3& v) {
+    if constexpr (k == 0) return v.x;
+    else if constexpr (k == 1) return v.y;
+    else return v.z;
+}
+
+/// Calls `f(Axes<kx, ky, kz>{})` with the uniform permutation of `r` (one of six; r.uniform
+/// must hold). SIMD: each case then reads a triangle's coordinates by compile-time index,
+/// straight from where they are, not through a copy on the stack indexed by r.kx (a store and
+/// a reload at the head of every triangle's chain: docs/benchmarks.md, "Primitive kernels, kern
+/// session 5"); the branch is the same for every triangle of a packet, so it is predicted.
+template <class Float, class F>
+RT_INLINE decltype(auto) with_axes(const TriangleRay<Float>& r, F&& f) {
+    switch (r.kz * 3 + r.kx) {
+        case 0 * 3 + 1: return f(Axes<1, 2, 0>{});
+        case 0 * 3 + 2: return f(Axes<2, 1, 0>{});
+        case 1 * 3 + 2: return f(Axes<2, 0, 1>{});
+        case 1 * 3 + 0: return f(Axes<0, 2, 1>{});
+        case 2 * 3 + 1: return f(Axes<1, 0, 2>{});
+        default: return f(Axes<0, 1, 2>{});
+    }
+}
+
+/// The first stage of the watertight test of `tri` against the packet `r` (watertight_stage).
+template <class Float>
+[[nodiscard]] RT_INLINE WatertightStage<Float> solve_watertight_stage(const TriangleData& tri,
+                                                                   const TriangleRay<Float>& r,
+                                                                   const simd::Mask<Float>& live) {
+    if (r.uniform) {
+        // SIMD: only the nine vertex coordinates are chosen per case; the test itself is one
+        // copy after the switch (six copies would be six times the code in every leaf loop).
+        Vec3<Float> a, b, c;
+        with_axes(r, [&](auto axes) RT_INLINE_LAMBDA {
+            using A = decltype(axes);
+            const auto rel = [&](const Float3& v) RT_INLINE_LAMBDA {
+                return Vec3<Float>{Float(coord<A::kx>(v)) - r.org_k.x, Float(coord<A::ky>(v)) - r.org_k.y,
+                                   Float(coord<A::kz>(v)) - r.org_k.z};
+            };
+            a = rel(tri.a);
+            b = rel(tri.b);
+            c = rel(tri.c);
+        });
+        return watertight_stage(a, b, c, r.sx, r.sy, r.sz, live);
+    }
+    const Vec3<Float> a = permute(r, Vec3<Float>(tri.a) - r.org);
+    const Vec3<Float> b = permute(r, Vec3<Float>(tri.b) - r.org);
+    const Vec3<Float> c = permute(r, Vec3<Float>(tri.c) - r.org);
+    return watertight_stage(a, b, c, r.sx, r.sy, r.sz, live);
 }
 
 template <class Float>
 [[nodiscard]] RT_INLINE Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r,
                                                         const simd::Mask<Float>& live = simd::Mask<Float>(true)) {
-    if (r.uniform) {  // the same values as the selects below give, chosen by index
-        const float va[3] = {tri.a.x, tri.a.y, tri.a.z}, vb[3] = {tri.b.x, tri.b.y, tri.b.z},
-                    vc[3] = {tri.c.x, tri.c.y, tri.c.z};
-        const auto rel = [&](const float* v) {
-            return Vec3<Float>{Float(v[r.kx]) - r.org_k.x, Float(v[r.ky]) - r.org_k.y, Float(v[r.kz]) - r.org_k.z};
-        };
-        return watertight_sheared(rel(va), rel(vb), rel(vc), r.sx, r.sy, r.sz, live);
-    }
-    const Vec3<Float> a = permute(r, Vec3<Float>(tri.a) - r.org);
-    const Vec3<Float> b = permute(r, Vec3<Float>(tri.b) - r.org);
-    const Vec3<Float> c = permute(r, Vec3<Float>(tri.c) - r.org);
-    return watertight_sheared(a, b, c, r.sx, r.sy, r.sz, live);
+    return watertight_finish(solve_watertight_stage(tri, r, live));
 }
 
 /// Nearest hit with triangle `tri` (id `prim`) by the watertight test; updates lanes in
@@ -267,6 +335,23 @@ struct KindTests<TriangleKind> {
     template <class Float>
     [[nodiscard]] RT_INLINE static TriangleRay<Float> packet(const Ray<Float>& ray) {
         return prepare_triangle_ray(ray);
+    }
+    /// The broadcast test in two stages, for list scans that overlap consecutive triangles
+    /// (geometry/list_scan.h): `first` up to the edge functions and the scaled t, `second` the
+    /// division and the lanes hit after t_min. Together the operations of solve_watertight.
+    template <class Float>
+    using Stage = WatertightStage<Float>;
+    template <class Float>
+    [[nodiscard]] RT_INLINE static Stage<Float> first(const TriangleData& tri, const TriangleRay<Float>& ray,
+                                                      const simd::Mask<Float>& live) {
+        return solve_watertight_stage(tri, ray, live);
+    }
+    template <class Float>
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> second(const Stage<Float>& s, const TriangleRay<Float>& ray,
+                                                            Float& t) {
+        const Watertight<Float> w = watertight_finish(s);
+        t = w.t;
+        return w.valid && t > ray.t_min;
     }
     [[nodiscard]] RT_INLINE static TriangleData in_group(const TriangleGroup& g, int k) {
         return {{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]}, {g.v[6][k], g.v[7][k], g.v[8][k]}};

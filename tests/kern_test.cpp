@@ -1,0 +1,219 @@
+// The kernels' reordered forms: the watertight test's permutation chosen by compile-time index
+// (geometry/triangle.h, with_axes) and the two-stage tests of the software-pipelined list scan
+// (KindTests<K>::first / second, geometry/list_scan.h) against the forms they replace, bit for bit.
+#include <catch2/catch.hpp>
+
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "geometry/all_kinds.h"
+#include "test_util.h"
+
+namespace {
+
+using rt::test::Rng;
+using V = rt::Vec3<float>;
+
+constexpr float inf = std::numeric_limits<float>::infinity();
+
+/// A unit direction whose largest component is on `axis` with sign `sign` (+1 or -1).
+V dominant(Rng& rng, int axis, float sign) {
+    float c[3] = {rng.uniform(-0.6f, 0.6f), rng.uniform(-0.6f, 0.6f), rng.uniform(-0.6f, 0.6f)};
+    c[axis] = sign * rng.uniform(0.7f, 1.f);
+    return rt::normalize(V(c[0], c[1], c[2]));
+}
+
+rt::TriangleData random_triangle(Rng& rng, const V& near) {
+    const V a = near + rng.in_box(1.f);
+    return {{a.x, a.y, a.z}, {a.x + rng.uniform(-1.f, 1.f), a.y + rng.uniform(-1.f, 1.f), a.z + rng.uniform(-1.f, 1.f)},
+            {a.x + rng.uniform(-1.f, 1.f), a.y + rng.uniform(-1.f, 1.f), a.z + rng.uniform(-1.f, 1.f)}};
+}
+
+TEST_CASE("with_axes picks the packet's own permutation, one case for each of the six", "[kern][axes]") {
+    Rng rng(6101);
+    int seen = 0;  // one bit per (kz, kx)
+    for (int axis = 0; axis < 3; ++axis)
+        for (const float sign : {1.f, -1.f}) {
+            rt::Ray<float> ray;
+            ray.org = rng.in_box(2.f);
+            ray.dir = dominant(rng, axis, sign);
+            const rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
+            REQUIRE(r.uniform);
+            CHECK(r.kz == axis);
+            rt::with_axes(r, [&](auto axes) {
+                using A = decltype(axes);
+                CHECK(A::kx == r.kx);
+                CHECK(A::ky == r.ky);
+                CHECK(A::kz == r.kz);
+                seen |= 1 << (A::kz * 3 + A::kx);
+            });
+        }
+    // (kz, kx): (0, 1) (0, 2) (1, 2) (1, 0) (2, 0) (2, 1): six distinct cases.
+    CHECK(seen == ((1 << 1) | (1 << 2) | (1 << 5) | (1 << 3) | (1 << 6) | (1 << 7)));
+}
+
+TEST_CASE("the permutation by index gives the bits of the per-lane selects in each of the six cases",
+          "[kern][axes]") {
+    Rng rng(6102);
+    int hits = 0, compared = 0;
+    for (int axis = 0; axis < 3; ++axis)
+        for (const float sign : {1.f, -1.f})
+            for (int k = 0; k < 400; ++k) {
+                rt::Ray<float> ray;
+                ray.org = rng.in_box(3.f);
+                ray.dir = dominant(rng, axis, sign);
+                ray.t_min = 0.f;
+                // A triangle around a point ahead of the ray, so that about half are hit.
+                const rt::TriangleData tri = random_triangle(rng, ray.org + ray.dir * rng.uniform(1.f, 5.f));
+                const rt::TriangleRay<float> by_index = rt::prepare_triangle_ray(ray);
+                rt::TriangleRay<float> by_select = by_index;
+                by_select.uniform = false;  // the per-lane selects of `permute`
+                const rt::Watertight<float> a = rt::solve_watertight(tri, by_index);
+                const rt::Watertight<float> b = rt::solve_watertight(tri, by_select);
+                CAPTURE(axis, sign, k);
+                REQUIRE(a.valid == b.valid);
+                if (a.valid) {
+                    CHECK(rt::test::bits(a.t) == rt::test::bits(b.t));
+                    ++hits;
+                }
+                ++compared;
+            }
+    CHECK(compared == 6 * 400);
+    CHECK(hits > 300);
+}
+
+TEST_CASE("the sphere test's two stages give sphere_t's lanes and t", "[kern][stages]") {
+    using T = rt::KindTests<rt::SphereKind>;
+    Rng rng(6103);
+    int met = 0;
+    for (int k = 0; k < 2000; ++k) {
+        rt::Ray<float> ray;
+        ray.org = rng.in_box(4.f);
+        const V center = rng.in_box(4.f);
+        const float radius = rng.uniform(0.1f, 2.f);
+        ray.dir = rt::normalize(center + rng.unit() * (radius * rng.uniform(0.f, 1.3f)) - ray.org);
+        ray.t_min = rng.chance(0.2) ? rng.uniform(0.f, 3.f) : 0.f;
+        const rt::SphereData s{{center.x, center.y, center.z}, radius};
+        float t_whole = 0.f, t_staged = 0.f;
+        const bool whole = rt::sphere_t(s, ray, t_whole);
+        const bool staged = T::second<float>(T::first<float>(s, ray, true), ray, t_staged);
+        CAPTURE(k);
+        REQUIRE(whole == staged);
+        if (whole) {
+            CHECK(rt::test::bits(t_whole) == rt::test::bits(t_staged));
+            ++met;
+        }
+    }
+    CHECK(met > 500);
+}
+
+TEST_CASE("the triangle test's two stages give solve_watertight's lanes and t", "[kern][stages]") {
+    using T = rt::KindTests<rt::TriangleKind>;
+    Rng rng(6104);
+    int valid = 0;
+    for (int k = 0; k < 2000; ++k) {
+        rt::Ray<float> ray;
+        ray.org = rng.in_box(4.f);
+        ray.dir = rng.unit();
+        ray.t_min = 0.f;
+        const rt::TriangleData tri = random_triangle(rng, ray.org + ray.dir * rng.uniform(0.5f, 4.f));
+        const rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
+        const rt::Watertight<float> whole = rt::solve_watertight(tri, r);
+        float t = 0.f;
+        const bool staged = T::second<float>(T::first<float>(tri, r, true), r, t);
+        CAPTURE(k);
+        REQUIRE(whole.valid == staged);
+        if (staged) {
+            CHECK(rt::test::bits(whole.t) == rt::test::bits(t));
+            ++valid;
+        }
+    }
+    CHECK(valid > 300);
+}
+
+/// The closest hit of `ray` over the list one primitive at a time in id order by `intersect`
+/// (early exit and all), after an earlier hit (t0, id0).
+template <class K>
+rt::Hit<float> one_at_a_time(const typename K::Arrays& arrays, const rt::Ray<float>& ray, float t0, std::int32_t id0) {
+    rt::Hit<float> hit;
+    hit.t = t0;
+    hit.prim = id0;
+    const auto prepared = rt::KindTests<K>::packet(ray);
+    for (std::size_t i = 0; i < K::size(arrays); ++i)
+        (void)rt::intersect(rt::KindTests<K>::at(arrays, i), std::int32_t(i) + 1000, prepared, hit, true);
+    return hit;
+}
+
+/// closest_in_list (the software-pipelined scan) against one_at_a_time for every list length
+/// 0 .. 9 (the pipeline's prologue, loop, epilogue and odd tail) and 64.
+template <class K, class Add, class Aim>
+void check_scan_lengths(Rng& rng, Add&& add, Aim&& aim) {
+    int hits = 0, rays = 0;
+    for (const int count : {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 64}) {
+        typename K::Arrays arrays;
+        for (int i = 0; i < count; ++i) add(arrays, i);
+        for (int k = 0; k < 300; ++k) {
+            rt::Ray<float> ray;
+            ray.org = rng.in_box(6.f) + V(0.f, 0.f, 10.f);
+            ray.dir = count > 0 && !rng.chance(0.1) ? rt::normalize(aim(arrays, rng.integer(0, count - 1)) - ray.org)
+                                                   : rng.unit();
+            ray.t_min = 0.f;
+            const bool earlier = rng.chance(0.15);
+            const float t0 = earlier ? rng.uniform(5.f, 15.f) : inf;
+            const std::int32_t id0 = earlier ? rng.integer(0, 999) : rt::no_hit;
+            const rt::Hit<float> want = one_at_a_time<K>(arrays, ray, t0, id0);
+            rt::Hit<float> got;
+            got.t = t0;
+            got.prim = id0;
+            rt::closest_in_list<K>(arrays, 1000, rt::KindTests<K>::packet(ray), got, true);
+            CAPTURE(count, k);
+            CHECK(rt::test::bits(got.t) == rt::test::bits(want.t));
+            CHECK(got.prim == want.prim);
+            hits += want.prim >= 1000;
+            ++rays;
+        }
+    }
+    CHECK(rays == 11 * 300);
+    CHECK(hits > 1000);
+}
+
+TEST_CASE("the pipelined sphere scan gives the hit of one test at a time for every list length", "[kern][scan]") {
+    Rng rng(6105);
+    check_scan_lengths<rt::SphereKind>(
+        rng,
+        [&](rt::Spheres& s, int i) {
+            const bool copy = i >= 3 && i % 3 == 0;  // exact ties: the lower id must win
+            const std::size_t j = copy ? std::size_t(rng.integer(0, i - 1)) : 0;
+            const V c = copy ? V(s.cx[j], s.cy[j], s.cz[j]) : rng.in_box(3.f);
+            s.cx.push_back(c.x), s.cy.push_back(c.y), s.cz.push_back(c.z);
+            s.radius.push_back(copy ? s.radius[j] : rng.uniform(0.3f, 1.2f));
+            s.material.push_back(0);
+        },
+        [&](const rt::Spheres& s, int k) {
+            const auto j = std::size_t(k);
+            return V(s.cx[j], s.cy[j], s.cz[j]) + rng.unit() * (s.radius[j] * rng.uniform(0.f, 1.1f));
+        });
+}
+
+TEST_CASE("the pipelined triangle scan gives the hit of one test at a time for every list length", "[kern][scan]") {
+    Rng rng(6106);
+    check_scan_lengths<rt::TriangleKind>(
+        rng,
+        [&](rt::Triangles& t, int i) {
+            const bool copy = i >= 3 && i % 3 == 0;  // exact ties: the lower id must win
+            const std::size_t j = copy ? std::size_t(rng.integer(0, i - 1)) : 0;
+            const rt::TriangleData d = copy ? rt::triangle_at(t, j) : random_triangle(rng, rng.in_box(3.f));
+            t.ax.push_back(d.a.x), t.ay.push_back(d.a.y), t.az.push_back(d.a.z);
+            t.bx.push_back(d.b.x), t.by.push_back(d.b.y), t.bz.push_back(d.b.z);
+            t.cx.push_back(d.c.x), t.cy.push_back(d.c.y), t.cz.push_back(d.c.z);
+            t.nx.push_back(0), t.ny.push_back(0), t.nz.push_back(1), t.material.push_back(0);
+        },
+        [&](const rt::Triangles& t, int k) {
+            const rt::TriangleData d = rt::triangle_at(t, std::size_t(k));
+            const float beta = rng.uniform(-0.1f, 1.1f), gamma = rng.uniform(-0.1f, 1.1f - beta);
+            return V(d.a) + (V(d.b) - V(d.a)) * beta + (V(d.c) - V(d.a)) * gamma;
+        });
+}
+
+}  // namespace
