@@ -24,10 +24,14 @@ V dominant(Rng& rng, int axis, float sign) {
     return rt::normalize(V(c[0], c[1], c[2]));
 }
 
-rt::TriangleData random_triangle(Rng& rng, const V& near) {
-    const V a = near + rng.in_box(1.f);
-    return {{a.x, a.y, a.z}, {a.x + rng.uniform(-1.f, 1.f), a.y + rng.uniform(-1.f, 1.f), a.z + rng.uniform(-1.f, 1.f)},
-            {a.x + rng.uniform(-1.f, 1.f), a.y + rng.uniform(-1.f, 1.f), a.z + rng.uniform(-1.f, 1.f)}};
+/// A random triangle near `p`: half of them with centroid `p` (so a ray through `p` hits them).
+rt::TriangleData random_triangle(Rng& rng, const V& p) {
+    const V e1 = rng.in_box(1.f), e2 = rng.in_box(1.f);
+    const bool around = rng.chance(0.5);
+    const V a = around ? p - e1 - e2 : p + rng.in_box(1.f);
+    const V b = around ? p + e1 * 2.f - e2 : a + e1;
+    const V c = around ? p - e1 + e2 * 2.f : a + e2;
+    return {{a.x, a.y, a.z}, {b.x, b.y, b.z}, {c.x, c.y, c.z}};
 }
 
 TEST_CASE("with_axes picks the packet's own permutation, one case for each of the six", "[kern][axes]") {
@@ -80,10 +84,10 @@ TEST_CASE("the permutation by index gives the bits of the per-lane selects in ea
                 ++compared;
             }
     CHECK(compared == 6 * 400);
-    CHECK(hits > 300);
+    CHECK(hits > 600);
 }
 
-TEST_CASE("the sphere test's two stages give sphere_t's lanes and t", "[kern][stages]") {
+TEST_CASE("the sphere test's two stages give sphere_t's lanes after t_min and their t", "[kern][stages]") {
     using T = rt::KindTests<rt::SphereKind>;
     Rng rng(6103);
     int met = 0;
@@ -96,7 +100,7 @@ TEST_CASE("the sphere test's two stages give sphere_t's lanes and t", "[kern][st
         ray.t_min = rng.chance(0.2) ? rng.uniform(0.f, 3.f) : 0.f;
         const rt::SphereData s{{center.x, center.y, center.z}, radius};
         float t_whole = 0.f, t_staged = 0.f;
-        const bool whole = rt::sphere_t(s, ray, t_whole);
+        const bool whole = rt::sphere_t(s, ray, t_whole) && t_whole > ray.t_min;
         const bool staged = T::second<float>(T::first<float>(s, ray, true), ray, t_staged);
         CAPTURE(k);
         REQUIRE(whole == staged);
@@ -108,7 +112,7 @@ TEST_CASE("the sphere test's two stages give sphere_t's lanes and t", "[kern][st
     CHECK(met > 500);
 }
 
-TEST_CASE("the triangle test's two stages give solve_watertight's lanes and t", "[kern][stages]") {
+TEST_CASE("the triangle test's two stages give solve_watertight's lanes after t_min and their t", "[kern][stages]") {
     using T = rt::KindTests<rt::TriangleKind>;
     Rng rng(6104);
     int valid = 0;
@@ -118,12 +122,14 @@ TEST_CASE("the triangle test's two stages give solve_watertight's lanes and t", 
         ray.dir = rng.unit();
         ray.t_min = 0.f;
         const rt::TriangleData tri = random_triangle(rng, ray.org + ray.dir * rng.uniform(0.5f, 4.f));
-        const rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
+        rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
         const rt::Watertight<float> whole = rt::solve_watertight(tri, r);
+        ray.t_min = rng.chance(0.2) ? rng.uniform(0.f, 3.f) : 0.f;
+        r.t_min = ray.t_min;
         float t = 0.f;
         const bool staged = T::second<float>(T::first<float>(tri, r, true), r, t);
         CAPTURE(k);
-        REQUIRE(whole.valid == staged);
+        REQUIRE((whole.valid && whole.t > ray.t_min) == staged);
         if (staged) {
             CHECK(rt::test::bits(whole.t) == rt::test::bits(t));
             ++valid;

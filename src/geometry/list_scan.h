@@ -67,7 +67,10 @@ RT_INLINE void closest_in_list_staged(const typename K::Arrays& arrays, std::int
     const simd::Mask<Float> odd_wins = beats(odd.t, odd.prim, hit.t, hit.prim);
     hit.t = simd::select(odd_wins, odd.t, hit.t);
     hit.prim = simd::select(odd_wins, odd.prim, hit.prim);
-    if (i < n) finish_closest<K>(T::template first<Float>(T::at(arrays, i), ray, active), first_id + std::int32_t(i), ray, hit);
+    if (i < n) {
+        const auto last = T::template first<Float>(T::at(arrays, i), ray, active);
+        finish_closest<K>(last, first_id + std::int32_t(i), ray, hit);
+    }
     hit.t = simd::select(active, hit.t, kept_t);
 }
 
@@ -80,7 +83,16 @@ RT_INLINE void closest_in_list(const typename K::Arrays& arrays, std::int32_t fi
                                Hit<Float>& hit, const simd::Mask<Float>& active) {
     const std::size_t n = K::size(arrays);
     if constexpr (StagedTest<K, Float, Prepared>) {
-        if (n >= 2) return closest_in_list_staged<K>(arrays, first_id, ray, hit, active);
+        if (n >= 2) {
+            // A kind may hand the scan a more specific preparation (KindTests<TriangleKind>::scan).
+            if constexpr (requires { KindTests<K>::scan(ray, [](const auto&) {}); })
+                KindTests<K>::scan(ray, [&](const auto& r) RT_INLINE_LAMBDA {
+                    closest_in_list_staged<K>(arrays, first_id, r, hit, active);
+                });
+            else
+                closest_in_list_staged<K>(arrays, first_id, ray, hit, active);
+            return;
+        }
     }
     std::size_t i = 0;
     if (n >= 2) {

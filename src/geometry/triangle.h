@@ -231,6 +231,20 @@ RT_INLINE decltype(auto) with_axes(const TriangleRay<Float>& r, F&& f) {
     }
 }
 
+/// The first stage of the watertight test of `tri` against a packet whose lanes share the
+/// permutation `A` (r.uniform): `tri`'s coordinates chosen at compile time, the same values as
+/// the selects of `permute` give.
+template <class A, class Float>
+[[nodiscard]] RT_INLINE WatertightStage<Float> watertight_stage_axes(const TriangleData& tri,
+                                                                  const TriangleRay<Float>& r,
+                                                                  const simd::Mask<Float>& live) {
+    const auto rel = [&](const Float3& v) RT_INLINE_LAMBDA {
+        return Vec3<Float>{Float(coord<A::kx>(v)) - r.org_k.x, Float(coord<A::ky>(v)) - r.org_k.y,
+                           Float(coord<A::kz>(v)) - r.org_k.z};
+    };
+    return watertight_stage(rel(tri.a), rel(tri.b), rel(tri.c), r.sx, r.sy, r.sz, live);
+}
+
 /// The first stage of the watertight test of `tri` against the packet `r` (watertight_stage).
 template <class Float>
 [[nodiscard]] RT_INLINE WatertightStage<Float> solve_watertight_stage(const TriangleData& tri,
@@ -257,6 +271,13 @@ template <class Float>
     const Vec3<Float> c = permute(r, Vec3<Float>(tri.c) - r.org);
     return watertight_stage(a, b, c, r.sx, r.sy, r.sz, live);
 }
+
+/// A packet whose lanes share the permutation `A` (TriangleRay::uniform), `A` known at compile
+/// time: a list scan chooses it once per list (KindTests<TriangleKind>::scan), not per triangle.
+template <class A, class Float>
+struct AxesRay {
+    const TriangleRay<Float>& ray;
+};
 
 template <class Float>
 [[nodiscard]] RT_INLINE Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r,
@@ -352,6 +373,24 @@ struct KindTests<TriangleKind> {
         const Watertight<Float> w = watertight_finish(s);
         t = w.t;
         return w.valid && t > ray.t_min;
+    }
+    /// The same for a packet of one known permutation (AxesRay).
+    template <class Float, class A>
+    [[nodiscard]] RT_INLINE static Stage<Float> first(const TriangleData& tri, const AxesRay<A, Float>& r,
+                                                      const simd::Mask<Float>& live) {
+        return watertight_stage_axes<A>(tri, r.ray, live);
+    }
+    template <class Float, class A>
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> second(const Stage<Float>& s, const AxesRay<A, Float>& r,
+                                                            Float& t) {
+        return second<Float>(s, r.ray, t);
+    }
+    /// Calls `f` with the packet `r` as the list scans should see it: an AxesRay when its lanes
+    /// share one permutation (six copies of the scan, one branch per list), else `r` itself.
+    template <class Float, class F>
+    RT_INLINE static void scan(const TriangleRay<Float>& r, F&& f) {
+        if (r.uniform) with_axes(r, [&](auto axes) RT_INLINE_LAMBDA { f(AxesRay<decltype(axes), Float>{r}); });
+        else f(r);
     }
     [[nodiscard]] RT_INLINE static TriangleData in_group(const TriangleGroup& g, int k) {
         return {{g.v[0][k], g.v[1][k], g.v[2][k]}, {g.v[3][k], g.v[4][k], g.v[5][k]}, {g.v[6][k], g.v[7][k], g.v[8][k]}};

@@ -122,9 +122,9 @@ void triangle_list_hits(const Triangles& triangles, const ProbeRays& rays, const
 }
 
 /// The ceiling of sphere_list_hits (benchmarks only, not a closest-hit query): the arithmetic of
-/// sphere_t (geometry/sphere.h) and a distance compare per ray and sphere, on four packets at
-/// once, with nothing else: no active flags, no ids, no early exit, no tie rule. Writes each
-/// ray's nearest t. `rays.count` must be a multiple of 4 x lanes.
+/// sphere_t (geometry/sphere.h: sphere_meet, sphere_root) and a distance compare per ray and
+/// sphere, on four packets at once, with nothing else: no active flags, no ids, no early exit,
+/// no tie rule. Writes each ray's nearest t. `rays.count` must be a multiple of 4 x lanes.
 template <class Float>
 void sphere_list_ceiling(const Spheres& s, const ProbeRays& rays, float* t_out) {
     constexpr int w = simd::lanes<Float>, packets = 4;
@@ -140,14 +140,10 @@ void sphere_list_ceiling(const Spheres& s, const ProbeRays& rays, float* t_out) 
             const Vec3<Float> center{Float(s.cx[j]), Float(s.cy[j]), Float(s.cz[j])};
             const Float radius2(s.radius[j] * s.radius[j]);
             for (int p = 0; p < packets; ++p) {
-                const Vec3<Float> oc = center - ray[p].org;
-                const Float h = dot(ray[p].dir, oc);
-                const Vec3<Float> off_axis = oc - ray[p].dir * h;
-                const Float disc = radius2 - dot(off_axis, off_axis);
-                const Float root = simd::sqrt(simd::max(disc, Float(0.f)));
-                const Float near = h - root;
-                const Float t = simd::select(near > ray[p].t_min, near, h + root);
-                best[p] = simd::select(disc >= Float(0.f) && t > ray[p].t_min && t < best[p], t, best[p]);
+                const SphereMeet<Float> m = sphere_meet(center, radius2, ray[p].org, ray[p].dir);
+                simd::Mask<Float> ahead;
+                const Float t = sphere_root(m, ray[p].t_min, ahead);
+                best[p] = simd::select(m.meets && ahead && t < best[p], t, best[p]);
             }
         }
         for (int p = 0; p < packets; ++p) simd::store<Float>(t_out + i + p * w, best[p]);
