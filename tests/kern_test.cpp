@@ -1,6 +1,7 @@
 // The kernels' reordered forms: the watertight test's permutation chosen by compile-time index
-// (geometry/triangle.h, with_axes) and the two-stage tests of the software-pipelined list scan
-// (KindTests<K>::first / second, geometry/list_scan.h) against the forms they replace, bit for bit.
+// (geometry/triangle.h, with_axes), the two-stage triangle test of the software-pipelined list scan
+// (KindTests<TriangleKind>::first / second, geometry/list_scan.h) and the sphere's lanes after
+// t_min, against the forms they replace, bit for bit.
 #include <catch2/catch.hpp>
 
 #include <cstdint>
@@ -87,8 +88,8 @@ TEST_CASE("the permutation by index gives the bits of the per-lane selects in ea
     CHECK(hits > 600);
 }
 
-TEST_CASE("the sphere test's two stages give sphere_t's lanes after t_min and their t", "[kern][stages]") {
-    using T = rt::KindTests<rt::SphereKind>;
+TEST_CASE("the sphere test's lanes after t_min from both roots side by side are those of t > t_min",
+          "[kern][stages]") {
     Rng rng(6103);
     int met = 0;
     for (int k = 0; k < 2000; ++k) {
@@ -97,17 +98,18 @@ TEST_CASE("the sphere test's two stages give sphere_t's lanes after t_min and th
         const V center = rng.in_box(4.f);
         const float radius = rng.uniform(0.1f, 2.f);
         ray.dir = rt::normalize(center + rng.unit() * (radius * rng.uniform(0.f, 1.3f)) - ray.org);
-        ray.t_min = rng.chance(0.2) ? rng.uniform(0.f, 3.f) : 0.f;
-        const rt::SphereData s{{center.x, center.y, center.z}, radius};
-        float t_whole = 0.f, t_staged = 0.f;
-        const bool whole = rt::sphere_t(s, ray, t_whole) && t_whole > ray.t_min;
-        const bool staged = T::second<float>(T::first<float>(s, ray, true), ray, t_staged);
+        ray.t_min = rng.chance(0.3) ? rng.uniform(0.f, 8.f) : 0.f;
+        const rt::SphereMeet<float> m = rt::sphere_meet(center, radius * radius, ray.org, ray.dir);
+        bool ahead = false;
+        const float t = rt::sphere_root(m, ray.t_min, ahead);
         CAPTURE(k);
-        REQUIRE(whole == staged);
-        if (whole) {
-            CHECK(rt::test::bits(t_whole) == rt::test::bits(t_staged));
-            ++met;
-        }
+        if (!m.meets) continue;
+        CHECK(ahead == (t > ray.t_min));
+        // and the whole test, whose early exit and max are arranged differently, gives the same t
+        float t_whole = 0.f;
+        REQUIRE(rt::sphere_t(rt::SphereData{{center.x, center.y, center.z}, radius}, ray, t_whole));
+        CHECK(rt::test::bits(t_whole) == rt::test::bits(t));
+        ++met;
     }
     CHECK(met > 500);
 }
@@ -151,8 +153,8 @@ rt::Hit<float> one_at_a_time(const typename K::Arrays& arrays, const rt::Ray<flo
     return hit;
 }
 
-/// closest_in_list (the software-pipelined scan) against one_at_a_time for every list length
-/// 0 .. 9 (the pipeline's prologue, loop, epilogue and odd tail) and 64.
+/// closest_in_list (for triangles the software-pipelined scan) against one_at_a_time for every
+/// list length 0 .. 9 (the pipeline's prologue, loop, epilogue and odd tail) and 64.
 template <class K, class Add, class Aim>
 void check_scan_lengths(Rng& rng, Add&& add, Aim&& aim) {
     int hits = 0, rays = 0;
@@ -184,7 +186,7 @@ void check_scan_lengths(Rng& rng, Add&& add, Aim&& aim) {
     CHECK(hits > 1000);
 }
 
-TEST_CASE("the pipelined sphere scan gives the hit of one test at a time for every list length", "[kern][scan]") {
+TEST_CASE("the sphere scan gives the hit of one test at a time for every list length", "[kern][scan]") {
     Rng rng(6105);
     check_scan_lengths<rt::SphereKind>(
         rng,

@@ -12,7 +12,9 @@ namespace rt {
 RT_ISA_BEGIN
 
 /// Kinds whose broadcast test comes in two stages (KindTests<K>::first, second: the part before
-/// the test's long-latency operation, and the rest, which gives the lanes hit after t_min).
+/// the test's long-latency operation, and the rest, which gives the lanes hit after t_min): the
+/// triangles. (Spheres are not: scanned so, without their early exit, they ran no faster and
+/// executed a quarter more instructions, docs/benchmarks.md, "Primitive kernels, kern session 6".)
 template <class K, class Float, class Prepared>
 concept StagedTest = requires(const typename K::Arrays& arrays, const Prepared& ray, const simd::Mask<Float>& m,
                               Float& t) {
@@ -45,10 +47,9 @@ RT_INLINE void closest_in_list_staged(const typename K::Arrays& arrays, std::int
     hit.t = simd::select(active, hit.t, Float(-std::numeric_limits<float>::infinity()));
     Hit<Float> odd = hit;
     // SIMD: software-pipelined: the first stage of primitives i + 2, i + 3 is issued before the
-    // second stage (square root, division) of i, i + 1, so that the out-of-order window holds
+    // second stage (the triangle's division) of i, i + 1, so that the out-of-order window holds
     // independent work rather than one primitive's whole dependent chain (docs/benchmarks.md,
-    // "Primitive kernels, kern session 6"). No early exit: whether any lane meets a primitive
-    // is unpredictable in a list scan.
+    // "Primitive kernels, kern session 6").
     auto even_stage = T::template first<Float>(T::at(arrays, 0), ray, active);
     auto odd_stage = T::template first<Float>(T::at(arrays, 1), ray, active);
     std::size_t i = 0;

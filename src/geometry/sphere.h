@@ -21,8 +21,7 @@ struct SphereData {
 /// form cancels catastrophically for far-away spheres and reports grazing hits that miss by
 /// more than the sphere's radius (Haines et al., Ray Tracing Gems ch. 7).
 ///
-/// The test is two stages (sphere_meet, then sphere_root): list scans run the first stage of the
-/// next spheres while the square root of earlier ones is in flight (geometry/list_scan.h).
+/// In two steps: sphere_meet up to the discriminant, sphere_root the square root and the root.
 template <class Float>
 struct SphereMeet {
     Float h;                  ///< d.(c - e)
@@ -50,10 +49,12 @@ template <class Float>
     const Float root = simd::sqrt(simd::fast_max(m.disc, Float(0.f)));
     const Float near = m.h - root, far = m.h + root;
     const simd::Mask<Float> near_ahead = near > t_min;
-    // The lanes where select(near_ahead, near, far) > t_min, from the two roots side by side
-    // rather than one compare after the select.
-    ahead = near_ahead || far > t_min;
-    return simd::select(near_ahead, near, far);
+    const Float t = simd::select(near_ahead, near, far);
+    // The lanes where t > t_min. SIMD: from the two roots side by side rather than one compare
+    // after the select (a shorter chain); one ray compares t, without a second branch.
+    if constexpr (simd::is_scalar<Float>) ahead = t > t_min;
+    else ahead = near_ahead || far > t_min;
+    return t;
 }
 
 /// The whole test (the two stages above): the lanes that meet the sphere, and their t.
@@ -135,23 +136,6 @@ struct KindTests<SphereKind> {
     template <class Float>
     [[nodiscard]] RT_INLINE static const Ray<Float>& packet(const Ray<Float>& ray) {
         return ray;
-    }
-    /// The broadcast test in two stages, for list scans that overlap consecutive spheres
-    /// (geometry/list_scan.h): `first` up to the discriminant, `second` the lanes that meet the
-    /// sphere after t_min and their t, the square root included: the lanes and t of sphere_t with
-    /// t > t_min, without its early exit (which changes no lane's answer).
-    template <class Float>
-    using Stage = SphereMeet<Float>;
-    template <class Float>
-    [[nodiscard]] RT_INLINE static Stage<Float> first(const SphereData& s, const Ray<Float>& ray,
-                                                      const simd::Mask<Float>& /*live*/) {
-        return sphere_meet(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir);
-    }
-    template <class Float>
-    [[nodiscard]] RT_INLINE static simd::Mask<Float> second(const Stage<Float>& m, const Ray<Float>& ray, Float& t) {
-        simd::Mask<Float> ahead;
-        t = sphere_root(m, ray.t_min, ahead);
-        return m.meets && t > ray.t_min;
     }
     [[nodiscard]] RT_INLINE static SphereData in_group(const SphereGroup& g, int k) {
         return {{g.v[0][k], g.v[1][k], g.v[2][k]}, g.v[3][k]};
