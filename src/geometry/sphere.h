@@ -57,7 +57,7 @@ template <class Float>
     return t;
 }
 
-/// The whole test (the two stages above): the lanes that meet the sphere, and their t.
+/// The whole test (the two steps above): the lanes that meet the sphere, and their t.
 template <class Float>
 RT_INLINE simd::Mask<Float> sphere_t(const Vec3<Float>& center, const Float& radius2, const Vec3<Float>& org,
                                   const Vec3<Float>& dir, const Float& t_min, Float& t) {
