@@ -275,8 +275,10 @@ RT_ISA_BEGIN
 
 /// base[idx] per lane. xsimd 8.1's gather is scalar inserts anyway; the lane loop says so.
 /// Used for material and primitive fields in shading, never in the intersection loops.
+/// RT_INLINE: left to GCC, whether shade() inlines it depends on what else its translation unit
+/// holds (docs/benchmarks.md, "Wavefront, session 6").
 template <class Float>
-[[nodiscard]] inline Float gather(const float* base, const Int<Float>& idx) {
+[[nodiscard]] RT_INLINE Float gather(const float* base, const Int<Float>& idx) {
     if constexpr (is_scalar<Float>) {
         return base[idx];
     } else {
@@ -289,7 +291,7 @@ template <class Float>
     }
 }
 template <class Float>
-[[nodiscard]] inline Int<Float> gather(const std::int32_t* base, const Int<Float>& idx) {
+[[nodiscard]] RT_INLINE Int<Float> gather(const std::int32_t* base, const Int<Float>& idx) {
     if constexpr (is_scalar<Float>) {
         return base[idx];
     } else {
@@ -303,7 +305,7 @@ template <class Float>
 
 /// Calls f(lane) for every lane set in `m`, lowest first (scatters to scalar sinks).
 template <class M, class F>
-inline void for_each_lane(const M& m, F&& f) {
+RT_INLINE void for_each_lane(const M& m, F&& f) {
     for (std::uint32_t bits = bitmask(m); bits != 0; bits &= bits - 1) f(__builtin_ctz(bits));
 }
 

@@ -23,7 +23,8 @@ inline constexpr int wavefront_chunk = 512;
 /// Queues of one thread, reused from tile to tile (sized to stay in L2).
 struct WavefrontQueues {
     std::vector<std::unique_ptr<RayQueue>> depth;  ///< ray queue per bounce, made on first use
-    HitQueue hits;                                 ///< closest hits of the chunk being traced
+    HitQueue hits;                                 ///< closest hits of the chunk being traced (depth >= 1)
+    HitQueue primary_hits;                         ///< closest hits of the queued camera rays
     simd::AlignedArray<std::int32_t> key;          ///< material + 1 per ray (0: escaped)
     std::vector<int> mixed;                        ///< chunk slots of the rays in mixed packets
     simd::AlignedArray<std::int32_t> order;        ///< the mixed slots binned by key (render/bin.h)
@@ -41,6 +42,7 @@ struct WavefrontQueues {
     void prepare(int light_count) {
         if (lights == light_count) return;
         hits.reserve(wavefront_chunk);
+        primary_hits.reserve(wavefront_chunk);
         key.reset(wavefront_chunk);
         order.reset(wavefront_chunk);
         mixed.reserve(wavefront_chunk);
@@ -56,45 +58,55 @@ public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
         : scene_(scene), film_(film), counters_(counters), q_(q) {}
 
-    /// Generate and intersect: the camera rays of every sample of every pixel of the tile go
-    /// straight from the camera into the closest-hit query, packet by packet; the queue then
-    /// holds them with their hits, and each full chunk runs the rest of its bounce.
+    /// Generate, intersect and, for full one-material packets, shade: the camera rays of every
+    /// sample of every pixel of the tile go straight from the camera into the closest-hit query,
+    /// packet by packet. A full packet of one material is shaded there and then (binning would
+    /// leave it as it is); the other packets (a tile's edges, mixed materials) are queued with
+    /// their hits, and each full chunk of them runs the rest of its bounce.
     void render_tile() {
         RayQueue& primary = q_.at(0);
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
         BounceStats& stats = counters_.at(0);
-        auto filling = std::chrono::steady_clock::now();  // generation and intersection time this chunk
-        const auto finish_chunk = [&] {
+        // Time in the packet loop, less the shadow queue's (timed as itself), counts as intersect.
+        auto filling = std::chrono::steady_clock::now();
+        double shadow_seconds = stats.seconds_shadow;
+        // Ends a stretch of the packet loop: the shadows of the packets shaded in place, then
+        // the queued primary rays' bounce (`chunk`), then depth 1 if it holds more than `keep`.
+        const auto drain = [&](bool chunk, int keep) {
             const auto now = std::chrono::steady_clock::now();
-            stats.seconds_intersect += std::chrono::duration<double>(now - filling).count();
-            after_intersect(0, primary, 0, primary.size);
-            primary.size = 0;
-            if (scene_.render.max_depth > 0 && q_.at(1).size > 0) flush(1);
+            stats.seconds_intersect += std::chrono::duration<double>(now - filling).count() -
+                                       (stats.seconds_shadow - shadow_seconds);
+            trace_shadows(q_.shadow, stats);
+            if (chunk) {
+                after_intersect(0, primary, 0, primary.size, q_.primary_hits);
+                primary.size = 0;
+            }
+            if (scene_.render.max_depth > 0 && q_.at(1).size > keep) flush(1);
             filling = std::chrono::steady_clock::now();
+            shadow_seconds = stats.seconds_shadow;
         };
         for_each_primary_packet<Float>(scene_, film_, [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) {
-            // SIMD: a full packet is stored as it is (aligned stores: only at a slot that is a
-            // multiple of the width); a tile's edge packets, and the packets after them, are compacted.
             const int live = simd::popcount(inside);
             stats.rays += std::uint64_t(live);
             stats.lanes_live += std::uint64_t(live);
             stats.lanes_issued += std::uint64_t(w);
             if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, inside, 0);
             const Hit<Float> h = intersect_closest<Float, Counters>(scene_, rays.ray, inside);
-            const int at = primary.size;
-            if (live == w && at % w == 0) {
-                store_rays<Float>(primary, at, rays);
-                primary.size += w;
-                simd::store<Float>(q_.hits.t.data() + at, h.t);
-                simd::store<Float>(q_.hits.prim.data() + at, h.prim);
-            } else {
-                push(primary, rays, inside);
-                simd::compress_store<Float>(q_.hits.t.data() + at, h.t, inside);
-                simd::compress_store<Float>(q_.hits.prim.data() + at, h.prim, inside);
+            if (live == w && one_material(h.prim, inside)) {
+                // A full packet of one material is already what binning would make: shaded
+                // straight from registers, never stored (its time counts as intersect).
+                shade_rays(rays, h, inside, 0, stats, q_.at(1), counters_.at(1));
+                if (q_.at(1).size > wavefront_chunk) drain(false, wavefront_chunk);
+                return;
             }
-            if (primary.size + w > wavefront_chunk) finish_chunk();
+            // SIMD: the others are queued for binning, compacted (a tile's edge packets).
+            const int at = primary.size;
+            push(primary, rays, inside);
+            simd::compress_store<Float>(q_.primary_hits.t.data() + at, h.t, inside);
+            simd::compress_store<Float>(q_.primary_hits.prim.data() + at, h.prim, inside);
+            if (primary.size + w > wavefront_chunk) drain(true, wavefront_chunk);
         });
-        if (primary.size > 0) finish_chunk();
+        drain(primary.size > 0, 0);
     }
 
 private:
@@ -120,23 +132,23 @@ private:
             BounceStats& stats = counters_.at(depth);
             count_issued(stats, count);
             timed(stats.seconds_intersect, [&] { intersect_chunk(q, start, count, depth, q_.hits); });
-            after_intersect(depth, q, start, count);
+            after_intersect(depth, q, start, count, q_.hits);
             if (depth < scene_.render.max_depth && q_.at(depth + 1).size > wavefront_chunk) flush(depth + 1);
         }
         q.size = 0;
         if (depth < scene_.render.max_depth && q_.at(depth + 1).size > 0) flush(depth + 1);
     }
 
-    /// The bounce of rays [start, start + count) of `q` after their closest hits are in q_.hits:
+    /// The bounce of rays [start, start + count) of `q` after their closest hits are in `hits`:
     /// material keys and binning, shading, then the shadow queue, each timed under its --stats
     /// name (binning counts as compaction; compaction itself runs inside shading).
-    void after_intersect(int depth, const RayQueue& q, int start, int count) {
+    void after_intersect(int depth, const RayQueue& q, int start, int count, const HitQueue& hits) {
         BounceStats& stats = counters_.at(depth);
         RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
         BounceStats& child = counters_.at(depth + 1);
-        timed(stats.seconds_compact, [&] { bin_mixed(count); });
+        timed(stats.seconds_compact, [&] { bin_mixed(count, hits); });
         timed(stats.seconds_shade, [&] {
-            shade_chunk(q, start, count, depth, stats, next, child);
+            shade_chunk(q, start, count, hits, depth, stats, next, child);
         });
         trace_shadows(q_.shadow, stats);
     }
@@ -165,14 +177,14 @@ private:
     /// the slots of the other (mixed) packets, and only they, are sorted by key = material + 1
     /// (0 = escaped) into q_.order (render/bin.h), so each material's mixed rays are contiguous
     /// in the order shading reads them through. No ray is moved.
-    RT_INLINE void bin_mixed(int count) {
+    RT_INLINE void bin_mixed(int count, const HitQueue& hits) {
         // SIMD: a packet of one material is shaded with its fields broadcast, not gathered
         // (MaterialLanes in render/path.h). Binning indices instead of rays: a mixed ray costs
         // its key and one int, and shading gathers its fields (one instruction each at AVX2+).
         q_.mixed.clear();
         for (int i = 0; i < count; i += w) {
             // Lanes that hit one primitive (or all escaped) share its material: no key needed.
-            const simd::Int<Float> prim = simd::load<Float>(q_.hits.prim.data() + i);
+            const simd::Int<Float> prim = simd::load<Float>(hits.prim.data() + i);
             const simd::Mask<Float> live = simd::first_lanes<Float>(count - i);
             if (all_same(prim, live)) continue;
             const simd::Int<Float> key = material_key(prim);
@@ -193,10 +205,17 @@ private:
         return simd::all(!live || simd::float_mask<Float>(key == simd::Int<Float>(first)));
     }
 
+    /// Whether the lanes in `live` hit one material (or all escaped): the primitive first (one
+    /// compare), the material keys only when the primitives differ.
+    [[nodiscard]] RT_INLINE bool one_material(const simd::Int<Float>& prim, const simd::Mask<Float>& live) const {
+        return all_same(prim, live) || all_same(material_key(prim), live);
+    }
+
     /// Shade: first every packet of the chunk whose live lanes share one material, read
     /// straight from the queue with its hits, then the mixed rays in their binned order, read
     /// through q_.order.
-    RT_INLINE void shade_chunk(const RayQueue& q, int start, int count, int depth, BounceStats& stats,
+    RT_INLINE void shade_chunk(const RayQueue& q, int start, int count, const HitQueue& hits, int depth,
+                               BounceStats& stats,
                                RayQueue& next, BounceStats& child) {
         using Int = simd::Int<Float>;
         // One call site of shade_packet for both passes: GCC inlines it once, and the unit's
@@ -214,34 +233,47 @@ private:
                 // SIMD: in place, lanes i .. i + lanes - 1 are loaded; else the permutation's
                 // slots are gathered.
                 const Int slot = in_place ? Int(0) : simd::load<Float>(q_.order.data() + i);
-                shade_packet(q, start, slot, in_place, i, simd::first_lanes<Float>(n - i), depth, stats, next, child);
+                shade_packet(q, hits, start, slot, in_place, i, simd::first_lanes<Float>(n - i), depth, stats, next,
+                             child);
             }
         }
     }
 
     /// Shades, lanes `live`, the chunk's rays (ray start + s of `q`, hit s) at slots s = i .. i +
-    /// lanes - 1 when `contiguous` (loaded), else at the slots `slot` (gathered).
-    /// Shadow rays go to q_.shadow (traced whenever it is full); the reflect/refract rays are
-    /// compacted into `next` as they come.
-    RT_INLINE void shade_packet(const RayQueue& q, int start, const simd::Int<Float>& slot, bool contiguous, int i,
-                                const simd::Mask<Float>& live, int depth, BounceStats& stats, RayQueue& next,
-                                BounceStats& child) {
-        // SIMD: no calls (timers included) inside the packet loops: every call spills the
-        // vector registers, as the ABI makes them caller-saved. So stages time whole loops.
-        ShadowQueue& shadow = q_.shadow;
+    /// lanes - 1 when `contiguous` (loaded), else at the slots `slot` (gathered), with shade_rays.
+    RT_INLINE void shade_packet(const RayQueue& q, const HitQueue& hits, int start, const simd::Int<Float>& slot,
+                                bool contiguous, int i, const simd::Mask<Float>& live, int depth, BounceStats& stats,
+                                RayQueue& next, BounceStats& child) {
         PathRay<Float> r;
         Hit<Float> h;
         if (contiguous) {
             r = load_ray<Float>(q, start + i);
-            h.t = simd::load<Float>(q_.hits.t.data() + i);
-            h.prim = simd::load<Float>(q_.hits.prim.data() + i);
+            h.t = simd::load<Float>(hits.t.data() + i);
+            h.prim = simd::load<Float>(hits.prim.data() + i);
         } else {
             r = gather_rays<Float>(q, slot + simd::Int<Float>(start));
-            h.t = gather_lanes<Float>(q_.hits.t.data(), slot);
-            h.prim = gather_lanes<Float>(q_.hits.prim.data(), slot);
+            h.t = gather_lanes<Float>(hits.t.data(), slot);
+            h.prim = gather_lanes<Float>(hits.prim.data(), slot);
         }
+        shade_rays(r, h, live, depth, stats, next, child);
+    }
+
+    /// Shades the rays `r` (lanes `live`) whose closest hits are `h`. A shadow packet whose
+    /// lanes are all lit is traced at once, as packet mode does (nothing to compact); the others
+    /// go to q_.shadow (traced whenever it is full). The reflect/refract rays are compacted into
+    /// `next` as they come.
+    RT_INLINE void shade_rays(const PathRay<Float>& r, const Hit<Float>& h, const simd::Mask<Float>& live, int depth,
+                              BounceStats& stats, RayQueue& next, BounceStats& child) {
+        // SIMD: no calls (timers included) inside the packet loops: every call spills the
+        // vector registers, as the ABI makes them caller-saved. So stages time whole loops.
+        ShadowQueue& shadow = q_.shadow;
         const auto cast_shadow = [&](const ShadowRay<Float>& s, simd::Mask<Float> lit) {
-            stats.shadow_rays += std::uint64_t(simd::popcount(lit));
+            const int n = simd::popcount(lit);
+            stats.shadow_rays += std::uint64_t(n);
+            if (n == w) {
+                trace_shadow_packet(s, lit);
+                return;
+            }
             push(shadow, s, lit);
             if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats);
         };
@@ -296,16 +328,20 @@ private:
     /// Trace shadows: any-hit tests for every ray queued in `sq`; unblocked ones add their
     /// contribution to the film. Empties `sq`.
     void trace_shadows(ShadowQueue& sq, BounceStats& stats) {
+        if (sq.size == 0) return;
         timed(stats.seconds_shadow, [&] {
-            for (int i = 0; i < sq.size; i += w) {
-                const simd::Mask<Float> live = simd::first_lanes<Float>(sq.size - i);
-                const ShadowRay<Float> s = load_shadow<Float>(sq, i);
-                if constexpr (counting<Counters>) Counters::template shadow<Float>(s.pixel, live);
-                const simd::Mask<Float> blocked = occluded<Float, Counters>(scene_, s.ray, s.t_max, live);
-                deposit(film_, s.pixel, s.contribution, live && !blocked);
-            }
+            for (int i = 0; i < sq.size; i += w)
+                trace_shadow_packet(load_shadow<Float>(sq, i), simd::first_lanes<Float>(sq.size - i));
             sq.size = 0;
         });
+    }
+
+    /// The any-hit test of the shadow rays `s` in `live`; the unblocked ones add their
+    /// contribution to the film.
+    RT_INLINE void trace_shadow_packet(const ShadowRay<Float>& s, const simd::Mask<Float>& live) {
+        if constexpr (counting<Counters>) Counters::template shadow<Float>(s.pixel, live);
+        const simd::Mask<Float> blocked = occluded<Float, Counters>(scene_, s.ray, s.t_max, live);
+        deposit(film_, s.pixel, s.contribution, live && !blocked);
     }
 
     const SceneData& scene_;
