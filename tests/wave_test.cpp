@@ -1,6 +1,6 @@
 // The wavefront's binning of mixed packets and its primary rays traced straight from the camera:
 // binning is a stable permutation of the slots it is given, shading reads rays through it, and
-// renders keep every ray and bit.
+// renders keep every ray and bit, whether a camera packet is shaded in place or queued.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -147,6 +147,67 @@ TEST_CASE("primary rays traced from the camera: edge packets, mixed packets, sam
             }
             // Primary packets are issued whole, one per pixel block and sample, as in packet mode.
             CHECK(wf.counters.bounces[0].lanes_issued == p.counters.bounces[0].lanes_issued);
+        }
+    }
+}
+
+TEST_CASE("camera packets shaded in place: depth 1 filling past a chunk mid-tile keeps every ray and bit",
+          "[wave][render]") {
+    // Every camera packet of this scene is full and hits the one glass sphere, so none is queued:
+    // each is shaded from registers and spawns two rays; in one 64 x 64 tile of 4 samples the
+    // depth-1 queue passes a chunk many times while the camera loop runs, and is traced then.
+    const rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/tests/data/wave/glass_wall.json");
+    for (rt::simd::Isa isa : rt::simd::built_isas()) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        INFO("isa " << rt::simd::isa_name(isa));
+        rt::RenderOptions o;
+        o.isa = isa;
+        o.threads = 1;
+        o.tile_size = 64;
+        o.mode = rt::Mode::packet;
+        const rt::RenderResult p = rt::render(scene, o);
+        o.mode = rt::Mode::wavefront;
+        const rt::RenderResult wf = rt::render(scene, o);
+        CHECK(first_difference(p.image, wf.image) == -1);
+        REQUIRE(wf.counters.bounces.size() >= 3);
+        CHECK(wf.counters.bounces[0].rays == 64u * 64u * 4u);
+        CHECK(wf.counters.bounces[1].rays > 3u * 512u);  // more than the queue's three chunks
+        for (std::size_t d = 0; d < p.counters.bounces.size(); ++d) {
+            INFO("depth " << d);
+            CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);
+            CHECK(wf.counters.bounces[d].shadow_rays == p.counters.bounces[d].shadow_rays);
+            // The shadow queue's time is taken out of the camera loop's: no stage goes negative.
+            CHECK(wf.counters.bounces[d].seconds_intersect >= 0);
+            CHECK(wf.counters.bounces[d].seconds_shadow >= 0);
+        }
+        CHECK(wf.counters.bounces[0].lanes_issued == p.counters.bounces[0].lanes_issued);
+        CHECK(wf.counters.bounces[1].shadow_rays > 0u);  // glass casts none; what it shows does
+    }
+}
+
+TEST_CASE("a one-bounce scene without reflections renders the same bits in place and queued", "[wave][render]") {
+    // max_depth 0, one material, partly lit: shadow packets both all-lit (traced from shading)
+    // and partly lit (queued). Tile sizes 16 and 13: the second makes edge packets, which queue.
+    rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/assignment/03_blinn_phong_sphere.json");
+    scene.camera.width = 80;
+    scene.camera.height = 60;
+    for (rt::simd::Isa isa : rt::simd::built_isas()) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        for (const int tile : {16, 13}) {
+            INFO("isa " << rt::simd::isa_name(isa) << " tile " << tile);
+            rt::RenderOptions o;
+            o.isa = isa;
+            o.threads = 1;
+            o.tile_size = tile;
+            o.mode = rt::Mode::packet;
+            const rt::RenderResult p = rt::render(scene, o);
+            o.mode = rt::Mode::wavefront;
+            const rt::RenderResult wf = rt::render(scene, o);
+            CHECK(first_difference(p.image, wf.image) == -1);
+            REQUIRE(!wf.counters.bounces.empty());
+            CHECK(wf.counters.bounces[0].rays == p.counters.bounces[0].rays);
+            CHECK(wf.counters.bounces[0].shadow_rays == p.counters.bounces[0].shadow_rays);
+            CHECK(wf.counters.bounces[0].shadow_rays > 0u);
         }
     }
 }

@@ -204,9 +204,20 @@ TEST_CASE("a wavefront render times each of its stages", "[wavefront][stats]") {
         REQUIRE(primary.rays == 64u * 36u);
         REQUIRE(primary.shadow_rays > 0u);
         CHECK(primary.seconds_intersect > 0);
-        CHECK(primary.seconds_compact > 0);  // binning and compaction
-        CHECK(primary.seconds_shade > 0);
-        CHECK(primary.seconds_shadow > 0);
+        if (rt::simd::isa_lanes(isa) > 1) {
+            // Edge and mixed-material camera packets are queued, binned and shaded as a stage;
+            // partly lit shadow packets are queued and traced as one.
+            CHECK(primary.seconds_compact > 0);  // binning and compaction
+            CHECK(primary.seconds_shade > 0);
+            CHECK(primary.seconds_shadow > 0);
+        } else {
+            // At width 1 every camera packet is full and of one material: all are shaded in
+            // place (timed as intersect), and every shadow packet is all lit (traced from shading).
+            CHECK(primary.seconds_shade == 0);
+            REQUIRE(r.counters.bounces.size() >= 2);
+            CHECK(r.counters.bounces[1].seconds_intersect > 0);
+            CHECK(r.counters.bounces[1].seconds_shade > 0);
+        }
         // The packet renderer does not time stages.
         o.mode = rt::Mode::packet;
         const rt::RenderResult p = rt::render(scene, o);

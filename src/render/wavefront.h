@@ -67,6 +67,8 @@ public:
         RayQueue& primary = q_.at(0);
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
         BounceStats& stats = counters_.at(0);
+        RayQueue& first = q_.at(1);  // depth 1 (at max_depth 0 nothing is spawned into it)
+        BounceStats& first_stats = counters_.at(1);
         // Time in the packet loop, less the shadow queue's (timed as itself), counts as intersect.
         auto filling = std::chrono::steady_clock::now();
         double shadow_seconds = stats.seconds_shadow;
@@ -81,7 +83,7 @@ public:
                 after_intersect(0, primary, 0, primary.size, q_.primary_hits);
                 primary.size = 0;
             }
-            if (scene_.render.max_depth > 0 && q_.at(1).size > keep) flush(1);
+            if (scene_.render.max_depth > 0 && first.size > keep) flush(1);
             filling = std::chrono::steady_clock::now();
             shadow_seconds = stats.seconds_shadow;
         };
@@ -95,8 +97,8 @@ public:
             if (live == w && one_material(h.prim, inside)) {
                 // A full packet of one material is already what binning would make: shaded
                 // straight from registers, never stored (its time counts as intersect).
-                shade_rays(rays, h, inside, 0, stats, q_.at(1), counters_.at(1));
-                if (q_.at(1).size > wavefront_chunk) drain(false, wavefront_chunk);
+                shade_rays(rays, h, inside, 0, stats, first, first_stats);
+                if (first.size > wavefront_chunk) drain(false, wavefront_chunk);
                 return;
             }
             // SIMD: the others are queued for binning, compacted (a tile's edge packets).
@@ -295,6 +297,8 @@ private:
     }
 
     /// Material hit plus one per lane; 0 for rays that escaped.
+    // SIMD: hardware gathers at AVX2 and AVX-512 (gather_lanes, render/queue.h): every lane's
+    // index is clamped into its column, so lanes of other kinds read a valid slot.
     [[nodiscard]] simd::Int<Float> material_key(const simd::Int<Float>& prim) const {
         using Int = simd::Int<Float>;
         const Int none(no_hit);
@@ -303,14 +307,14 @@ private:
         const simd::Mask<Float> on_sphere = is_kind<SphereKind, Float>(scene_.ids, prim);  // geometry/prim_id.h
         Int material(0);
         if (!scene_.sphere_material.empty())
-            material = simd::gather<Float>(
+            material = gather_lanes<Float>(
                 scene_.sphere_material.data(),
                 simd::select(on_sphere && simd::float_mask<Float>(prim != none),
                              simd::min(index_in_kind<SphereKind, Float>(scene_.ids, prim), max_sphere), Int(0)));
         if (!scene_.triangle_material.empty())
             material = simd::select(
                 on_sphere, material,
-                simd::gather<Float>(scene_.triangle_material.data(),
+                gather_lanes<Float>(scene_.triangle_material.data(),
                                     simd::max(simd::min(index_in_kind<TriangleKind, Float>(scene_.ids, prim), max_tri),
                                               Int(0))));
         if (scene_.ids.planes() != 0) {  // planes: ids after every bounded kind
@@ -318,7 +322,7 @@ private:
             const Int max_plane(scene_.ids.planes() - 1);
             material = simd::select(
                 on_plane,
-                simd::gather<Float>(scene_.plane_material.data(),
+                gather_lanes<Float>(scene_.plane_material.data(),
                                     simd::max(simd::min(prim - Int(scene_.ids.count()), max_plane), Int(0))),
                 material);
         }
