@@ -87,7 +87,9 @@ public:
             filling = std::chrono::steady_clock::now();
             shadow_seconds = stats.seconds_shadow;
         };
-        for_each_primary_packet<Float>(scene_, film_, [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) {
+        // SIMD: the packet body inlined into the camera loop: as a call, the rays would be
+        // spilled to memory and read back for every packet.
+        const auto packet = [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) RT_INLINE_LAMBDA {
             const int live = simd::popcount(inside);
             stats.rays += std::uint64_t(live);
             stats.lanes_live += std::uint64_t(live);
@@ -107,7 +109,8 @@ public:
             simd::compress_store<Float>(q_.primary_hits.t.data() + at, h.t, inside);
             simd::compress_store<Float>(q_.primary_hits.prim.data() + at, h.prim, inside);
             if (primary.size + w > wavefront_chunk) drain(true, wavefront_chunk);
-        });
+        };
+        for_each_primary_packet<Float>(scene_, film_, packet);
         drain(primary.size > 0, 0);
     }
 
