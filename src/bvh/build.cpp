@@ -33,6 +33,12 @@ using Row = simd::Batch<xsimd::sse2>;
 [[nodiscard]] inline Row grown_lo(const Row& acc, const Row& x) { return simd::fast_min(x, acc); }
 [[nodiscard]] inline Row grown_hi(const Row& acc, const Row& x) { return simd::fast_max(x, acc); }
 
+/// The lanes x, y, z of a row kept, the pad lane zeroed.
+[[nodiscard]] inline Row xyz(const Row& r) {
+    alignas(16) static constexpr std::int32_t keep[4] = {-1, -1, -1, 0};
+    return r & simd::as_float(simd::Int<Row>::load_aligned(keep));
+}
+
 struct Box {
     alignas(16) float lo[4] = {inf, inf, inf, inf};
     alignas(16) float hi[4] = {-inf, -inf, -inf, -inf};
@@ -45,9 +51,14 @@ struct Box {
     void grow(const Row& p) { grow(p, p); }
     /// Half the surface area of the box scaled by `s`, in float, for comparing splits of one node
     /// (`s` keeps huge and tiny scenes away from overflow and underflow); 0 for an empty box.
+    /// SIMD: the extents d = (x, y, z, 0) at once, d * (y, z, x, 0) = (xy, yz, zx, 0), then
+    /// (xy + yz) + zx: the products and sums of `rt::half_area`, in its order, so the same bits.
+    /// The pad lanes are cleared first (their difference could be a denormal).
     [[nodiscard]] float half_area(float s) const {
         if (!(hi[0] >= lo[0])) return 0;
-        return rt::half_area((hi[0] - lo[0]) * s, (hi[1] - lo[1]) * s, (hi[2] - lo[2]) * s);
+        const Row d = (xyz(Row::load_aligned(hi)) - xyz(Row::load_aligned(lo))) * Row(s);
+        const __m128 p = d * xsimd::swizzle(d, xsimd::batch_constant<xsimd::batch<std::uint32_t, xsimd::sse2>, 1, 2, 0, 3>());
+        return _mm_cvtss_f32(_mm_add_ss(_mm_add_ss(p, _mm_shuffle_ps(p, p, 1)), _mm_movehl_ps(p, p)));
     }
 };
 
@@ -78,12 +89,6 @@ Box padded(Box b) {
     next_down(lo - m).store_aligned(b.lo);
     next_up(hi + m).store_aligned(b.hi);
     return b;
-}
-
-/// The lanes x, y, z of a row kept, the pad lane zeroed.
-[[nodiscard]] inline Row xyz(const Row& r) {
-    alignas(16) static constexpr std::int32_t keep[4] = {-1, -1, -1, 0};
-    return r & simd::as_float(simd::Int<Row>::load_aligned(keep));
 }
 
 /// Added to a primitive id and to a bin to give the bits of `Ref::key` and `Ref::bin`: the bits of
@@ -173,18 +178,20 @@ constexpr std::int32_t parallel_node = 65536;  // more than this: the two subtre
 int bins_for(std::int32_t count) { return count > 128 ? max_bins : 16; }
 
 /// The bin of `r` among bins from `lo` (the least centroid) on `axis`: (c - lo) * scale >= 0.
-int bin_index(const Ref& r, int axis, float lo, float scale, float last) {
-    return int(std::min((r.centre(axis) - lo) * scale, last));
+/// As a 64-bit integer: the conversion gives the address offset without a sign extension.
+std::ptrdiff_t bin_index(const Ref& r, int axis, float lo, float scale, float last) {
+    return std::ptrdiff_t(std::min((r.centre(axis) - lo) * scale, last));
 }
 
 /// Bins of one node along its longest centroid axis: a centroid c goes to bin
 /// int((c - lo) * scale), clamped to the last. A bin keeps the box, the centroid bounds and the
 /// count of its primitives, so the two sides of a split know their bounds without a pass.
 struct Binning {
-    int axis = 0, count = 0;
-    float lo = 0, scale = 0, last = 0;
+    // The bins first: a bin's box is at the set's address + 32 k, with no offset to add.
     Box box[max_bins], centres[max_bins];
     std::int32_t n[max_bins] = {};
+    int axis = 0, count = 0;
+    float lo = 0, scale = 0, last = 0;
 
     /// Empties `bins` bins over the centroid range `b.centres`.
     void reset(const Bounds& b, int bins) {
@@ -206,7 +213,7 @@ struct Binning {
 
     void add(Ref& r) {
         const Row l = r.lo_row(), h = r.hi_row();  // before the store to `bin`, in h's pad lane
-        const int k = bin_index(r, axis, lo, scale, last);
+        const std::ptrdiff_t k = bin_index(r, axis, lo, scale, last);
         r.bin = std::uint32_t(k) + key_bias;
         box[k].grow(l, h);
         centres[k].grow(l + h);
@@ -260,7 +267,7 @@ struct Sink {
 
     void add(Ref& r) {
         const Row l = r.lo_row(), h = r.hi_row();  // before the store to `bin`, in h's pad lane
-        const int k = bin_index(r, axis, lo, scale, last);
+        const std::ptrdiff_t k = bin_index(r, axis, lo, scale, last);
         r.bin = std::uint32_t(k) + key_bias;
         Binning& b = *reinterpret_cast<Binning*>(at);
         at ^= flip;
