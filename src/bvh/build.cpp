@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <limits>
 #include <memory>
@@ -314,10 +315,9 @@ struct Builder {
     int build(std::vector<BvhNode>& nodes, std::size_t slot, std::int32_t begin, std::int32_t end, const Bounds& b,
               const Binning* bins, std::size_t depth, int threads) {
         BvhNode& node = nodes[slot];
-        for (int a = 0; a < 3; ++a) {
-            node.lo[a] = b.box.lo[a];
-            node.hi[a] = b.box.hi[a];
-        }
+        // memcpy: the node never overlaps `b`, so no run-time check of the two for aliasing.
+        std::memcpy(node.lo, b.box.lo, sizeof node.lo);
+        std::memcpy(node.hi, b.box.hi, sizeof node.hi);
         const std::int32_t count = end - begin;
         node.first = begin;
         node.count = std::int16_t(count);
