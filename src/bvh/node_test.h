@@ -1,6 +1,8 @@
 // The node test: which children of a wide node a ray, or a packet of rays, may reach (slab test).
 #pragma once
 
+#include <limits>
+
 #include "bvh/wide.h"
 #include "core/ray.h"
 
@@ -100,6 +102,92 @@ template <class Float>
         const simd::Mask<Float> m = slab_test(true, p0, p1, org, inv, Float(r.t_min), Float(t_far), t_near);
         simd::store<Float>(near + c, t_near);
         hits |= simd::bitmask(m) << c;
+    }
+    return hits & ((1u << wide_arity) - 1);
+}
+
+/// The largest lane of `x` among `lanes`, or -inf if none; a NaN lane counts as +inf (so a
+/// bound built from it never rejects what that lane's own test would accept).
+template <class Float>
+[[nodiscard]] inline float lane_max(const Float& x, const simd::Mask<Float>& lanes) {
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    alignas(64) float v[simd::lanes<Float>];
+    simd::store<Float>(v, simd::select(lanes, simd::select(x == x, x, Float(inf)), Float(-inf)));
+    float m = -inf;
+    for (int k = 0; k < simd::lanes<Float>; ++k) m = v[k] > m ? v[k] : m;
+    return m;
+}
+
+/// The smallest lane of `x` among `lanes`, or +inf if none; a NaN lane counts as -inf.
+template <class Float>
+[[nodiscard]] inline float lane_min(const Float& x, const simd::Mask<Float>& lanes) {
+    return -lane_max<Float>(-x, lanes);
+}
+
+/// A packet whose lanes' directions share their signs on each axis (the ordered plan), bounded
+/// per axis over its live lanes: origins in [o_lo, o_hi], reciprocal directions in [inv_lo, inv_hi]
+/// (one sign), entry distances from t_min. Interval arithmetic on the slab distances then gives,
+/// per child box, a lower bound of every lane's entry distance and an upper bound of every
+/// lane's exit distance, so one 8-wide slab test rejects the children no lane reaches
+/// (Boulos, Wald, Shirley, Parker 2006, "Geometric and arithmetic culling methods for entire ray
+/// packets": the "IA" test).
+struct PacketBounds {
+    float o_near[3];  ///< per axis: the origin bound that makes the entry distance smallest (o_hi if the direction is positive)
+    float o_far[3];   ///< the other bound: it makes the exit distance largest
+    float inv_lo[3], inv_hi[3];
+    float t_min;
+    int near_row[3];  ///< as in NodeRay: 0 (positive direction, near plane lo) or 8
+};
+
+/// The bounds of the lanes of `live` of an ordered packet (`near_row` from plan_packet); false if
+/// some bound is not finite (NaN or infinite origins: the caller then culls nothing).
+template <class Float>
+[[nodiscard]] inline bool bound_packet(const Ray<Float>& ray, const Vec3<Float>& inv, const simd::Mask<Float>& live,
+                                       const int near_row[3], PacketBounds& b) {
+    const Float* org[3] = {&ray.org.x, &ray.org.y, &ray.org.z};
+    const Float* iv[3] = {&inv.x, &inv.y, &inv.z};
+    bool finite = true;
+    const auto is_finite = [](float v) { return v - v == 0.f; };
+    for (int a = 0; a < 3; ++a) {
+        const float lo = lane_min<Float>(*org[a], live), hi = lane_max<Float>(*org[a], live);
+        const bool positive = near_row[a] == 0;
+        b.o_near[a] = positive ? hi : lo;
+        b.o_far[a] = positive ? lo : hi;
+        b.inv_lo[a] = lane_min<Float>(*iv[a], live);
+        b.inv_hi[a] = lane_max<Float>(*iv[a], live);
+        b.near_row[a] = near_row[a];
+        finite = finite && is_finite(lo) && is_finite(hi) && is_finite(b.inv_lo[a]) && is_finite(b.inv_hi[a]);
+    }
+    b.t_min = lane_min<Float>(ray.t_min, live);
+    return finite && !(b.t_min != b.t_min);
+}
+
+/// Bit k set for each child k of `node` that some lane of the packet bounded by `b` may reach
+/// before `t_far` (at least every lane's far distance): a superset of the children whose
+/// per-lane test (child_hits, ordered) passes for some lane. SIMD: children in lanes, as
+/// hit_children. Each bound is the per-lane float expression with an interval's end in place
+/// of the lane's value; subtraction and multiplication round monotonically, so the bounds hold
+/// for the rounded per-lane distances too.
+template <class Float>
+[[nodiscard]] RT_INLINE std::uint32_t packet_children(const WideNode& node, const PacketBounds& b, float t_far) {
+    using simd::fast_max, simd::fast_min;
+    constexpr int step = row_lanes<Float>;
+    const int n[3] = {b.near_row[0], b.near_row[1], b.near_row[2]};
+    const float* rows[3] = {node.x, node.y, node.z};
+    int used = wide_arity;
+    if constexpr (step < wide_arity)
+        while (used > 1 && node.child[used - 1] == wide_empty) --used;
+    std::uint32_t hits = 0;
+    for (int c = 0; c < used; c += step) {
+        Float entry(b.t_min), exit(t_far);
+        for (int a = 0; a < 3; ++a) {
+            const Float lo(b.inv_lo[a]), hi(b.inv_hi[a]);
+            const Float dn = simd::load_row<Float>(rows[a] + n[a] + c) - Float(b.o_near[a]);
+            const Float df = simd::load_row<Float>(rows[a] + (wide_arity - n[a]) + c) - Float(b.o_far[a]);
+            entry = fast_max(entry, fast_min(dn * lo, dn * hi));
+            exit = fast_min(exit, fast_max(df * lo, df * hi));
+        }
+        hits |= simd::bitmask(entry <= exit * Float(slab_widening)) << c;
     }
     return hits & ((1u << wide_arity) - 1);
 }

@@ -88,8 +88,11 @@ RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray,
         }
         simd::Mask<Float> blocked(false);
         const auto rays = packet_rays(ray, PrimitiveKinds{});  // once per packet, not per primitive
+        // An ordered packet culls a node's children against its bounds first (bvh/node_test.h).
+        PacketBounds bounds;
+        const bool bounded = plan == PacketPlan::ordered && bound_packet(ray, inv, active, near_row, bounds);
         traverse_packet<Float>(
-            bvh, ray, inv, plan == PacketPlan::ordered, near_row,
+            bvh, ray, inv, plan == PacketPlan::ordered, near_row, bounded ? &bounds : nullptr,
             [&]() RT_INLINE_LAMBDA {
                 if constexpr (any_hit) return active && !blocked;
                 else return active;

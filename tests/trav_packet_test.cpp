@@ -1,0 +1,233 @@
+// Packet traversal of meshes: the packet bounds' node test (bvh/node_test.h) never culls a child some lane reaches, and coherent mesh packets (camera tiles, shadow rays) equal brute force at every width.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bvh/node_test.h"
+#include "bvh/packet_plan.h"
+#include "probes/probes.h"
+#include "render/intersect.h"
+#include "render/scene_data.h"
+#include "scene/append_triangle.h"
+#include "simd/aligned.h"
+#include "test_util.h"
+
+namespace {
+
+using rt::simd::AlignedArray;
+using V = rt::Vec3<float>;
+using rt::test::Rng;
+// Four lanes: the node test then runs in two chunks of four children, as on SSE.
+using Float = rt::simd::Batch<xsimd::sse2>;
+constexpr int lanes = rt::simd::lanes<Float>;
+
+constexpr float inf = std::numeric_limits<float>::infinity();
+
+/// A node of `children` random boxes in [-4, 4]^3 (the remaining slots unused, as the collapse
+/// leaves them: inverted boxes, child == wide_empty).
+rt::WideNode random_node(Rng& rng, int children) {
+    rt::WideNode node{};
+    float* rows[3] = {node.x, node.y, node.z};
+    for (int k = 0; k < rt::wide_arity; ++k) {
+        node.child[k] = k < children ? k + 1 : rt::wide_empty;
+        for (int a = 0; a < 3; ++a) {
+            float lo = rng.uniform(-4.f, 4.f), hi = lo + rng.uniform(0.f, 2.f);
+            if (k >= children) lo = 1e30f, hi = -1e30f;
+            rows[a][k] = lo;
+            rows[a][rt::wide_arity + k] = hi;
+        }
+    }
+    return node;
+}
+
+Float lanes_of(const float (&v)[lanes]) { return Float::load_unaligned(v); }
+
+}  // namespace
+
+TEST_CASE("Packet bounds: the node test never culls a child that some lane of an ordered packet reaches", "[trav]") {
+    Rng rng(6101);
+    long lane_hits = 0, culled = 0, all_miss = 0, wrong = 0;  // culled, all_miss: tight packets only
+    std::ostringstream first;
+    for (int trial = 0; trial < 20000; ++trial) {
+        // A packet in one octant: origins in a small or a large box, directions around one axis
+        // (spread up to 0.05 or 1 per component), segments (t_min, t_far) per lane.
+        const V centre = rng.in_box(6.f);
+        const float spread = rng.chance(0.5) ? 0.05f : 2.f;
+        V main = rng.unit();
+        const float sx = main.x < 0 ? -1.f : 1.f, sy = main.y < 0 ? -1.f : 1.f, sz = main.z < 0 ? -1.f : 1.f;
+        float ox[lanes], oy[lanes], oz[lanes], dx[lanes], dy[lanes], dz[lanes], tmin[lanes], tfar[lanes];
+        const float dir_spread = rng.chance(0.5) ? 0.05f : 1.f;
+        for (int l = 0; l < lanes; ++l) {
+            const V o = centre + rng.in_box(spread);
+            ox[l] = o.x, oy[l] = o.y, oz[l] = o.z;
+            // Same signs as `main` on every axis; sometimes a component of exactly zero.
+            const auto comp = [&](float m, float s) {
+                if (s > 0.f && rng.chance(0.05)) return 0.f;
+                return s * std::fabs(m + rng.uniform(-dir_spread, dir_spread));
+            };
+            dx[l] = comp(main.x, sx), dy[l] = comp(main.y, sy), dz[l] = comp(main.z, sz);
+            tmin[l] = rng.chance(0.7) ? 0.f : rng.uniform(0.f, 3.f);
+            tfar[l] = rng.chance(0.3) ? inf : tmin[l] + rng.uniform(0.f, 12.f);
+        }
+        rt::Ray<Float> ray;
+        ray.org = {lanes_of(ox), lanes_of(oy), lanes_of(oz)};
+        ray.dir = {lanes_of(dx), lanes_of(dy), lanes_of(dz)};
+        ray.t_min = lanes_of(tmin);
+        const Float t_far = lanes_of(tfar);
+        const rt::Vec3<Float> inv = rt::safe_inverse(ray.dir);
+        // Some lanes inactive: the bounds cover only the live ones.
+        const std::uint32_t live_bits = rng.chance(0.3) ? std::uint32_t(rng.integer(1, (1 << lanes) - 1)) : (1u << lanes) - 1;
+        const rt::simd::Mask<Float> live = rt::simd::from_bitmask<Float>(live_bits);
+        const rt::WideBvh empty_tree;
+        int near_row[3];
+        REQUIRE(rt::plan_packet(empty_tree, ray, inv, live, near_row) == rt::PacketPlan::ordered);
+        rt::PacketBounds bounds;
+        REQUIRE(rt::bound_packet(ray, inv, live, near_row, bounds));
+        const rt::WideNode node = random_node(rng, rng.integer(1, rt::wide_arity));
+        const std::uint32_t kept = rt::packet_children<Float>(node, bounds, rt::lane_max<Float>(t_far, live));
+        for (int k = 0; k < rt::wide_arity; ++k) {
+            if (node.child[k] == rt::wide_empty) {
+                if ((kept >> k) & 1u) ++wrong, first << "trial " << trial << ": unused slot " << k << " kept\n";
+                continue;
+            }
+            Float near;
+            const std::uint32_t hit = rt::simd::bitmask(
+                live && rt::child_hits(node, k, true, near_row[0], near_row[1], near_row[2], ray, inv, t_far, near));
+            lane_hits += hit != 0;
+            const bool tight = spread < 1.f && dir_spread < 1.f;
+            if (tight && hit == 0) ++all_miss;
+            if (tight && hit == 0 && !((kept >> k) & 1u)) ++culled;
+            if (hit != 0 && !((kept >> k) & 1u) && wrong++ < 4)
+                first << "trial " << trial << ": child " << k << " culled, lanes " << hit << " reach it\n";
+        }
+    }
+    INFO(lane_hits << " children reached by some lane, " << all_miss << " by none, " << culled
+                   << " of those culled; first problems:\n" << first.str());
+    CHECK(wrong == 0);
+    CHECK(lane_hits > 10000);
+    // The bounds are loose (the box of the lanes, not the lanes), but they cull most all-miss
+    // children of tight packets.
+    CHECK(culled > all_miss / 2);
+}
+
+namespace {
+
+/// A heightfield of 2 n^2 triangles over [-1, 1]^2 in x, z, height a sum of sines.
+rt::Scene terrain(int n) {
+    rt::Scene s = rt::test::grey_scene("<trav_packet_test:terrain>",
+                                       rt::CameraSpec{{0.f, 0.9f, 1.8f}, {0.f, 0.f, 0.f}, {0, 1, 0}, 50.f, 64, 64});
+    const auto h = [](float x, float z) {
+        return 0.08f * std::sin(7.f * x) + 0.06f * std::cos(9.f * z + 1.f) + 0.03f * std::sin(23.f * (x + z));
+    };
+    const auto p = [&](int i, int j) {
+        const float x = -1.f + 2.f * float(i) / float(n), z = -1.f + 2.f * float(j) / float(n);
+        return rt::Float3{x, h(x, z), z};
+    };
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+            (void)rt::append_triangle(s.triangles, p(i, j), p(i + 1, j), p(i, j + 1), 0);
+            (void)rt::append_triangle(s.triangles, p(i + 1, j), p(i + 1, j + 1), p(i, j + 1), 0);
+        }
+    return s;
+}
+
+struct Rays {
+    explicit Rays(std::size_t n)
+        : count(n), padded((n + 15) / 16 * 16), ox(padded), oy(padded), oz(padded), dx(padded), dy(padded),
+          dz(padded) {}
+    void set(std::size_t i, const V& o, const V& d) {
+        ox[i] = o.x, oy[i] = o.y, oz[i] = o.z, dx[i] = d.x, dy[i] = d.y, dz[i] = d.z;
+    }
+    [[nodiscard]] rt::Ray<float> ray(std::size_t i) const {
+        rt::Ray<float> r;
+        r.org = V(ox[i], oy[i], oz[i]);
+        r.dir = V(dx[i], dy[i], dz[i]);
+        return r;
+    }
+    [[nodiscard]] rt::ProbeRays probe() const {
+        return {ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), int(count)};
+    }
+    std::size_t count, padded;
+    AlignedArray<float> ox, oy, oz, dx, dy, dz;
+};
+
+/// Closest and any hit of every ray at every SIMD width against brute force (same primitive,
+/// same t bits; blocked within (0, t_max) exactly when brute force hits nearer). Returns the hits.
+std::size_t check_packets(const rt::SceneData& data, const Rays& rays, Rng& rng, const char* what) {
+    const std::size_t n = rays.count;
+    std::vector<rt::Hit<float>> want(n);
+    AlignedArray<float> t_max(rays.padded);
+    std::vector<std::int32_t> want_blocked(n);
+    std::size_t hits = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        want[i] = rt::brute_force_closest<float>(data, rays.ray(i), true);
+        hits += want[i].prim != rt::no_hit ? 1 : 0;
+        t_max[i] = want[i].prim == rt::no_hit ? inf : rng.chance(0.5) ? std::nextafter(want[i].t, inf) : want[i].t;
+        want_blocked[i] = want[i].prim != rt::no_hit && want[i].t < t_max[i] ? 1 : 0;
+    }
+    AlignedArray<std::int32_t> active(rays.padded);
+    for (std::size_t i = 0; i < rays.padded; ++i) active[i] = i < n ? 1 : 0;
+    for (rt::simd::Isa isa : rt::test::runnable_simd_isas()) {
+        const rt::ProbeKernels& k = rt::probe_kernels(isa);
+        AlignedArray<float> t(rays.padded);
+        AlignedArray<std::int32_t> prim(rays.padded), occ(rays.padded);
+        for (std::size_t i = 0; i < rays.padded; ++i) t[i] = inf, prim[i] = rt::no_hit, occ[i] = -1;
+        k.closest_hits(data, rays.probe(), active.data(), rt::ProbeHits{t.data(), prim.data()});
+        k.any_hits(data, rays.probe(), t_max.data(), active.data(), occ.data());
+        std::size_t wrong = 0;
+        std::ostringstream first;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (prim[i] == want[i].prim && rt::test::bits(t[i]) == rt::test::bits(want[i].t) && occ[i] == want_blocked[i])
+                continue;
+            if (wrong++ < 4)
+                first << "ray " << i << ": prim " << prim[i] << " t " << rt::test::describe(t[i]) << " blocked " << occ[i]
+                      << ", brute force prim " << want[i].prim << " t " << rt::test::describe(want[i].t) << " blocked "
+                      << want_blocked[i] << "\n";
+        }
+        INFO(what << ", " << rt::simd::isa_name(isa) << ": " << n << " rays, " << hits << " hit; first mismatches:\n"
+                  << first.str());
+        CHECK(wrong == 0);
+    }
+    return hits;
+}
+
+}  // namespace
+
+TEST_CASE("Packet traversal: camera tiles and shadow rays over a terrain equal brute force at every width", "[trav]") {
+    rt::Scene scene = terrain(48);
+    const rt::SceneData data = rt::make_scene_data(scene);
+    Rng rng(6202);
+    // Primary rays in 4x4 tiles (16 consecutive rays a tile: one packet at every width), from
+    // a camera above the terrain looking down at it: every packet shares its octant.
+    constexpr int size = 64;
+    const V eye(0.f, 0.9f, 1.8f);
+    Rays primary(size * size);
+    std::size_t i = 0;
+    for (int ty = 0; ty < size; ty += 4)
+        for (int tx = 0; tx < size; tx += 4)
+            for (int y = ty; y < ty + 4; ++y)
+                for (int x = tx; x < tx + 4; ++x) {
+                    const V target(-1.2f + 2.4f * (float(x) + 0.5f) / size, 0.f, -1.2f + 2.4f * (float(y) + 0.5f) / size);
+                    primary.set(i++, eye, rt::normalize(target - eye));
+                }
+    const std::size_t hits = check_packets(data, primary, rng, "primary tiles");
+    CHECK(hits > primary.count / 2);
+    // Shadow rays: from each primary hit (lifted along +y) towards a low light, so ridges block
+    // some; rays of missed pixels start on the ground plane y = 0.
+    const V light(-3.f, 0.6f, -2.f);
+    Rays shadow(primary.count);
+    for (std::size_t k = 0; k < primary.count; ++k) {
+        const rt::Ray<float> r = primary.ray(k);
+        const rt::Hit<float> h = rt::brute_force_closest<float>(data, r, true);
+        const float t = h.prim != rt::no_hit ? h.t : -r.org.y / r.dir.y;
+        const V p = r.org + r.dir * t + V(0.f, 1e-4f, 0.f);
+        shadow.set(k, p, rt::normalize(light - p));
+    }
+    const std::size_t blocked = check_packets(data, shadow, rng, "shadow rays");
+    CHECK(blocked > 0);
+}
