@@ -108,14 +108,29 @@ template <class Float>
 
 /// The largest lane of `x` among `lanes`, or -inf if none; a NaN lane counts as +inf (so a
 /// bound built from it never rejects what that lane's own test would accept).
+/// SIMD: a tree of maxps over register halves (a lane loop cost 16 instructions per value).
 template <class Float>
 [[nodiscard]] inline float lane_max(const Float& x, const simd::Mask<Float>& lanes) {
     constexpr float inf = std::numeric_limits<float>::infinity();
-    alignas(64) float v[simd::lanes<Float>];
-    simd::store<Float>(v, simd::select(lanes, simd::select(x == x, x, Float(inf)), Float(-inf)));
-    float m = -inf;
-    for (int k = 0; k < simd::lanes<Float>; ++k) m = v[k] > m ? v[k] : m;
-    return m;
+    const Float v = simd::select(lanes, simd::select(x == x, x, Float(inf)), Float(-inf));
+    const auto max4 = [](__m128 m) {
+        m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+        return _mm_cvtss_f32(_mm_max_ss(m, _mm_shuffle_ps(m, m, 1)));
+    };
+    if constexpr (simd::lanes<Float> == 16) {
+        return _mm512_reduce_max_ps(v);
+    } else if constexpr (simd::lanes<Float> == 8) {
+        const __m256 r = v;
+        return max4(_mm_max_ps(_mm256_castps256_ps128(r), _mm256_extractf128_ps(r, 1)));
+    } else if constexpr (simd::lanes<Float> == 4) {
+        return max4(v);
+    } else {
+        alignas(64) float l[simd::lanes<Float>];
+        simd::store<Float>(l, v);
+        float m = -inf;
+        for (int k = 0; k < simd::lanes<Float>; ++k) m = l[k] > m ? l[k] : m;
+        return m;
+    }
 }
 
 /// The smallest lane of `x` among `lanes`, or +inf if none; a NaN lane counts as -inf.
@@ -156,10 +171,10 @@ template <class Float>
         b.inv_lo[a] = lane_min<Float>(*iv[a], live);
         b.inv_hi[a] = lane_max<Float>(*iv[a], live);
         b.near_row[a] = near_row[a];
-        finite = finite && is_finite(lo) && is_finite(hi) && is_finite(b.inv_lo[a]) && is_finite(b.inv_hi[a]);
+        finite &= is_finite(lo) & is_finite(hi) & is_finite(b.inv_lo[a]) & is_finite(b.inv_hi[a]);
     }
     b.t_min = lane_min<Float>(ray.t_min, live);
-    return finite && !(b.t_min != b.t_min);
+    return finite & (b.t_min == b.t_min);
 }
 
 /// Bit k set for each child k of `node` that some lane of the packet bounded by `b` may reach

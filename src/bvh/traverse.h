@@ -88,19 +88,22 @@ RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray,
         }
         simd::Mask<Float> blocked(false);
         const auto rays = packet_rays(ray, PrimitiveKinds{});  // once per packet, not per primitive
-        // An ordered packet culls a node's children against its bounds first (bvh/node_test.h).
+        // An ordered packet culls a node's children against its bounds first (bvh/node_test.h);
+        // the other plans run the loop without that code.
         PacketBounds bounds;
-        const bool bounded = plan == PacketPlan::ordered && bound_packet(ray, inv, active, near_row, bounds);
-        traverse_packet<Float>(
-            bvh, ray, inv, plan == PacketPlan::ordered, near_row, bounded ? &bounds : nullptr,
-            [&]() RT_INLINE_LAMBDA {
-                if constexpr (any_hit) return active && !blocked;
-                else return active;
-            },
-            [&]() RT_INLINE_LAMBDA { return hit.t; },
-            [&](const LeafGroups& leaf, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
-                packet_leaf<Float, any_hit>(bvh, leaf, rays, hit, blocked, reach);
-            });
+        const auto bound = [&]() RT_INLINE_LAMBDA -> const PacketBounds* {
+            return bound_packet(ray, inv, active, near_row, bounds) ? &bounds : nullptr;
+        };
+        const auto live = [&]() RT_INLINE_LAMBDA {
+            if constexpr (any_hit) return active && !blocked;
+            else return active;
+        };
+        const auto far = [&]() RT_INLINE_LAMBDA { return hit.t; };
+        const auto leaf = [&](const LeafGroups& groups, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
+            packet_leaf<Float, any_hit>(bvh, groups, rays, hit, blocked, reach);
+        };
+        if (plan == PacketPlan::ordered) traverse_packet<Float, true>(bvh, ray, inv, true, near_row, bound, live, far, leaf);
+        else traverse_packet<Float, false>(bvh, ray, inv, false, near_row, bound, live, far, leaf);
         return blocked;
     }
 }

@@ -123,22 +123,26 @@ struct PacketEntry {
 /// leaf(LeafGroups, reach) for leaves, `reach` the lanes that reach it (Wald, Slusallek,
 /// Benthin 2001). If `ordered`, every lane's direction has the same sign on each axis
 /// (`near_row` holds the offsets of the near plane rows), so each slab's entry and exit planes
-/// are the same for all lanes (see slab_test). If `bounds` is given (an ordered packet,
-/// bound_packet), each node first tests its children against the packet's bounds, and only the
-/// children some lane may reach are tested lane by lane (packet_children): the same children
-/// pass, without testing all-miss children against every lane.
-template <class Float, class Live, class Far, class Leaf>
+/// are the same for all lanes (see slab_test). If `cull` (an ordered packet), `bound()` gives the
+/// packet's bounds (bound_packet) or nullptr; from the second node on, while they pay, each node first
+/// tests its children against the bounds, and only the children some lane may reach are tested
+/// lane by lane (packet_children): the same children pass, without testing all-miss children
+/// against every lane.
+template <class Float, bool cull, class Bound, class Live, class Far, class Leaf>
 RT_INLINE void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const Vec3<Float>& inv, bool ordered,
-                               const int near_row[3], const PacketBounds* bounds, Live&& live, Far&& far,
-                               Leaf&& leaf) {
+                               const int near_row[3], Bound&& bound, Live&& live, Far&& far, Leaf&& leaf) {
     TraversalStack<PacketEntry<Float>> storage(bvh.stack_size);
     PacketEntry<Float>* stack = storage.data();
     int top = 0;
     stack[top++] = {ray.t_min, {0, {}}};
     const Float inf(std::numeric_limits<float>::infinity());
     const int nx = ordered ? near_row[0] : 0, ny = ordered ? near_row[1] : 0, nz = ordered ? near_row[2] : 0;
-    // The bounds' far distance: the largest far() of the live lanes, updated after each leaf.
-    float far_bound = bounds != nullptr ? lane_max<Float>(far(), live()) : 0.f;
+    // The bounds, made at the second node (a packet that meets one node, as in a scene of one
+    // leaf, never pays for them), and dropped when they stop paying: each bounded node adds the
+    // children it culls minus 2 (its test costs about as much as two per-lane child tests).
+    [[maybe_unused]] const PacketBounds* bounds = nullptr;
+    [[maybe_unused]] int nodes = 0, credit = 0;
+    [[maybe_unused]] float far_bound = 0.f;  // the bounds' far distance: the largest far() of the live lanes
     while (top > 0) {
         const PacketEntry<Float> e = stack[--top];
         const simd::Mask<Float> reach = live() && e.near <= far() * Float(slab_widening);
@@ -146,26 +150,34 @@ RT_INLINE void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const 
         if (e.child.ref < 0) {
             leaf(e.child.leaf(), reach);
             if (simd::none(live())) return;  // an any-hit packet whose every lane is blocked
-            if (bounds != nullptr) far_bound = lane_max<Float>(far(), live());
+            if (cull && bounds != nullptr) far_bound = lane_max<Float>(far(), live());
             continue;
         }
         const WideNode& node = bvh.nodes[std::size_t(e.child.ref)];
-        std::uint32_t todo = 0;
-        if (bounds != nullptr) {
-            todo = packet_children<Float>(node, *bounds, far_bound);
-            if (todo == 0) continue;
-        } else {
-            for (int k = 0; k < wide_arity && node.child[k] != wide_empty; ++k) todo |= 1u << k;
+        [[maybe_unused]] std::uint32_t todo = 0;
+        if constexpr (cull) {
+            int used = 0;  // the used slots (children fill the first slots)
+            while (used < wide_arity && node.child[used] != wide_empty) ++used;
+            todo = (1u << used) - 1;
+            if (++nodes == 2) {
+                bounds = bound();
+                if (bounds != nullptr) far_bound = lane_max<Float>(far(), live());
+            }
+            if (bounds != nullptr) {
+                todo = packet_children<Float>(node, *bounds, far_bound);
+                credit += used - __builtin_popcount(todo) - 2;
+                if (credit < -4) bounds = nullptr;
+                if (todo == 0) continue;
+            }
         }
         const Float t_far = far();
         const int lead = __builtin_ctz(simd::bitmask(reach));
         const int base = top;
         float keys[wide_arity];
-        for (; todo != 0; todo &= todo - 1) {
-            const int k = __builtin_ctz(todo);
+        const auto visit = [&](int k) RT_INLINE_LAMBDA {
             Float near;
             const simd::Mask<Float> m = reach && child_hits(node, k, ordered, nx, ny, nz, ray, inv, t_far, near);
-            if (simd::none(m)) continue;
+            if (simd::none(m)) return;
             // Sorted far to near by the lead lane's entry distance (the nearest is popped first).
             const PacketEntry<Float> n{simd::select(m, near, inf), ChildRef::of(node, k)};
             const float key = simd::lane(near, lead);
@@ -176,6 +188,11 @@ RT_INLINE void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const 
             }
             stack[i] = n;
             keys[i - base] = key;
+        };
+        if constexpr (cull) {
+            for (; todo != 0; todo &= todo - 1) visit(__builtin_ctz(todo));
+        } else {
+            for (int k = 0; k < wide_arity && node.child[k] != wide_empty; ++k) visit(k);
         }
         RT_ASSERT(top <= bvh.stack_size);
     }
