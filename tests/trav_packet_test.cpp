@@ -15,6 +15,7 @@
 #include "render/scene_data.h"
 #include "scene/append_triangle.h"
 #include "simd/aligned.h"
+#include "probe_rays.h"
 #include "test_util.h"
 
 namespace {
@@ -138,65 +139,7 @@ rt::Scene terrain(int n) {
     return s;
 }
 
-struct Rays {
-    explicit Rays(std::size_t n)
-        : count(n), padded((n + 15) / 16 * 16), ox(padded), oy(padded), oz(padded), dx(padded), dy(padded),
-          dz(padded) {}
-    void set(std::size_t i, const V& o, const V& d) {
-        ox[i] = o.x, oy[i] = o.y, oz[i] = o.z, dx[i] = d.x, dy[i] = d.y, dz[i] = d.z;
-    }
-    [[nodiscard]] rt::Ray<float> ray(std::size_t i) const {
-        rt::Ray<float> r;
-        r.org = V(ox[i], oy[i], oz[i]);
-        r.dir = V(dx[i], dy[i], dz[i]);
-        return r;
-    }
-    [[nodiscard]] rt::ProbeRays probe() const {
-        return {ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), int(count)};
-    }
-    std::size_t count, padded;
-    AlignedArray<float> ox, oy, oz, dx, dy, dz;
-};
-
-/// Closest and any hit of every ray at every SIMD width against brute force (same primitive,
-/// same t bits; blocked within (0, t_max) exactly when brute force hits nearer). Returns the hits.
-std::size_t check_packets(const rt::SceneData& data, const Rays& rays, Rng& rng, const char* what) {
-    const std::size_t n = rays.count;
-    std::vector<rt::Hit<float>> want(n);
-    AlignedArray<float> t_max(rays.padded);
-    std::vector<std::int32_t> want_blocked(n);
-    std::size_t hits = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        want[i] = rt::brute_force_closest<float>(data, rays.ray(i), true);
-        hits += want[i].prim != rt::no_hit ? 1 : 0;
-        t_max[i] = want[i].prim == rt::no_hit ? inf : rng.chance(0.5) ? std::nextafter(want[i].t, inf) : want[i].t;
-        want_blocked[i] = want[i].prim != rt::no_hit && want[i].t < t_max[i] ? 1 : 0;
-    }
-    AlignedArray<std::int32_t> active(rays.padded);
-    for (std::size_t i = 0; i < rays.padded; ++i) active[i] = i < n ? 1 : 0;
-    for (rt::simd::Isa isa : rt::test::runnable_simd_isas()) {
-        const rt::ProbeKernels& k = rt::probe_kernels(isa);
-        AlignedArray<float> t(rays.padded);
-        AlignedArray<std::int32_t> prim(rays.padded), occ(rays.padded);
-        for (std::size_t i = 0; i < rays.padded; ++i) t[i] = inf, prim[i] = rt::no_hit, occ[i] = -1;
-        k.closest_hits(data, rays.probe(), active.data(), rt::ProbeHits{t.data(), prim.data()});
-        k.any_hits(data, rays.probe(), t_max.data(), active.data(), occ.data());
-        std::size_t wrong = 0;
-        std::ostringstream first;
-        for (std::size_t i = 0; i < n; ++i) {
-            if (prim[i] == want[i].prim && rt::test::bits(t[i]) == rt::test::bits(want[i].t) && occ[i] == want_blocked[i])
-                continue;
-            if (wrong++ < 4)
-                first << "ray " << i << ": prim " << prim[i] << " t " << rt::test::describe(t[i]) << " blocked " << occ[i]
-                      << ", brute force prim " << want[i].prim << " t " << rt::test::describe(want[i].t) << " blocked "
-                      << want_blocked[i] << "\n";
-        }
-        INFO(what << ", " << rt::simd::isa_name(isa) << ": " << n << " rays, " << hits << " hit; first mismatches:\n"
-                  << first.str());
-        CHECK(wrong == 0);
-    }
-    return hits;
-}
+using Rays = rt::test::ProbeRayColumns;
 
 }  // namespace
 
@@ -217,7 +160,7 @@ TEST_CASE("Packet traversal: camera tiles and shadow rays over a terrain equal b
                     const V target(-1.2f + 2.4f * (float(x) + 0.5f) / size, 0.f, -1.2f + 2.4f * (float(y) + 0.5f) / size);
                     primary.set(i++, eye, rt::normalize(target - eye));
                 }
-    const std::size_t hits = check_packets(data, primary, rng, "primary tiles");
+    const std::size_t hits = rt::test::check_against_brute_force(data, primary, rng, "primary tiles");
     CHECK(hits > primary.count / 2);
     // Shadow rays: from each primary hit (lifted along +y) towards a low light, so ridges block
     // some; rays of missed pixels start on the ground plane y = 0.
@@ -230,6 +173,6 @@ TEST_CASE("Packet traversal: camera tiles and shadow rays over a terrain equal b
         const V p = r.org + r.dir * t + V(0.f, 1e-4f, 0.f);
         shadow.set(k, p, rt::normalize(light - p));
     }
-    const std::size_t blocked = check_packets(data, shadow, rng, "shadow rays");
+    const std::size_t blocked = rt::test::check_against_brute_force(data, shadow, rng, "shadow rays");
     CHECK(blocked > 0);
 }

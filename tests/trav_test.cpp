@@ -13,6 +13,7 @@
 #include "render/scene_data.h"
 #include "scene/append_triangle.h"
 #include "simd/aligned.h"
+#include "probe_rays.h"
 #include "test_util.h"
 
 namespace {
@@ -40,74 +41,7 @@ void add_triangle(rt::Scene& s, const V& a, const V& b, const V& c) {
                               rt::Float3{c.x, c.y, c.z}, 0);
 }
 
-/// Rays as SoA columns padded to 16 lanes, for the probe kernels.
-struct Rays {
-    explicit Rays(std::size_t n)
-        : count(n), padded((n + 15) / 16 * 16), ox(padded), oy(padded), oz(padded), dx(padded), dy(padded),
-          dz(padded) {}
-    void set(std::size_t i, const V& o, const V& d) {
-        ox[i] = o.x, oy[i] = o.y, oz[i] = o.z, dx[i] = d.x, dy[i] = d.y, dz[i] = d.z;
-    }
-    [[nodiscard]] rt::Ray<float> ray(std::size_t i) const {
-        rt::Ray<float> r;
-        r.org = V(ox[i], oy[i], oz[i]);
-        r.dir = V(dx[i], dy[i], dz[i]);
-        return r;
-    }
-    [[nodiscard]] rt::ProbeRays probe() const {
-        return {ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), int(count)};
-    }
-    std::size_t count, padded;
-    AlignedArray<float> ox, oy, oz, dx, dy, dz;
-};
-
-/// Closest and any hit of every ray through the BVH, at width 1 and at every SIMD width this CPU
-/// runs, against brute force: the same primitive and the same t bits; occluded within
-/// (0, t_max) exactly when brute force hits nearer than t_max. Returns how many rays hit.
-std::size_t check_against_brute_force(const rt::Scene& scene, const Rays& rays, Rng& rng) {
-    const rt::SceneData data = rt::make_scene_data(scene);
-    const std::size_t n = rays.count;
-    std::vector<rt::Hit<float>> want(n);
-    AlignedArray<float> t_max(rays.padded);
-    std::vector<std::int32_t> want_blocked(n);
-    std::size_t hits = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        want[i] = rt::brute_force_closest<float>(data, rays.ray(i), true);
-        hits += want[i].prim != rt::no_hit ? 1 : 0;
-        // Half the segments end just past the hit (blocked), half at it (not blocked: open end).
-        t_max[i] = want[i].prim == rt::no_hit ? inf : rng.chance(0.5) ? std::nextafter(want[i].t, inf) : want[i].t;
-        want_blocked[i] = want[i].prim != rt::no_hit && want[i].t < t_max[i] ? 1 : 0;
-    }
-    std::size_t wrong = 0;
-    std::ostringstream first;
-    const auto expect = [&](const std::string& what, std::size_t i, std::int32_t prim, float t, std::int32_t blocked) {
-        if (prim == want[i].prim && rt::test::bits(t) == rt::test::bits(want[i].t) && blocked == want_blocked[i])
-            return;
-        if (wrong++ < 4)
-            first << what << " ray " << i << ": prim " << prim << " t " << rt::test::describe(t) << " blocked "
-                  << blocked << ", brute force prim " << want[i].prim << " t " << rt::test::describe(want[i].t)
-                  << " blocked " << want_blocked[i] << "\n";
-    };
-    for (std::size_t i = 0; i < n; ++i) {
-        const rt::Hit<float> got = rt::intersect_closest<float>(data, rays.ray(i), true);
-        const bool blocked = rt::occluded<float>(data, rays.ray(i), t_max[i], true);
-        expect("width 1", i, got.prim, got.t, blocked ? 1 : 0);
-    }
-    AlignedArray<std::int32_t> active(rays.padded);
-    for (std::size_t i = 0; i < rays.padded; ++i) active[i] = i < n ? 1 : 0;
-    for (rt::simd::Isa isa : rt::test::runnable_simd_isas()) {
-        const rt::ProbeKernels& k = rt::probe_kernels(isa);
-        AlignedArray<float> t(rays.padded);
-        AlignedArray<std::int32_t> prim(rays.padded), occ(rays.padded);
-        for (std::size_t i = 0; i < rays.padded; ++i) t[i] = inf, prim[i] = rt::no_hit, occ[i] = -1;
-        k.closest_hits(data, rays.probe(), active.data(), rt::ProbeHits{t.data(), prim.data()});
-        k.any_hits(data, rays.probe(), t_max.data(), active.data(), occ.data());
-        for (std::size_t i = 0; i < n; ++i) expect(rt::simd::isa_name(isa), i, prim[i], t[i], occ[i]);
-    }
-    INFO(scene.path << ": " << n << " rays, " << hits << " hit; first mismatches:\n" << first.str());
-    CHECK(wrong == 0);
-    return hits;
-}
+using Rays = rt::test::ProbeRayColumns;
 
 }  // namespace
 
@@ -133,7 +67,7 @@ TEST_CASE("Traversal: rays that reach the leaves of one kind, the other or both 
                                                                          : o + rng.unit();
         rays.set(i, o, rt::normalize(target - o));
     }
-    const std::size_t hits = check_against_brute_force(scene, rays, rng);
+    const std::size_t hits = rt::test::check_against_brute_force(rt::make_scene_data(scene), rays, rng, scene.path);
     CHECK(hits > rays.count / 4);  // the rays do reach the primitives
 }
 
@@ -155,7 +89,7 @@ TEST_CASE("Traversal: nodes with 1 to 8 children equal brute force at every widt
             const V target(rng.uniform(-1.f, 3.f * float(n)), rng.uniform(-1.f, 2.5f), rng.uniform(-1.f, 1.f));
             rays.set(i, o, rt::normalize(target - o));
         }
-        const std::size_t hits = check_against_brute_force(scene, rays, rng);
+        const std::size_t hits = rt::test::check_against_brute_force(rt::make_scene_data(scene), rays, rng, scene.path);
         CHECK(hits > 0);
     }
 }

@@ -1,0 +1,94 @@
+// Rays as SoA columns padded to 16 lanes, the input of the probe kernels (tests/probes/probes.h), and the check of the BVH queries on them against brute force.
+#pragma once
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "core/ray.h"
+#include "probes/probes.h"
+#include "render/intersect.h"
+#include "render/scene_data.h"
+#include "simd/aligned.h"
+#include "test_util.h"
+
+namespace rt::test {
+
+/// `count` rays, each column padded to a multiple of 16 floats so every ISA's packets stay inside.
+struct ProbeRayColumns {
+    using V = Vec3<float>;
+    explicit ProbeRayColumns(std::size_t n)
+        : count(n), padded((n + 15) / 16 * 16), ox(padded), oy(padded), oz(padded), dx(padded), dy(padded),
+          dz(padded) {}
+    void set(std::size_t i, const V& o, const V& d) {
+        ox[i] = o.x, oy[i] = o.y, oz[i] = o.z, dx[i] = d.x, dy[i] = d.y, dz[i] = d.z;
+    }
+    [[nodiscard]] Ray<float> ray(std::size_t i) const {
+        Ray<float> r;
+        r.org = V(ox[i], oy[i], oz[i]);
+        r.dir = V(dx[i], dy[i], dz[i]);
+        return r;
+    }
+    [[nodiscard]] ProbeRays probe() const {
+        return {ox.data(), oy.data(), oz.data(), dx.data(), dy.data(), dz.data(), int(count)};
+    }
+    std::size_t count, padded;
+    simd::AlignedArray<float> ox, oy, oz, dx, dy, dz;
+};
+
+/// Closest and any hit of every ray through the BVH, at width 1 and at every SIMD width this CPU
+/// runs, against brute force: the same primitive and the same t bits; occluded within
+/// (0, t_max) exactly when brute force hits nearer than t_max. Returns how many rays hit.
+inline std::size_t check_against_brute_force(const SceneData& data, const ProbeRayColumns& rays, Rng& rng,
+                                             const std::string& what) {
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    const std::size_t n = rays.count;
+    std::vector<Hit<float>> want(n);
+    simd::AlignedArray<float> t_max(rays.padded);
+    std::vector<std::int32_t> want_blocked(n);
+    std::size_t hits = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        want[i] = brute_force_closest<float>(data, rays.ray(i), true);
+        hits += want[i].prim != no_hit ? 1 : 0;
+        // Half the segments end just past the hit (blocked), half at it (not blocked: open end).
+        t_max[i] = want[i].prim == no_hit ? inf : rng.chance(0.5) ? std::nextafter(want[i].t, inf) : want[i].t;
+        want_blocked[i] = want[i].prim != no_hit && want[i].t < t_max[i] ? 1 : 0;
+    }
+    std::size_t wrong = 0;
+    std::ostringstream first;
+    const auto expect = [&](const std::string& width, std::size_t i, std::int32_t prim, float t, std::int32_t blocked) {
+        if (prim == want[i].prim && test::bits(t) == test::bits(want[i].t) && blocked == want_blocked[i])
+            return;
+        if (wrong++ < 4)
+            first << width << " ray " << i << ": prim " << prim << " t " << test::describe(t) << " blocked "
+                  << blocked << ", brute force prim " << want[i].prim << " t " << test::describe(want[i].t)
+                  << " blocked " << want_blocked[i] << "\n";
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+        const Hit<float> got = intersect_closest<float>(data, rays.ray(i), true);
+        const bool blocked = occluded<float>(data, rays.ray(i), t_max[i], true);
+        expect("width 1", i, got.prim, got.t, blocked ? 1 : 0);
+    }
+    simd::AlignedArray<std::int32_t> active(rays.padded);
+    for (std::size_t i = 0; i < rays.padded; ++i) active[i] = i < n ? 1 : 0;
+    for (simd::Isa isa : test::runnable_simd_isas()) {
+        const ProbeKernels& k = probe_kernels(isa);
+        simd::AlignedArray<float> t(rays.padded);
+        simd::AlignedArray<std::int32_t> prim(rays.padded), occ(rays.padded);
+        for (std::size_t i = 0; i < rays.padded; ++i) t[i] = inf, prim[i] = no_hit, occ[i] = -1;
+        k.closest_hits(data, rays.probe(), active.data(), ProbeHits{t.data(), prim.data()});
+        k.any_hits(data, rays.probe(), t_max.data(), active.data(), occ.data());
+        for (std::size_t i = 0; i < n; ++i) expect(simd::isa_name(isa), i, prim[i], t[i], occ[i]);
+    }
+    INFO(what << ": " << n << " rays, " << hits << " hit; first mismatches:\n" << first.str());
+    CHECK(wrong == 0);
+    return hits;
+}
+
+}  // namespace rt::test
