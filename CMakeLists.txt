@@ -211,6 +211,13 @@ function(rt_add_isa_object target isa source)
   target_compile_definitions(${target} PRIVATE RT_ISA_NAME=${isa})
   target_compile_options(${target} PRIVATE ${RT_ISA_FLAGS_${isa}})
   target_link_libraries(${target} PRIVATE rt_xsimd rt_warnings rt_fp)
+  # Under AddressSanitizer (the asan preset) the per-ISA objects skip only its use-after-scope
+  # checks: GCC 12 instruments every scope of their force-inlined traversal and kernel bodies, which
+  # took the AVX-512 renderer 87 s to compile instead of 9 s; every other AddressSanitizer and
+  # UndefinedBehaviorSanitizer check stays, and the rest of raylanes keeps use-after-scope too.
+  if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
+    target_compile_options(${target} PRIVATE -fno-sanitize-address-use-after-scope)
+  endif()
 endfunction()
 # rt_isa_<isa>_aov: the same ISA's renderers with AOV counters (render/kernels_counted.h), in their
 # own objects so that the product's kernels compile exactly as without them.
