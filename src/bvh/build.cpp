@@ -303,7 +303,25 @@ std::int32_t partition(Ref* refs, std::int32_t begin, std::int32_t end, std::uin
 struct LevelBins {
     Binning child[2][2];  // [side][set]: the second set takes odd positions on large sides
     Binning own;
+    Binning other[2][2];  // a second thread's `child` when a large node is partitioned on two
 };
+
+/// Bins refs[from, to) into `set` (one or two sets, `two`) as the serial partition's Sink does: the
+/// left side in increasing positions, its k-th primitive (from `first`, the side's first position)
+/// into set k % 2; the right side (`down`) in decreasing positions, the k-th from `first` (the
+/// side's last position + 1) into set k % 2. So a chunk's bins hold what the serial pass put
+/// there from the same positions, grown in the same order.
+void bin_run(Ref* refs, std::int32_t from, std::int32_t to, bool down, std::int32_t first, Binning (&set)[2],
+             bool two) {
+    if (from >= to) return;
+    const std::int32_t start = down ? first - to : from - first;  // rank of the run's first primitive
+    const auto a0 = reinterpret_cast<std::uintptr_t>(&set[0]), a1 = reinterpret_cast<std::uintptr_t>(&set[1]);
+    Sink s{two && (start & 1) ? a1 : a0, two ? a0 ^ a1 : 0, set[0].axis, set[0].lo, set[0].scale, set[0].last};
+    if (down)
+        for (std::int32_t p = to; p-- > from;) s.add(refs[p]);
+    else
+        for (std::int32_t p = from; p < to; ++p) s.add(refs[p]);
+}
 
 struct Builder {
     Ref* refs;
@@ -341,7 +359,7 @@ struct Builder {
                 if (level.own.usable()) level.own.add(refs, std::size_t(begin), std::size_t(end));
                 bins = &level.own;
             }
-            split = bins->usable() ? binned(begin, end, b, *bins, level, child_bins) : median(begin, end, axis);
+            split = bins->usable() ? binned(begin, end, b, *bins, level, child_bins, threads > 1 && count > parallel_node) : median(begin, end, axis);
         }
 
         node.count = 0;
@@ -382,7 +400,7 @@ struct Builder {
     /// bounds are the unions of their bins, so the partition can bin each side for its own split
     /// (into `level`, pointed to by `child_bins`) as it goes: one pass over the primitives per level.
     Split binned(std::int32_t begin, std::int32_t end, const Bounds& b, const Binning& bins, LevelBins& level,
-                 const Binning* (&child_bins)[2]) {
+                 const Binning* (&child_bins)[2], bool parallel) {
         const float s = area_scale(b.box);
         float right_area[max_bins];
         std::int32_t right_n[max_bins];
@@ -434,10 +452,34 @@ struct Builder {
             if (two[k]) set[1].reset(*side[k], set[0].count);
         }
         const std::uint32_t plane = std::uint32_t(best) + key_bias;
+        if (parallel && (on[0] || on[1])) {
+            // The serial partition's swaps alone (the same permutation), then both threads bin
+            // half of the range each, into bins of their own merged in the serial pass's order:
+            // the same bins bit for bit (the min/max of equal floats keeps the first one grown, so
+            // the order matters for signed zeros).
+            split.mid = partition<false, false>(refs, begin, end, plane, to[0], to[1]);
+            const std::int32_t mid = split.mid, half = begin + (end - begin) / 2;
+            const int sets[2] = {on[0] ? (two[0] ? 2 : 1) : 0, on[1] ? (two[1] ? 2 : 1) : 0};
+            for (int k = 0; k < 2; ++k)
+                for (int t = 0; t < sets[k]; ++t) level.other[k][t].reset(*side[k], level.child[k][0].count);
+            const auto bin_chunk = [&](std::int32_t lo, std::int32_t hi, Binning (&sets)[2][2]) {
+                if (on[0]) bin_run(refs, lo, std::min(hi, mid), false, begin, sets[0], two[0]);
+                if (on[1]) bin_run(refs, std::max(lo, mid), hi, true, end, sets[1], two[1]);
+            };
+            fork_join(
+                true, [&] { bin_chunk(half, end, level.other); }, [&] { bin_chunk(begin, half, level.child); });
+            // Left side: this thread's chunk came first in the serial order; right side: the other's.
+            for (int t = 0; t < sets[0]; ++t) level.child[0][t].merge(level.other[0][t]);
+            for (int t = 0; t < sets[1]; ++t) {
+                level.other[1][t].merge(level.child[1][t]);
+                level.child[1][t] = level.other[1][t];
+            }
+        } else {
         split.mid = on[0] ? (on[1] ? partition<true, true>(refs, begin, end, plane, to[0], to[1])
                                    : partition<true, false>(refs, begin, end, plane, to[0], to[1]))
                           : (on[1] ? partition<false, true>(refs, begin, end, plane, to[0], to[1])
                                    : partition<false, false>(refs, begin, end, plane, to[0], to[1]));
+        }
         for (int k = 0; k < 2; ++k)
             if (two[k]) level.child[k][0].merge(level.child[k][1]);
         return split;
