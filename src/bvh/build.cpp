@@ -385,8 +385,10 @@ struct Builder {
                                         threads - threads / 2);
                 });
             const auto base = std::int32_t(nodes.size() - 1);  // left[k] goes to base + k for k >= 1
-            for (BvhNode& n : left)
-                if (n.count == 0) n.first += base;
+            parallel_chunks(left.size(), 2, [&](int, std::size_t from, std::size_t to) {  // a half each
+                for (std::size_t k = from; k < to; ++k)
+                    if (left[k].count == 0) left[k].first += base;
+            });
             nodes[first] = left[0];
             nodes.insert(nodes.end(), left.begin() + 1, left.end());
             return 1 + std::max(depth_left, depth_right);
@@ -640,7 +642,9 @@ Bvh build_bvh(std::size_t n, const BoxSource& boxes, int threads) {
         bvh.stats.depth =
             std::size_t(b.build(bvh.nodes, 0, 0, std::int32_t(n), root, bins ? &*bins : nullptr, 0, threads));
         bvh.prims.resize(n);
-        for (std::size_t i = 0; i < n; ++i) bvh.prims[i] = refs[i].id();
+        parallel_chunks(n, setup_threads, [&](int, std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) bvh.prims[i] = refs[i].id();
+        });
         gather_stats(bvh, threads, bvh.stats);
         bvh.stats.nodes = bvh.nodes.size();
         bvh.stats.mean_leaf = double(n) / double(bvh.stats.leaves);

@@ -31,23 +31,56 @@ struct Collapser {
     std::size_t children = 0;
     std::vector<std::int32_t> scratch{};  // a leaf's primitive ids
 
-    /// Counts the primitives of each kind below every binary node, and whether each subtree fits
-    /// a leaf: children follow their parent in `bvh.nodes` (build.cpp appends them), so one
-    /// backward pass sees both children before their parent.
-    void count_below() {
-        for (std::size_t i = bvh.nodes.size(); i-- > 0;) {
+    /// How a pass of `count_range` ended.
+    enum class Pass { ok, big_leaf, bad_order, outside };
+
+    /// Counts the primitives of each kind below binary nodes [from, to), and whether each subtree
+    /// fits a leaf: children follow their parent in `bvh.nodes` (build.cpp appends them), so one
+    /// backward pass sees both children before their parent. `outside`: a child at or after
+    /// `limit` (another pass's, maybe not counted yet).
+    Pass count_range(std::size_t from, std::size_t to, std::size_t limit) {
+        for (std::size_t i = to; i-- > from;) {
             const BvhNode& n = bvh.nodes[i];
-            KindCounts& counts = below[i];
+            KindCounts counts{};
             if (n.count > 0) {
                 for (int k = 0; k < n.count; ++k) ++counts[std::size_t(ids.decode(bvh.prims[std::size_t(n.first + k)]).kind)];
-                if (!fits(counts))
-                    throw std::logic_error("collapse_bvh: a binary leaf holds more than 8 primitives of a kind");
+                if (!fits(counts)) return Pass::big_leaf;
             } else {
                 const auto c = std::size_t(n.first);
-                if (c <= i) throw std::logic_error("collapse_bvh: a child precedes its parent");
+                if (c <= i) return Pass::bad_order;
+                if (c + 1 >= limit) return Pass::outside;
                 for (int k = 0; k < kind_count; ++k) counts[std::size_t(k)] = below[c][std::size_t(k)] + below[c + 1][std::size_t(k)];
             }
+            below[i] = counts;
             leaf_fit[i] = fits(counts) ? 1 : 0;
+        }
+        return Pass::ok;
+    }
+
+    /// `count_range` over every node. On two threads (large trees) the descendants of the root's
+    /// two children first, a block each (both builds lay them out as two blocks, build.cpp), then
+    /// the nodes above them; any child outside its block sends it all back to one pass.
+    void count_below(int threads) {
+        const std::size_t size = bvh.nodes.size();
+        std::size_t rest = size;  // [0, rest) on this thread after the blocks
+        const BvhNode& root = bvh.nodes[0];
+        const auto c = std::size_t(root.first);
+        if (threads > 1 && size > parallel_nodes && root.count == 0 && c > 0 && c + 1 < size &&
+            bvh.nodes[c].count == 0 && bvh.nodes[c + 1].count == 0) {
+            const auto p = std::size_t(bvh.nodes[c].first), q = std::size_t(bvh.nodes[c + 1].first);
+            const std::size_t lo = std::min(p, q), mid = std::max(p, q);
+            if (lo > c + 1 && mid < size) {
+                Pass there = Pass::ok, here = Pass::ok;
+                fork_join(
+                    true, [&] { there = count_range(mid, size, size); }, [&] { here = count_range(lo, mid, mid); });
+                if (there == Pass::ok && here == Pass::ok) rest = lo;
+            }
+        }
+        switch (count_range(0, rest, size)) {
+            case Pass::ok: return;
+            case Pass::big_leaf: throw std::logic_error("collapse_bvh: a binary leaf holds more than 8 primitives of a kind");
+            case Pass::bad_order: throw std::logic_error("collapse_bvh: a child precedes its parent");
+            case Pass::outside: throw std::logic_error("collapse_bvh: a child lies outside the tree");
         }
     }
 
@@ -280,7 +313,7 @@ WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set, int threads) {
     std::vector<KindCounts> below(bvh.nodes.size(), KindCounts{});
     std::vector<std::uint8_t> leaf_fit(bvh.nodes.size(), 0);
     Collapser c{bvh, set, PrimIds(set), out, below, leaf_fit};
-    c.count_below();
+    c.count_below(threads);
     if (threads > 1 && bvh.nodes.size() > parallel_nodes) collapse_parallel(c, below, leaf_fit);
     else (void)c.node(0, 1);
     out.stack_size = int(7 * out.stats.depth + 1);
