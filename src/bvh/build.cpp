@@ -298,12 +298,22 @@ std::int32_t partition(Ref* refs, std::int32_t begin, std::int32_t end, std::uin
     }
 }
 
+/// `partition`, binning the sides that are `on`. Not inlined: its loops get the registers to
+/// themselves (inlined in `Builder::binned` they spilled the sinks' addresses, ~20 M instructions
+/// on terrain1M, as soon as `binned` had another branch).
+[[gnu::noinline]] std::int32_t partition_binning(Ref* refs, std::int32_t begin, std::int32_t end, std::uint32_t best,
+                                                 Sink left, Sink right, bool left_on, bool right_on) {
+    return left_on ? (right_on ? partition<true, true>(refs, begin, end, best, left, right)
+                               : partition<true, false>(refs, begin, end, best, left, right))
+                   : (right_on ? partition<false, true>(refs, begin, end, best, left, right)
+                               : partition<false, false>(refs, begin, end, best, left, right));
+}
+
 /// Bins in use while a node at one depth is split: its children's (two sets each), and its
 /// own when its parent could not fill them. Kept per depth, out of the recursion's frames.
 struct LevelBins {
     Binning child[2][2];  // [side][set]: the second set takes odd positions on large sides
     Binning own;
-    Binning other[2][2];  // a second thread's `child` when a large node is partitioned on two
 };
 
 /// Bins refs[from, to) into `set` (one or two sets, `two`) as the serial partition's Sink does: the
@@ -455,36 +465,51 @@ struct Builder {
         }
         const std::uint32_t plane = std::uint32_t(best) + key_bias;
         if (parallel && (on[0] || on[1])) {
-            // The serial partition's swaps alone (the same permutation), then both threads bin
-            // half of the range each, into bins of their own merged in the serial pass's order:
-            // the same bins bit for bit (the min/max of equal floats keeps the first one grown, so
-            // the order matters for signed zeros).
-            split.mid = partition<false, false>(refs, begin, end, plane, to[0], to[1]);
-            const std::int32_t mid = split.mid, half = begin + (end - begin) / 2;
-            const int sets[2] = {on[0] ? (two[0] ? 2 : 1) : 0, on[1] ? (two[1] ? 2 : 1) : 0};
-            for (int k = 0; k < 2; ++k)
-                for (int t = 0; t < sets[k]; ++t) level.other[k][t].reset(*side[k], level.child[k][0].count);
-            const auto bin_chunk = [&](std::int32_t lo, std::int32_t hi, Binning (&sets)[2][2]) {
-                if (on[0]) bin_run(refs, lo, std::min(hi, mid), false, begin, sets[0], two[0]);
-                if (on[1]) bin_run(refs, std::max(lo, mid), hi, true, end, sets[1], two[1]);
-            };
-            fork_join(
-                true, [&] { bin_chunk(half, end, level.other); }, [&] { bin_chunk(begin, half, level.child); });
-            // Left side: this thread's chunk came first in the serial order; right side: the other's.
-            for (int t = 0; t < sets[0]; ++t) level.child[0][t].merge(level.other[0][t]);
-            for (int t = 0; t < sets[1]; ++t) {
-                level.other[1][t].merge(level.child[1][t]);
-                level.child[1][t] = level.other[1][t];
-            }
+            split.mid = partition_on_two(begin, end, plane, split.left, split.right,
+                                         unsigned(on[0]) | unsigned(on[1]) << 1 | unsigned(two[0]) << 2 | unsigned(two[1]) << 3,
+                                         level);
         } else {
-        split.mid = on[0] ? (on[1] ? partition<true, true>(refs, begin, end, plane, to[0], to[1])
-                                   : partition<true, false>(refs, begin, end, plane, to[0], to[1]))
-                          : (on[1] ? partition<false, true>(refs, begin, end, plane, to[0], to[1])
-                                   : partition<false, false>(refs, begin, end, plane, to[0], to[1]));
+            split.mid = partition_binning(refs, begin, end, plane, to[0], to[1], on[0], on[1]);
         }
         for (int k = 0; k < 2; ++k)
             if (two[k]) level.child[k][0].merge(level.child[k][1]);
         return split;
+    }
+
+    /// `partition` of a large node on two threads, binning the sides as `binned`'s `on` and `two`
+    /// say (`flags`: bits 0, 1 and 2, 3) (into
+    /// `level.child`, as the serial pass does): the serial partition's swaps alone (the same
+    /// permutation), then both threads bin half of the range each, into bins of their own merged
+    /// in the serial pass's order, so the same bins bit for bit (the min/max of equal floats keeps
+    /// the one grown first: the order matters for signed zeros).
+    [[gnu::noinline]] std::int32_t partition_on_two(std::int32_t begin, std::int32_t end, std::uint32_t plane,
+                                                    const Bounds& left, const Bounds& right, unsigned flags,
+                                                    LevelBins& level) {
+        const bool on[2] = {(flags & 1) != 0, (flags & 2) != 0}, two[2] = {(flags & 4) != 0, (flags & 8) != 0};
+        const std::int32_t mid = partition<false, false>(refs, begin, end, plane, Sink{}, Sink{});
+        const std::int32_t half = begin + (end - begin) / 2;
+        const Bounds* side[2] = {&left, &right};
+        const int sets[2] = {on[0] ? (two[0] ? 2 : 1) : 0, on[1] ? (two[1] ? 2 : 1) : 0};
+        struct Sets {
+            Binning bins[2][2];
+        };
+        const auto other_sets = std::make_unique<Sets>();  // the other thread's `level.child`
+        Binning(&other)[2][2] = other_sets->bins;
+        for (int k = 0; k < 2; ++k)
+            for (int t = 0; t < sets[k]; ++t) other[k][t].reset(*side[k], level.child[k][0].count);
+        const auto bin_chunk = [&](std::int32_t lo, std::int32_t hi, Binning (&into)[2][2]) {
+            if (on[0]) bin_run(refs, lo, std::min(hi, mid), false, begin, into[0], two[0]);
+            if (on[1]) bin_run(refs, std::max(lo, mid), hi, true, end, into[1], two[1]);
+        };
+        fork_join(
+            true, [&] { bin_chunk(half, end, other); }, [&] { bin_chunk(begin, half, level.child); });
+        // Left side: this thread's chunk came first in the serial order; right side: the other's.
+        for (int t = 0; t < sets[0]; ++t) level.child[0][t].merge(other[0][t]);
+        for (int t = 0; t < sets[1]; ++t) {
+            other[1][t].merge(level.child[1][t]);
+            level.child[1][t] = other[1][t];
+        }
+        return mid;
     }
 
     /// Exact SAH over the sorted centroids of a small node: every plane between neighbours. The
