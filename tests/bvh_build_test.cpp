@@ -155,3 +155,27 @@ TEST_CASE("BVH build and collapse of a fixed mixed scene give the reference tree
         CHECK(hash_of(wide) == mixed_wide_hash);
     }
 }
+
+TEST_CASE("BVH collapse of a tree over 65536 binary nodes is the same on 1 and 2 threads", "[bvh][bvh_build]") {
+    // Two threads count the kinds below the root's children's two node blocks at once (wide.cpp)
+    // and partition the root on both threads (build.cpp); both must give the one-thread trees.
+    rt::Scene s = mixed_scene();
+    Lcg rng{4242};
+    for (int j = 0; j < 60000; ++j) {
+        s.spheres.cx.push_back(rng.uniform(-1.f, 1.f));
+        s.spheres.cy.push_back(rng.uniform(-0.5f, 0.f));
+        s.spheres.cz.push_back(rng.uniform(-1.f, 1.f));
+        s.spheres.radius.push_back(rng.uniform(0.001f, 0.01f));
+        s.spheres.material.push_back(0);
+    }
+    const rt::Bvh one = rt::build_bvh(s.primitives(), 1);
+    const rt::Bvh two = rt::build_bvh(s.primitives(), 2);
+    REQUIRE(one.nodes.size() > 65536);
+    CHECK(two.nodes.size() == one.nodes.size());
+    CHECK(two.prims == one.prims);
+    // The same nodes in another order (the left subtree appended): the SAH sum rounds apart.
+    CHECK(two.stats.sah_cost == Approx(one.stats.sah_cost).epsilon(1e-12));
+    const std::uint64_t wide_one = hash_of(rt::collapse_bvh(one, s.primitives(), 1));
+    CHECK(hash_of(rt::collapse_bvh(one, s.primitives(), 2)) == wide_one);
+    CHECK(hash_of(rt::collapse_bvh(two, s.primitives(), 2)) == wide_one);
+}
