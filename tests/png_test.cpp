@@ -72,6 +72,7 @@ std::vector<std::uint8_t> decode(const std::vector<std::uint8_t>& png, int& widt
 TEST_CASE("encode_png_rgb8 writes a valid PNG of the exact pixels, for one band and many", "[image][png]") {
     rt::test::Rng rng(20261217);
     // 1 row; exactly one 64-row band; a partial last band; several bands and an odd width.
+    // (129 rows: four bands of 32, 32, 32 and 33 rows.)
     const std::vector<std::pair<int, int>> sizes = {{1, 1}, {5, 1}, {64, 64}, {3, 200}, {257, 129}};
     for (const auto& [w, h] : sizes) {
         std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3);
@@ -86,6 +87,34 @@ TEST_CASE("encode_png_rgb8 writes a valid PNG of the exact pixels, for one band 
         CHECK(dh == h);
         // The same pixels always give the same file.
         CHECK(rt::encode_png_rgb8(rgb.data(), w, h) == png);
+    }
+}
+
+TEST_CASE("PNG bands: an even number of at most 64 rows, sized by the height alone", "[image][png]") {
+    // Worked by hand: ceil(h / 64) bands, one more if that is odd and above 1; band k starts at
+    // floor(k * h / bands).
+    CHECK(rt::png_bands(1) == 1);
+    CHECK(rt::png_bands(64) == 1);
+    CHECK(rt::png_bands(65) == 2);  // rows 0, 32, 65: 32 + 33
+    CHECK(rt::png_band_start(65, 2, 1) == 32);
+    CHECK(rt::png_bands(129) == 4);  // 3 -> 4: rows 0, 32, 64, 96, 129
+    CHECK(rt::png_band_start(129, 4, 3) == 96);
+    CHECK(rt::png_bands(300) == 6);  // 5 -> 6 bands of 50 (before: four of 64 and one of 44)
+    CHECK(rt::png_band_start(300, 6, 1) == 50);
+    CHECK(rt::png_bands(768) == 12);   // 12 bands of 64
+    CHECK(rt::png_bands(1080) == 18);  // 17 -> 18 bands of 60
+    CHECK(rt::png_band_start(1080, 18, 17) == 1020);
+    for (int h = 1; h <= 5000; ++h) {
+        const int bands = rt::png_bands(h);
+        INFO("height " << h);
+        CHECK((bands == 1 || bands % 2 == 0));
+        REQUIRE(rt::png_band_start(h, bands, 0) == 0);
+        REQUIRE(rt::png_band_start(h, bands, bands) == h);
+        for (int k = 0; k < bands; ++k) {
+            const int rows = rt::png_band_start(h, bands, k + 1) - rt::png_band_start(h, bands, k);
+            REQUIRE(rows >= 1);
+            REQUIRE(rows <= 64);
+        }
     }
 }
 

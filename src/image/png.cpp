@@ -3,8 +3,9 @@
 // One zlib stream is the concatenation of raw deflate streams, one per band of rows: every band but
 // the last ends with a sync flush (an empty stored block on a byte boundary), so a decoder reads
 // them as one stream; the Adler-32 of the whole is combined from the bands' (zlib's
-// adler32_combine). Bands are independent, so they compress in parallel; their size is fixed, so
-// the file does not depend on the thread count. This is how pigz parallelises gzip.
+// adler32_combine). Bands are independent, so they compress in parallel; their size depends on
+// the image's height alone (png_bands), so the file does not depend on the thread count. This
+// is how pigz parallelises gzip.
 #include "image/png.h"
 
 #include <zlib.h>
@@ -26,15 +27,31 @@ namespace {
 
 using Bytes = std::vector<std::uint8_t>;
 
-/// Rows per independently deflated band: large enough that the 32 KiB window restarts cost
-/// little (< 1% on renders), small enough to share a 1080p frame among cores.
-constexpr int band_rows = 64;
+/// Rows per independently deflated band at most: large enough that the 32 KiB window restarts
+/// cost little (< 1% on renders), small enough to share a 1080p frame among cores.
+constexpr int max_band_rows = 64;
 
 struct Band {
     Bytes deflated;
     uLong adler = 1;
     uLong raw_size = 0;
 };
+
+/// The Sub filter of one row of `stride` bytes: out[i] = in[i] - in[i - 3] (mod 256), the first
+/// pixel as it is. SIMD: 16 bytes at a time through fixed-size local arrays, which the compiler
+/// turns into one psubb (vectorising the plain loop needs a run-time aliasing check it did not make).
+void sub_filter(std::uint8_t* out, const std::uint8_t* in, std::size_t stride) {
+    std::memcpy(out, in, std::min<std::size_t>(3, stride));
+    std::size_t i = 3;
+    for (; i + 16 <= stride; i += 16) {
+        std::uint8_t a[16], b[16], d[16];
+        std::memcpy(a, in + i, 16);
+        std::memcpy(b, in + i - 3, 16);
+        for (int k = 0; k < 16; ++k) d[k] = std::uint8_t(a[k] - b[k]);
+        std::memcpy(out + i, d, 16);
+    }
+    for (; i < stride; ++i) out[i] = std::uint8_t(in[i] - in[i - 3]);
+}
 
 /// One compressing thread: a deflate stream reset for every band, and buffers reused across
 /// bands, so a frame touches about 1 MB per thread instead of three whole-image copies (in this
@@ -46,8 +63,8 @@ public:
         // what there is to find), raw deflate (windowBits -15: the zlib header is written once for
         // all bands). Z_RLE measured faster and smaller than level 1's hash chains on renders.
         if (deflateInit2(&z_, 1, Z_DEFLATED, -15, 8, Z_RLE) != Z_OK) throw std::bad_alloc();
-        rgb_.resize(std::size_t(band_rows) * stride_);
-        filtered_.resize(std::size_t(band_rows) * (stride_ + 1));
+        rgb_.resize(std::size_t(max_band_rows) * stride_);
+        filtered_.resize(std::size_t(max_band_rows) * (stride_ + 1));
         out_.resize(deflateBound(&z_, uLong(filtered_.size())) + 16);
     }
     BandEncoder(const BandEncoder&) = delete;
@@ -64,8 +81,7 @@ public:
             const std::uint8_t* in = rgb_.data() + std::size_t(r) * stride_;
             std::uint8_t* out = filtered_.data() + std::size_t(r) * (stride_ + 1);
             out[0] = 1;
-            std::memcpy(out + 1, in, std::min<std::size_t>(3, stride_));
-            for (std::size_t i = 3; i < stride_; ++i) out[1 + i] = std::uint8_t(in[i] - in[i - 3]);
+            sub_filter(out + 1, in, stride_);
         }
         Band band;
         band.raw_size = uLong(size);
@@ -105,8 +121,18 @@ void put_chunk(Bytes& out, const char* type, const std::uint8_t* data, std::size
 
 }  // namespace
 
+int png_bands(int height) {
+    int bands = (height + max_band_rows - 1) / max_band_rows;
+    if (bands > 1 && bands % 2 != 0) ++bands;
+    return std::max(bands, 1);
+}
+
+int png_band_start(int height, int bands, int band) {
+    return int(std::int64_t(band) * height / bands);
+}
+
 Bytes encode_png_rows(int width, int height, const Rgb8Rows& rows, int threads) {
-    const int band_count = (height + band_rows - 1) / band_rows;
+    const int band_count = png_bands(height);
     std::vector<Band> bands(static_cast<std::size_t>(band_count));
     std::atomic<int> next{0};
     std::exception_ptr failure;
@@ -115,9 +141,9 @@ Bytes encode_png_rows(int width, int height, const Rgb8Rows& rows, int threads) 
         try {
             BandEncoder encoder(width);
             for (int b = next++; b < band_count; b = next++) {
-                const int row0 = b * band_rows;
-                bands[std::size_t(b)] =
-                    encoder.encode(rows, row0, std::min(band_rows, height - row0), b == band_count - 1);
+                const int row0 = png_band_start(height, band_count, b);
+                bands[std::size_t(b)] = encoder.encode(rows, row0, png_band_start(height, band_count, b + 1) - row0,
+                                                       b == band_count - 1);
             }
         } catch (...) {
             const std::lock_guard<std::mutex> hold(failure_lock);
