@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -25,8 +26,8 @@ struct Collapser {
     const PrimIds ids;
     WideBvh& out;
 
-    std::vector<KindCounts>& below;       // per binary node: its primitives of each kind
-    std::vector<std::uint8_t>& leaf_fit;  // per binary node: 1 if its subtree fits one wide leaf
+    KindCounts* below;       // per binary node: its primitives of each kind
+    std::uint8_t* leaf_fit;  // per binary node: 1 if its subtree fits one wide leaf
     std::array<std::size_t, kind_count> lanes{};
     std::size_t children = 0;
     std::vector<std::int32_t> scratch{};  // a leaf's primitive ids
@@ -227,7 +228,7 @@ struct Relocation {
 /// half the primitives) into `out` here, the others into a part of their own on another thread,
 /// appended after and renumbered, so the nodes and groups come out in the order and with the
 /// indices of the one-thread collapse.
-void collapse_parallel(Collapser& c, std::vector<KindCounts>& below, std::vector<std::uint8_t>& leaf_fit) {
+void collapse_parallel(Collapser& c, const KindCounts* below) {
     std::size_t kids[wide_arity];
     const int n = c.choose_kids(0, kids);
     if (n < 2) {
@@ -248,7 +249,7 @@ void collapse_parallel(Collapser& c, std::vector<KindCounts>& below, std::vector
     for_each_kind([&](auto kind) { std::get<kind_ordinal<decltype(kind)>>(part.groups).emplace_back(); });
     part.nodes.reserve(c.out.nodes.capacity());
     prefer_huge_pages(part.nodes.data(), part.nodes.capacity() * sizeof(WideNode));
-    Collapser other{c.bvh, c.set, c.ids, part, below, leaf_fit};
+    Collapser other{c.bvh, c.set, c.ids, part, c.below, c.leaf_fit};
 
     c.out.stats.depth = std::max<std::size_t>(c.out.stats.depth, 1);
     c.out.nodes.emplace_back();
@@ -310,11 +311,12 @@ WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set, int threads) {
         groups.reserve(std::min(binary_leaves, K::size(arrays_of<K>(set))) + 1);
         prefer_huge_pages(groups.data(), groups.capacity() * sizeof(LeafGroup<K>));
     });
-    std::vector<KindCounts> below(bvh.nodes.size(), KindCounts{});
-    std::vector<std::uint8_t> leaf_fit(bvh.nodes.size(), 0);
-    Collapser c{bvh, set, PrimIds(set), out, below, leaf_fit};
+    // Not zeroed: count_below writes every entry (on two threads, each its own block's pages).
+    const std::unique_ptr<KindCounts[]> below(new KindCounts[bvh.nodes.size()]);
+    const std::unique_ptr<std::uint8_t[]> leaf_fit(new std::uint8_t[bvh.nodes.size()]);
+    Collapser c{bvh, set, PrimIds(set), out, below.get(), leaf_fit.get()};
     c.count_below(threads);
-    if (threads > 1 && bvh.nodes.size() > parallel_nodes) collapse_parallel(c, below, leaf_fit);
+    if (threads > 1 && bvh.nodes.size() > parallel_nodes) collapse_parallel(c, below.get());
     else (void)c.node(0, 1);
     out.stack_size = int(7 * out.stats.depth + 1);
     const BvhNode& root = bvh.nodes[0];
