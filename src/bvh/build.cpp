@@ -369,7 +369,8 @@ struct Builder {
                 if (level.own.usable()) level.own.add(refs, std::size_t(begin), std::size_t(end));
                 bins = &level.own;
             }
-            split = bins->usable() ? binned(begin, end, b, *bins, level, child_bins, threads > 1 && count > parallel_node) : median(begin, end, axis);
+            const bool on_two = threads > 1 && count > parallel_node;  // where the subtrees fork
+            split = bins->usable() ? binned(begin, end, b, *bins, level, child_bins, on_two) : median(begin, end, axis);
         }
 
         node.count = 0;
@@ -465,9 +466,8 @@ struct Builder {
         }
         const std::uint32_t plane = std::uint32_t(best) + key_bias;
         if (parallel && (on[0] || on[1])) {
-            split.mid = partition_on_two(begin, end, plane, split.left, split.right,
-                                         unsigned(on[0]) | unsigned(on[1]) << 1 | unsigned(two[0]) << 2 | unsigned(two[1]) << 3,
-                                         level);
+            const unsigned flags = unsigned(on[0]) | unsigned(on[1]) << 1 | unsigned(two[0]) << 2 | unsigned(two[1]) << 3;
+            split.mid = partition_on_two(begin, end, plane, split.left, split.right, flags, level);
         } else {
             split.mid = partition_binning(refs, begin, end, plane, to[0], to[1], on[0], on[1]);
         }
@@ -476,12 +476,12 @@ struct Builder {
         return split;
     }
 
-    /// `partition` of a large node on two threads, binning the sides as `binned`'s `on` and `two`
-    /// say (`flags`: bits 0, 1 and 2, 3) (into
-    /// `level.child`, as the serial pass does): the serial partition's swaps alone (the same
-    /// permutation), then both threads bin half of the range each, into bins of their own merged
-    /// in the serial pass's order, so the same bins bit for bit (the min/max of equal floats keeps
-    /// the one grown first: the order matters for signed zeros).
+    /// `partition` of a large node on two threads, binning the sides into `level.child` as the
+    /// serial pass does (`flags`: bits 0 and 1 `binned`'s `on`, bits 2 and 3 its `two`): the
+    /// serial partition's swaps alone (the same permutation), then both threads bin half of the
+    /// range each, into bins of their own merged in the serial pass's order, so the same bins bit
+    /// for bit (the min/max of equal floats keeps the one grown first: the order matters for
+    /// signed zeros).
     [[gnu::noinline]] std::int32_t partition_on_two(std::int32_t begin, std::int32_t end, std::uint32_t plane,
                                                     const Bounds& left, const Bounds& right, unsigned flags,
                                                     LevelBins& level) {

@@ -1,4 +1,4 @@
-// PNG encoding for 8-bit RGB: Sub-filtered rows deflated in bands sized by the height, the bands compressed in parallel.
+// PNG encoding for 8-bit RGB: Sub-filtered rows deflated in bands sized by the height, compressed in parallel.
 #pragma once
 
 #include <cstdint>
@@ -14,8 +14,8 @@ using Rgb8Rows = std::function<void(int row0, int rows, std::uint8_t* rgb)>;
 /// A complete PNG file (8-bit RGB, no interlace) of `width` x `height` pixels whose rows come
 /// from `rows`, one band of rows at a time, so no whole-image 8-bit copy is ever made. The bytes
 /// depend on the pixels only, never on how many threads compressed them (the bands' rows depend
-/// on the height alone, png_bands; see docs/benchmarks.md, "Writing the picture"). At most `threads` threads
-/// compress (the caller and the process's kept threads, core/worker_pool.h); 0: one per hardware thread.
+/// on the height alone, png_bands; see docs/benchmarks.md, "Writing the picture"). At most
+/// `threads` threads compress (the caller and the process's kept threads, core/worker_pool.h); 0: one per hardware thread.
 [[nodiscard]] std::vector<std::uint8_t> encode_png_rows(int width, int height, const Rgb8Rows& rows, int threads = 0);
 
 /// How many deflated bands an image `height` rows high is cut into: ceil(height / 64), one more
