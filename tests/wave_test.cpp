@@ -211,3 +211,43 @@ TEST_CASE("a one-bounce scene without reflections renders the same bits in place
         }
     }
 }
+
+TEST_CASE("full packets of spawned rays are traced at once, and every ray they queue deeper is traced in its tile",
+          "[wave][render]") {
+    // glass_wall.json: every camera packet is full and hits the glass sphere, whose reflected
+    // and refracted rays exist on every lane (Schlick's reflectance is >= 0.04 > min_weight;
+    // entering glass never reflects totally), so every depth-1 packet is full: traced at once
+    // from shading, never queued. The depth-1 queue therefore never holds a chunk, and the
+    // binning stage never runs there: its time stays exactly 0. Deeper, partial packets (total
+    // internal reflection inside the sphere) are queued two bounces below the chunk being
+    // shaded, and must all be traced before the tile ends: every depth's rays and shadow rays
+    // match packet mode's, and so does the image.
+    const rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/tests/data/wave/glass_wall.json");
+    for (rt::simd::Isa isa : rt::simd::built_isas()) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        for (const int tile : {64, 16}) {
+            INFO("isa " << rt::simd::isa_name(isa) << " tile " << tile);
+            rt::RenderOptions o;
+            o.isa = isa;
+            o.threads = 1;
+            o.tile_size = tile;
+            o.mode = rt::Mode::packet;
+            const rt::RenderResult p = rt::render(scene, o);
+            o.mode = rt::Mode::wavefront;
+            const rt::RenderResult wf = rt::render(scene, o);
+            CHECK(first_difference(p.image, wf.image) == -1);
+            REQUIRE(wf.counters.bounces.size() == p.counters.bounces.size());
+            REQUIRE(wf.counters.bounces.size() >= 4);
+            for (std::size_t d = 0; d < p.counters.bounces.size(); ++d) {
+                INFO("depth " << d);
+                CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);
+                CHECK(wf.counters.bounces[d].shadow_rays == p.counters.bounces[d].shadow_rays);
+            }
+            const rt::BounceStats& first = wf.counters.bounces[1];
+            CHECK(first.rays == 2u * 64u * 64u * 4u);    // a reflected and a refracted ray per camera ray
+            CHECK(first.lanes_issued == first.rays);      // all in full packets
+            CHECK(first.seconds_compact == 0);            // never queued, so never binned
+            CHECK(wf.counters.bounces[2].rays > 0u);
+        }
+    }
+}

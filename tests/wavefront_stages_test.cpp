@@ -213,10 +213,19 @@ TEST_CASE("a wavefront render times each of its stages", "[wavefront][stats]") {
         } else {
             // At width 1 every camera packet is full and of one material: all are shaded in
             // place (timed as intersect), and every shadow packet is all lit (traced from shading).
+            // So is every packet of spawned rays: traced at once (showcase's max_depth 5 is below
+            // trace_full's 16), so no queue is ever used and no deeper stage is ever timed.
             CHECK(primary.seconds_shade == 0);
             REQUIRE(r.counters.bounces.size() >= 2);
-            CHECK(r.counters.bounces[1].seconds_intersect > 0);
-            CHECK(r.counters.bounces[1].seconds_shade > 0);
+            CHECK(r.counters.bounces[1].rays > 0u);
+            for (std::size_t d = 1; d < r.counters.bounces.size(); ++d) {
+                INFO("depth " << d);
+                const rt::BounceStats& b = r.counters.bounces[d];
+                CHECK(b.seconds_intersect == 0);
+                CHECK(b.seconds_shade == 0);
+                CHECK(b.seconds_shadow == 0);
+                CHECK(b.seconds_compact == 0);
+            }
         }
         // The packet renderer does not time stages.
         o.mode = rt::Mode::packet;

@@ -1,7 +1,9 @@
 // The wavefront renderer: per tile, one SoA ray queue per bounce; each bounce runs named stages
 // over a chunk of a queue (intersect in full packets, bin by material, shade, compact the surviving
 // reflect/refract rays into the next queue, trace the shadow queue), so lanes stay full
-// (Laine, Karras, Aila 2013; pbrt-v4 wavefront/integrator.cpp; docs/design-notes.md).
+// (Laine, Karras, Aila 2013; pbrt-v4 wavefront/integrator.cpp; docs/design-notes.md). Packets
+// that are already full skip the queues: camera packets of one material, all-lit shadow
+// packets and full packets of spawned rays are traced straight from registers.
 #pragma once
 
 #include <algorithm>
@@ -70,22 +72,17 @@ public:
         RayQueue& first = q_.at(1);  // depth 1 (at max_depth 0 nothing is spawned into it)
         BounceStats& first_stats = counters_.at(1);
         // Time in the packet loop, less the shadow queue's (timed as itself), counts as intersect.
-        auto filling = std::chrono::steady_clock::now();
-        double shadow_seconds = stats.seconds_shadow;
+        clock_.start(stats.seconds_intersect);
         // Ends a stretch of the packet loop: the shadows of the packets shaded in place, then
         // the queued primary rays' bounce (`chunk`), then depth 1 if it holds more than `keep`.
         const auto drain = [&](bool chunk, int keep) {
-            const auto now = std::chrono::steady_clock::now();
-            stats.seconds_intersect += std::chrono::duration<double>(now - filling).count() -
-                                       (stats.seconds_shadow - shadow_seconds);
-            trace_shadows(q_.shadow, stats);
+            trace_shadows(q_.shadow, stats, false);
             if (chunk) {
                 after_intersect(0, primary, 0, primary.size, q_.primary_hits);
                 primary.size = 0;
             }
-            if (scene_.render.max_depth > 0 && first.size > keep) flush(1);
-            filling = std::chrono::steady_clock::now();
-            shadow_seconds = stats.seconds_shadow;
+            if (scene_.render.max_depth > 0 && (first.size > keep || (keep == 0 && pending(1)))) flush(1);
+            clock_.lap(stats.seconds_intersect);
         };
         // SIMD: the packet body inlined into the camera loop: as a call, the rays would be
         // spilled to memory and read back for every packet.
@@ -112,21 +109,39 @@ public:
         };
         for_each_primary_packet<Float>(scene_, film_, packet);
         drain(primary.size > 0, 0);
+        clock_.stop();
+        RT_ASSERT(!pending(0));  // every queue traced: no ray carries over into the next tile
     }
 
 private:
     static constexpr int w = simd::lanes<Float>;
 
-    /// Runs `stage()` and adds its wall time to `seconds` (a --stats stage time, docs/stats.md).
-    template <class Stage>
-    RT_INLINE static auto timed(double& seconds, Stage&& stage) {
-        struct Timer {
-            double& seconds;
-            std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-            ~Timer() { seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
-        } timer{seconds};
-        return stage();
-    }
+    /// The --stats stage times (docs/stats.md) as laps of one stopwatch: one stage runs at a
+    /// time, and one clock read ends it and starts the next (a read costs 30-80 ns on a
+    /// virtual machine's clock, and a tile switches stage some 70 times per 1000 rays).
+    class StageClock {
+    public:
+        /// Starts timing into `seconds`.
+        void start(double& seconds) {
+            running_ = &seconds;
+            t0_ = std::chrono::steady_clock::now();
+        }
+        /// Adds the time since the last lap to the running stage, and runs `next` from now.
+        void lap(double& next) {
+            const auto now = std::chrono::steady_clock::now();
+            *running_ += std::chrono::duration<double>(now - t0_).count();
+            t0_ = now;
+            running_ = &next;
+        }
+        /// The running stage's seconds (to come back to after a nested stage).
+        [[nodiscard]] double& running() const { return *running_; }
+        /// Ends the running stage.
+        void stop() { lap(*running_); }
+
+    private:
+        double* running_ = nullptr;
+        std::chrono::steady_clock::time_point t0_;
+    };
 
     /// Traces every ray queued at `depth` (>= 1), chunk by chunk. Children go to depth + 1, which
     /// is flushed (depth first) whenever it holds more than a chunk: its size stays below 3 chunks.
@@ -136,12 +151,22 @@ private:
             const int count = std::min(wavefront_chunk, q.size - start);
             BounceStats& stats = counters_.at(depth);
             count_issued(stats, count);
-            timed(stats.seconds_intersect, [&] { intersect_chunk(q, start, count, depth, q_.hits); });
+            clock_.lap(stats.seconds_intersect);
+            intersect_chunk(q, start, count, depth, q_.hits);
             after_intersect(depth, q, start, count, q_.hits);
             if (depth < scene_.render.max_depth && q_.at(depth + 1).size > wavefront_chunk) flush(depth + 1);
         }
         q.size = 0;
-        if (depth < scene_.render.max_depth && q_.at(depth + 1).size > 0) flush(depth + 1);
+        if (depth < scene_.render.max_depth && pending(depth + 1)) flush(depth + 1);
+    }
+
+    /// Whether the queue at `depth` or a deeper one holds rays (trace_full queues rays two or
+    /// more bounces below the chunk being shaded).
+    [[nodiscard]] bool pending(int depth) const {
+        const auto last = std::min(q_.depth.size(), std::size_t(scene_.render.max_depth) + 1);
+        for (auto d = std::size_t(depth); d < last; ++d)
+            if (q_.depth[d]->size > 0) return true;
+        return false;
     }
 
     /// The bounce of rays [start, start + count) of `q` after their closest hits are in `hits`:
@@ -151,11 +176,11 @@ private:
         BounceStats& stats = counters_.at(depth);
         RayQueue& next = q_.at(std::min(depth + 1, scene_.render.max_depth));
         BounceStats& child = counters_.at(depth + 1);
-        timed(stats.seconds_compact, [&] { bin_mixed(count, hits); });
-        timed(stats.seconds_shade, [&] {
-            shade_chunk(q, start, count, hits, depth, stats, next, child);
-        });
-        trace_shadows(q_.shadow, stats);
+        clock_.lap(stats.seconds_compact);
+        bin_mixed(count, hits);
+        clock_.lap(stats.seconds_shade);
+        shade_chunk(q, start, count, hits, depth, stats, next, child);
+        trace_shadows(q_.shadow, stats, false);
     }
 
     /// Rays searched at this depth and the lanes their packets issue (only the last one is partial).
@@ -280,23 +305,48 @@ private:
                 return;
             }
             push(shadow, s, lit);
-            if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats);
+            if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats, true);
         };
         const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
-        compact(spawned.reflect, spawned.reflect_active, next, child);
-        compact(spawned.refract, spawned.refract_active, next, child);
+        spawn(spawned.reflect, spawned.reflect_active, depth + 1, next, child);
+        spawn(spawned.refract, spawned.refract_active, depth + 1, next, child);
     }
 
-    /// Compact: the live lanes of a packet of spawned rays appended to `next`, in lane order, so
-    /// the next bounce's packets are full; each ray is written once, straight from registers.
-    RT_INLINE static void compact(const PathRay<Float>& r, const simd::Mask<Float>& keep, RayQueue& next,
-                                  BounceStats& child) {
-        // SIMD: push's compress-stores squeeze out the dead lanes (render/queue.h). Before
-        // compaction each branch with a live lane would occupy a packet of its own.
+    /// A packet of spawned rays at `depth`, lanes `keep`: traced at once when every lane is
+    /// live (trace_full: nothing to compact), else compacted into `next` (their queue).
+    RT_INLINE void spawn(const PathRay<Float>& r, const simd::Mask<Float>& keep, int depth, RayQueue& next,
+                         BounceStats& child) {
         // Most packets spawn nothing (matte hits): their push is skipped whole.
         if (simd::none(keep)) return;
         child.lanes_uncompacted += std::uint64_t(w);
+        if (simd::all(keep) && depth <= full_trace_depth &&
+            (depth >= scene_.render.max_depth || q_.at(depth + 1).size + 2 * w <= wavefront_chunk)) {
+            trace_full(r, depth);
+            return;
+        }
+        // SIMD: push's compress-stores squeeze out the dead lanes (render/queue.h). Before
+        // compaction each branch with a live lane would occupy a packet of its own.
         push(next, r, keep);
+    }
+
+    /// The deepest bounce traced at once by trace_full (its calls nest once per bounce).
+    static constexpr int full_trace_depth = 16;
+
+    /// Traces a full packet of rays at `depth` straight from registers, as packet mode does
+    /// (no queue, no binning: shade() takes mixed materials under masks), and shades it with
+    /// shade_rays: its full children are traced the same way, the others queued. A child goes
+    /// to queue depth + 1 only while that queue has room for two packets below one chunk, so
+    /// every queue stays within its capacity (see flush).
+    [[gnu::noinline]] void trace_full(const PathRay<Float>& r, int depth) {
+        BounceStats& stats = counters_.at(depth);
+        stats.rays += std::uint64_t(w);
+        stats.lanes_live += std::uint64_t(w);
+        stats.lanes_issued += std::uint64_t(w);
+        const simd::Mask<Float> all(true);
+        if constexpr (counting<Counters>) Counters::template trace<Float>(r.pixel, all, depth);
+        const Hit<Float> h = intersect_closest<Float, Counters>(scene_, r.ray, all);
+        shade_rays(r, h, all, depth, stats, q_.at(std::min(depth + 1, scene_.render.max_depth)),
+                   counters_.at(depth + 1));
     }
 
     /// Material hit plus one per lane; 0 for rays that escaped.
@@ -333,14 +383,16 @@ private:
     }
 
     /// Trace shadows: any-hit tests for every ray queued in `sq`; unblocked ones add their
-    /// contribution to the film. Empties `sq`.
-    void trace_shadows(ShadowQueue& sq, BounceStats& stats) {
+    /// contribution to the film. Empties `sq`. Timed as the `shadow` stage; then, with `resume`,
+    /// the stage that was running runs on (else the next lap ends the shadow stage).
+    void trace_shadows(ShadowQueue& sq, BounceStats& stats, bool resume) {
         if (sq.size == 0) return;
-        timed(stats.seconds_shadow, [&] {
-            for (int i = 0; i < sq.size; i += w)
-                trace_shadow_packet(load_shadow<Float>(sq, i), simd::first_lanes<Float>(sq.size - i));
-            sq.size = 0;
-        });
+        double& running = clock_.running();
+        clock_.lap(stats.seconds_shadow);
+        for (int i = 0; i < sq.size; i += w)
+            trace_shadow_packet(load_shadow<Float>(sq, i), simd::first_lanes<Float>(sq.size - i));
+        sq.size = 0;
+        if (resume) clock_.lap(running);
     }
 
     /// The any-hit test of the shadow rays `s` in `live`; the unblocked ones add their
@@ -355,6 +407,7 @@ private:
     FilmTile& film_;
     RenderCounters& counters_;
     WavefrontQueues& q_;
+    StageClock clock_;
 };
 
 /// The wavefront renderer over one tile.
