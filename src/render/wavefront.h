@@ -34,10 +34,12 @@ struct WavefrontQueues {
     ShadowQueue shadow;
     int lights = -1;
 
+    /// The queue of bounce `d`: the camera rays' (d = 0) holds at most one chunk (it is
+    /// traced whenever the next packet would not fit), a deeper one up to three (see flush).
     RayQueue& at(int d) {
         while (depth.size() <= std::size_t(d)) {
             depth.push_back(std::make_unique<RayQueue>());
-            depth.back()->reserve(3 * wavefront_chunk);
+            depth.back()->reserve(depth.size() == 1 ? wavefront_chunk : 3 * wavefront_chunk);
         }
         return *depth[std::size_t(d)];
     }
@@ -69,7 +71,8 @@ public:
         RayQueue& primary = q_.at(0);
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
         BounceStats& stats = counters_.at(0);
-        RayQueue& first = q_.at(1);  // depth 1 (at max_depth 0 nothing is spawned into it)
+        // Depth 1; at max_depth 0 nothing is spawned, and no depth-1 queue is made (or zeroed).
+        RayQueue& first = q_.at(std::min(1, scene_.render.max_depth));
         BounceStats& first_stats = counters_.at(1);
         // Time in the packet loop, less the shadow queue's (timed as itself), counts as intersect.
         clock_.start(stats.seconds_intersect);
