@@ -155,7 +155,10 @@ TEST_CASE("camera packets shaded in place: depth 1 filling past a chunk mid-tile
           "[wave][render]") {
     // Every camera packet of this scene is full and hits the one glass sphere, so none is queued:
     // each is shaded from registers and spawns two rays; in one 64 x 64 tile of 4 samples the
-    // depth-1 queue passes a chunk many times while the camera loop runs, and is traced then.
+    // depth-1 queue passed a chunk many times while the camera loop ran, and was traced then.
+    // Since full packets of spawned rays are traced at once (trace_full), those two rays are
+    // (every lane of both is live), so the depth-1 queue stays empty here: this test now checks
+    // rays and bits through trace_full, and no longer drives the camera loop's mid-tile flush.
     const rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/tests/data/wave/glass_wall.json");
     for (rt::simd::Isa isa : rt::simd::built_isas()) {
         if (!rt::simd::cpu_supports(isa)) continue;
