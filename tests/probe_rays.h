@@ -9,6 +9,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/ray.h"
@@ -43,7 +44,7 @@ struct ProbeRayColumns {
 };
 
 /// Closest and any hit of every ray through the BVH, at width 1 and at every SIMD width this CPU
-/// runs, against brute force: the same primitive and the same t bits; occluded within
+/// runs (packets, and the stream traversal of all rays at once), against brute force: the same primitive and the same t bits; occluded within
 /// (0, t_max) exactly when brute force hits nearer than t_max. Returns how many rays hit.
 inline std::size_t check_against_brute_force(const SceneData& data, const ProbeRayColumns& rays, Rng& rng,
                                              const std::string& what) {
@@ -85,6 +86,16 @@ inline std::size_t check_against_brute_force(const SceneData& data, const ProbeR
         k.closest_hits(data, rays.probe(), active.data(), ProbeHits{t.data(), prim.data()});
         k.any_hits(data, rays.probe(), t_max.data(), active.data(), occ.data());
         for (std::size_t i = 0; i < n; ++i) expect(simd::isa_name(isa), i, prim[i], t[i], occ[i]);
+        // The stream traversal (bvh/stream.h) of all rays at once: with the per-thread work, and
+        // with a work of 7 rays and 40 list ids (pieces of 7 rays, lists that overflow into the
+        // one-ray walk).
+        for (const auto& [piece, arena] : {std::pair{0, 0}, std::pair{7, 40}}) {
+            const std::string name = std::string(simd::isa_name(isa)) + (piece == 0 ? " stream" : " stream 7/40");
+            for (std::size_t i = 0; i < rays.padded; ++i) t[i] = inf, prim[i] = no_hit, occ[i] = -1;
+            k.stream_closest_hits(data, rays.probe(), ProbeHits{t.data(), prim.data()}, piece, arena);
+            k.stream_any_hits(data, rays.probe(), t_max.data(), occ.data(), piece, arena);
+            for (std::size_t i = 0; i < n; ++i) expect(name, i, prim[i], t[i], occ[i]);
+        }
     }
     INFO(what << ": " << n << " rays, " << hits << " hit; first mismatches:\n" << first.str());
     CHECK(wrong == 0);

@@ -1,6 +1,7 @@
 // Closest-hit and any-hit queries against the scene (through its BVH), one ray per lane.
 #pragma once
 
+#include "bvh/stream.h"
 #include "bvh/traverse.h"
 #include "render/scene_data.h"
 
@@ -30,6 +31,80 @@ template <class Float, class Counters = NoCounters>
     simd::Mask<Float> blocked = bvh_occluded<Float, Counters>(scene.wide, ray, t_max, active);
     if (scene.ids.planes() != 0) blocked = blocked || planes_occlude(*scene.planes, ray, t_max, active && !blocked);
     return blocked;
+}
+
+/// The closest hits of a set of rays (`rays`, columns readable to a multiple of the lane count
+/// past `count`) by the stream traversal (bvh/stream.h), then the planes packet by packet: for
+/// each ray i, (t[i], prim[i]) updated as intersect_closest would (t[i] the far end, prim[i]
+/// no_hit on entry), the same bits. t and prim are written up to the same padding. Width 1:
+/// ray by ray through intersect_closest.
+template <class Float>
+inline void intersect_closest_stream(const SceneData& scene, const StreamRays& rays, float* t, std::int32_t* prim,
+                                     StreamWork& work) {
+    constexpr int w = simd::lanes<Float>;
+    if constexpr (simd::is_scalar<Float>) {
+        for (int i = 0; i < rays.count; ++i) {
+            Ray<float> r;
+            r.org = {rays.ox[i], rays.oy[i], rays.oz[i]};
+            r.dir = {rays.dx[i], rays.dy[i], rays.dz[i]};
+            r.t_min = rays.t_min != nullptr ? rays.t_min[i] : 0.f;
+            Hit<float> hit = bvh_closest<float>(scene.wide, r, true);
+            if (scene.ids.planes() != 0) planes_closest(*scene.planes, scene.ids.count(), r, hit, true);
+            if (beats<float>(hit.t, hit.prim, t[i], prim[i])) t[i] = hit.t, prim[i] = hit.prim;
+        }
+    } else {
+        stream_closest<Float>(scene.wide, rays, t, prim, work);
+        if (scene.ids.planes() == 0) return;
+        for (int i = 0; i < rays.count; i += w) {
+            Ray<Float> r;
+            r.org = {Float::load_unaligned(rays.ox + i), Float::load_unaligned(rays.oy + i),
+                     Float::load_unaligned(rays.oz + i)};
+            r.dir = {Float::load_unaligned(rays.dx + i), Float::load_unaligned(rays.dy + i),
+                     Float::load_unaligned(rays.dz + i)};
+            r.t_min = rays.t_min != nullptr ? Float::load_unaligned(rays.t_min + i) : Float(0.f);
+            Hit<Float> hit;
+            hit.t = Float::load_unaligned(t + i);
+            hit.prim = simd::Int<Float>::load_unaligned(prim + i);
+            planes_closest(*scene.planes, scene.ids.count(), r, hit, simd::first_lanes<Float>(rays.count - i));
+            hit.t.store_unaligned(t + i);
+            hit.prim.store_unaligned(prim + i);
+        }
+    }
+}
+
+/// Any hits of a set of rays (as intersect_closest_stream): blocked[i] = 1 if some primitive
+/// blocks (t_min, t_max[i]), else 0, as occluded gives; written up to the same padding.
+template <class Float>
+inline void occluded_stream(const SceneData& scene, const StreamRays& rays, const float* t_max, std::int32_t* blocked,
+                            StreamWork& work) {
+    constexpr int w = simd::lanes<Float>;
+    if constexpr (simd::is_scalar<Float>) {
+        for (int i = 0; i < rays.count; ++i) {
+            Ray<float> r;
+            r.org = {rays.ox[i], rays.oy[i], rays.oz[i]};
+            r.dir = {rays.dx[i], rays.dy[i], rays.dz[i]};
+            r.t_min = rays.t_min != nullptr ? rays.t_min[i] : 0.f;
+            blocked[i] = occluded<float>(scene, r, t_max[i], true) ? 1 : 0;
+        }
+    } else {
+        using Int = simd::Int<Float>;
+        stream_occluded<Float>(scene.wide, rays, t_max, blocked, work);
+        if (scene.ids.planes() == 0) return;
+        for (int i = 0; i < rays.count; i += w) {
+            Ray<Float> r;
+            r.org = {Float::load_unaligned(rays.ox + i), Float::load_unaligned(rays.oy + i),
+                     Float::load_unaligned(rays.oz + i)};
+            r.dir = {Float::load_unaligned(rays.dx + i), Float::load_unaligned(rays.dy + i),
+                     Float::load_unaligned(rays.dz + i)};
+            r.t_min = rays.t_min != nullptr ? Float::load_unaligned(rays.t_min + i) : Float(0.f);
+            const Int b = Int::load_unaligned(blocked + i);
+            const simd::Mask<Float> live = simd::first_lanes<Float>(rays.count - i);
+            const simd::Mask<Float> open = live && simd::float_mask<Float>(b == Int(0));
+            if (simd::none(open)) continue;
+            const simd::Mask<Float> hit = planes_occlude(*scene.planes, r, Float::load_unaligned(t_max + i), open);
+            simd::select(hit, Int(1), b).store_unaligned(blocked + i);
+        }
+    }
 }
 
 /// Reference: the closest hit by testing every primitive in id order (tests compare the BVH with it).

@@ -167,6 +167,23 @@ private:
 
     /// Intersect: closest hits of rays [start, start + count) of `q` into hits[0 .. count).
     RT_INLINE void intersect_chunk(const RayQueue& q, int start, int count, int depth, HitQueue& hits) const {
+        // SIMD: a chunk of at least stream_chunk_min rays goes through the stream traversal
+        // (bvh/stream.h) as one set: its rays share the node tests their packets would repeat
+        // (docs/vectorization.md). Smaller chunks, and AOV renders (whose counters count the
+        // one-ray walk), trace their packets.
+        if constexpr (!simd::is_scalar<Float> && !counting<Counters>) {
+            if (count >= stream_chunk_min) {
+                const auto s = std::size_t(start);
+                const StreamRays rays{q.ox.data() + s, q.oy.data() + s, q.oz.data() + s,
+                                      q.dx.data() + s, q.dy.data() + s, q.dz.data() + s, nullptr, count};
+                for (int i = 0; i < count; i += w) {
+                    simd::store<Float>(hits.t.data() + i, Float(stream_far));
+                    simd::store<Float>(hits.prim.data() + i, simd::Int<Float>(no_hit));
+                }
+                intersect_closest_stream<Float>(scene_, rays, hits.t.data(), hits.prim.data(), stream_work());
+                return;
+            }
+        }
         // SIMD: the whole chunk in full packets; only the last one runs with a partial mask.
         for (int i = 0; i < count; i += w) {
             const PathRay<Float> r = load_ray<Float>(q, start + i);

@@ -53,6 +53,13 @@ struct ProbeKernels {
     /// for lanes where active[i] != 0 (others untouched).
     void (*any_hits)(const SceneData& scene, const ProbeRays& rays, const float* t_max, const std::int32_t* active,
                      std::int32_t* occluded);
+    /// The same two queries over all `rays.count` rays at once by the stream traversal
+    /// (render/intersect.h, intersect_closest_stream and occluded_stream) with a StreamWork of
+    /// `piece_rays` rays and `arena_ids` list ids (0, 0: the per-thread default, stream_work()).
+    void (*stream_closest_hits)(const SceneData& scene, const ProbeRays& rays, ProbeHits hits, int piece_rays,
+                                int arena_ids);
+    void (*stream_any_hits)(const SceneData& scene, const ProbeRays& rays, const float* t_max, std::int32_t* occluded,
+                            int piece_rays, int arena_ids);
     /// Ray-sphere test of each ray against one sphere (id 0), updating `hits` where closer.
     void (*sphere_hits)(const Float3& center, float radius, const ProbeRays& rays, const std::int32_t* active,
                         ProbeHits hits);

@@ -75,6 +75,31 @@ void any_hits(const SceneData& scene, const ProbeRays& rays, const float* t_max,
     }
 }
 
+/// The per-thread StreamWork, or one of `piece_rays` rays and `arena_ids` ids if those are set.
+template <class Stage>
+inline void with_stream_work(int piece_rays, int arena_ids, Stage&& stage) {
+    if (piece_rays == 0) return stage(stream_work());
+    StreamWork work;
+    work.reserve(piece_rays, arena_ids);
+    stage(work);
+}
+
+template <class Float>
+void stream_closest_hits(const SceneData& scene, const ProbeRays& rays, ProbeHits hits, int piece_rays,
+                         int arena_ids) {
+    const StreamRays s{rays.ox, rays.oy, rays.oz, rays.dx, rays.dy, rays.dz, nullptr, rays.count};
+    with_stream_work(piece_rays, arena_ids,
+                     [&](StreamWork& work) { intersect_closest_stream<Float>(scene, s, hits.t, hits.prim, work); });
+}
+
+template <class Float>
+void stream_any_hits(const SceneData& scene, const ProbeRays& rays, const float* t_max, std::int32_t* occluded_out,
+                     int piece_rays, int arena_ids) {
+    const StreamRays s{rays.ox, rays.oy, rays.oz, rays.dx, rays.dy, rays.dz, nullptr, rays.count};
+    with_stream_work(piece_rays, arena_ids,
+                     [&](StreamWork& work) { occluded_stream<Float>(scene, s, t_max, occluded_out, work); });
+}
+
 template <class Float>
 void sphere_hits(const Float3& center, float radius, const ProbeRays& rays, const std::int32_t* active,
                  ProbeHits hits) {
@@ -287,6 +312,8 @@ template <class Float>
                         simd::lanes<Float>,
                         &closest_hits<Float>,
                         &any_hits<Float>,
+                        &stream_closest_hits<Float>,
+                        &stream_any_hits<Float>,
                         &sphere_hits<Float>,
                         &triangle_hits<Float>,
                         &sphere_list_hits<Float>,
