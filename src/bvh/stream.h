@@ -3,11 +3,11 @@
 // a list of ray ids per node (Barringer, Akenine-Moller 2014, "Dynamic Ray Stream Traversal";
 // Overbeck, Ramamoorthi, Mark 2008, "Large ray packets for real-time Whitted ray tracing").
 //
-// SIMD: at a node, a list of at least `stream_node_simd_min` rays tests each child box against
+// SIMD: at a node, a list of at least a packet of rays tests each child box against
 // the rays W at a time (the rays gathered into lanes, per-lane planes: slab_test, bvh/node_test.h),
 // and each child's hit lanes are compress-stored into its list; a shorter list tests each ray
 // against the 8 child boxes at once (hit_children, the one-ray test). At a leaf, a list of at
-// least `stream_leaf_packet_min` rays is gathered into packets that meet each primitive broadcast
+// least half a packet of rays is gathered into packets that meet each primitive broadcast
 // (packet_leaf, bvh/leaf.h); a shorter one tests each ray against the group's lanes (one_ray_leaf).
 // The children's lists are pushed far to near by the entry distance of each list's first ray,
 // so that closest hits found early shorten the other rays' segments.
@@ -45,11 +45,14 @@ struct StreamRays {
     int count;
 };
 
-/// Lists of at least this many rays test a node child by child, W rays at a time; shorter lists
-/// ray by ray, 8 children at a time (docs/benchmarks.md, "Stream traversal, session 7").
-inline constexpr int stream_node_simd_min = 6;
-/// Lists of at least this many rays meet a leaf's primitives as packets; shorter ones ray by ray.
-inline constexpr int stream_leaf_packet_min = 4;
+/// Lists of at least a packet of rays (W) test a node child by child, W rays at a time; shorter
+/// lists ray by ray, 8 children at a time. Measured at AVX-512 against 6, 8 and 32 rays and
+/// against either test alone (docs/benchmarks.md, "Stream traversal, session 7").
+template <class Float>
+inline constexpr int stream_node_simd_min = simd::lanes<Float>;
+/// Lists of at least half a packet meet a leaf's primitives as packets; shorter ones ray by ray.
+template <class Float>
+inline constexpr int stream_leaf_packet_min = simd::lanes<Float> / 2 > 1 ? simd::lanes<Float> / 2 : 1;
 
 /// Sets of at least this many rays are worth a stream query; the renderer traces smaller ones
 /// packet by packet (docs/benchmarks.md, "Stream traversal, session 7").
@@ -169,7 +172,7 @@ void stream_piece(const WideBvh& bvh, const StreamRays& in, StreamWork& work) {
         const int n = e.n;
         if (e.child.ref < 0) {
             const LeafGroups leaf = e.child.leaf();
-            if (n >= stream_leaf_packet_min) {
+            if (n >= stream_leaf_packet_min<Float>) {
                 // SIMD: rays gathered into lanes, each primitive broadcast (packet_leaf).
                 for (int c = 0; c < n; c += w) {
                     simd::Mask<Float> live;
@@ -215,7 +218,7 @@ void stream_piece(const WideBvh& bvh, const StreamRays& in, StreamWork& work) {
         int found[wide_arity] = {};
         float key[wide_arity];
         const int stride = work.stride;
-        if (n >= stream_node_simd_min) {
+        if (n >= stream_node_simd_min<Float>) {
             // SIMD: each child box against W rays (gathered), per-lane planes; hit ids compacted.
             for (int c = 0; c < n; c += w) {
                 simd::Mask<Float> live;

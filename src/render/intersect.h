@@ -33,6 +33,16 @@ template <class Float, class Counters = NoCounters>
     return blocked;
 }
 
+/// Whether the renderer traces its secondary queues by the stream traversal in `scene`: when
+/// triangles outnumber spheres. Measured (docs/benchmarks.md, "Stream traversal, session 7"):
+/// the stream won 1.2-1.4x on bunny_glass's secondary rays, whose packets diverge off the mesh,
+/// and lost 5-10 % on the sphere scenes (spheres_2000, glass_heavy), whose reflected and refracted
+/// packets stay coherent and whose sphere tests are cheap, so lanes a packet wastes cost little.
+[[nodiscard]] inline bool stream_scene(const SceneData& scene) {
+    const std::size_t spheres = scene.spheres != nullptr ? scene.spheres->size() : 0;
+    return scene.triangles != nullptr && scene.triangles->size() > spheres;
+}
+
 /// The closest hits of a set of rays (`rays`, columns readable to a multiple of the lane count
 /// past `count`) by the stream traversal (bvh/stream.h), then the planes packet by packet: for
 /// each ray i, (t[i], prim[i]) updated as intersect_closest would (t[i] the far end, prim[i]

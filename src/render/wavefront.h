@@ -167,12 +167,13 @@ private:
 
     /// Intersect: closest hits of rays [start, start + count) of `q` into hits[0 .. count).
     RT_INLINE void intersect_chunk(const RayQueue& q, int start, int count, int depth, HitQueue& hits) const {
-        // SIMD: a chunk of at least stream_chunk_min rays goes through the stream traversal
-        // (bvh/stream.h) as one set: its rays share the node tests their packets would repeat
-        // (docs/vectorization.md). Smaller chunks, and AOV renders (whose counters count the
-        // one-ray walk), trace their packets.
+        // SIMD: in a scene where the stream pays (stream_scene, render/intersect.h), a chunk of
+        // at least stream_chunk_min rays goes through the stream traversal (bvh/stream.h) as one
+        // set: its rays share the node tests their packets would repeat (docs/vectorization.md).
+        // Smaller chunks, other scenes, AOV renders (whose counters count the one-ray walk) and
+        // the shadow queue (measured: no gain) trace packets.
         if constexpr (!simd::is_scalar<Float> && !counting<Counters>) {
-            if (count >= stream_chunk_min) {
+            if (count >= stream_chunk_min && stream_scene(scene_)) {
                 const auto s = std::size_t(start);
                 const StreamRays rays{q.ox.data() + s, q.oy.data() + s, q.oz.data() + s,
                                       q.dx.data() + s, q.dy.data() + s, q.dz.data() + s, nullptr, count};
