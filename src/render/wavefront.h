@@ -60,7 +60,8 @@ template <class Float, class Counters = NoCounters>
 class Wavefront {
 public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
-        : scene_(scene), film_(film), counters_(counters), q_(q) {}
+        : scene_(scene), film_(film), counters_(counters), q_(q),
+          stream_queues_(!simd::is_scalar<Float> && !counting<Counters> && stream_scene(scene)) {}
 
     /// Generate, intersect and, for full one-material packets, shade: the camera rays of every
     /// sample of every pixel of the tile go straight from the camera into the closest-hit query,
@@ -201,7 +202,7 @@ private:
         // Smaller chunks, other scenes, AOV renders (whose counters count the one-ray walk) and
         // the shadow queue (measured: no gain) trace packets.
         if constexpr (!simd::is_scalar<Float> && !counting<Counters>) {
-            if (count >= stream_chunk_min && stream_scene(scene_)) {
+            if (count >= stream_chunk_min && stream_queues_) {
                 const auto s = std::size_t(start);
                 const StreamRays rays{q.ox.data() + s, q.oy.data() + s, q.oz.data() + s,
                                       q.dx.data() + s, q.dy.data() + s, q.dz.data() + s, nullptr, count};
@@ -340,7 +341,10 @@ private:
         // Most packets spawn nothing (matte hits): their push is skipped whole.
         if (simd::none(keep)) return;
         child.lanes_uncompacted += std::uint64_t(w);
-        if (simd::all(keep) && depth <= full_trace_depth &&
+        // Where the deeper queues go through the stream traversal (intersect_chunk), full packets
+        // are queued too: tracing them at once would take the stream's rays away (bunny_glass,
+        // 160x90 AVX2: 195.0 M instructions with them traced at once, 162.7 M queued).
+        if (!stream_queues_ && simd::all(keep) && depth <= full_trace_depth &&
             (depth >= scene_.render.max_depth || q_.at(depth + 1).size + 2 * w <= wavefront_chunk)) {
             trace_full(r, depth);
             return;
@@ -428,6 +432,7 @@ private:
     FilmTile& film_;
     RenderCounters& counters_;
     WavefrontQueues& q_;
+    const bool stream_queues_;  ///< the queues at depth >= 1 go through the stream traversal
     StageClock clock_;
 };
 
