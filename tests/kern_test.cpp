@@ -4,6 +4,7 @@
 // t_min, against the forms they replace, bit for bit.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -140,6 +141,63 @@ TEST_CASE("the triangle test's two stages give solve_watertight's lanes after t_
     CHECK(valid > 300);
 }
 
+TEST_CASE("the triangle's kept stage: scaled t and det of a known hit, NaN where it misses", "[kern][stages]") {
+    using T = rt::KindTests<rt::TriangleKind>;
+    rt::Ray<float> ray;
+    ray.org = V(0.f, 0.f, 0.f);
+    ray.dir = V(0.f, 0.f, 1.f);
+    ray.t_min = 0.f;
+    const rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
+    // Along +z: kz = z, no shear. a, b, c in the plane z = 2 around the axis, so that
+    // u = cx by - cy bx = 0 (-1) - 1 (1) = -1, v = ax cy - ay cx = (-1) 1 - (-1) 0 = -1,
+    // w = bx ay - by ax = 1 (-1) - (-1)(-1) = -2: all <= 0, inside; det = u + v + w = -4;
+    // scaled t = (u + v + w) 2 = -8; t = -8 / -4 = 2.
+    const rt::TriangleData hit{{-1.f, -1.f, 2.f}, {1.f, -1.f, 2.f}, {0.f, 1.f, 2.f}};
+    alignas(64) float row[2] = {};
+    REQUIRE(T::first_kept<float>(hit, r, true, row));
+    CHECK(row[0] == -8.f);
+    CHECK(row[1] == -4.f);
+    float t = 0.f;
+    CHECK(T::second_kept<float>(row, r, t));
+    CHECK(t == 2.f);
+    // The same triangle moved off the axis: outside its edges, so the scaled t kept is NaN and
+    // the second stage finds no hit whatever t_min is.
+    const rt::TriangleData miss{{4.f, 4.f, 2.f}, {6.f, 4.f, 2.f}, {5.f, 6.f, 2.f}};
+    CHECK_FALSE(T::first_kept<float>(miss, r, true, row));
+    CHECK(std::isnan(row[0]));
+    rt::TriangleRay<float> below = r;
+    below.t_min = -inf;
+    CHECK_FALSE(T::second_kept<float>(row, below, t));
+}
+
+TEST_CASE("the triangle's kept stages give the lanes and t of its two stages", "[kern][stages]") {
+    using T = rt::KindTests<rt::TriangleKind>;
+    Rng rng(7101);
+    int valid = 0;
+    for (int k = 0; k < 2000; ++k) {
+        rt::Ray<float> ray;
+        ray.org = rng.in_box(4.f);
+        ray.dir = rng.unit();
+        ray.t_min = rng.chance(0.2) ? rng.uniform(0.f, 3.f) : 0.f;
+        const rt::TriangleData tri = random_triangle(rng, ray.org + ray.dir * rng.uniform(0.5f, 4.f));
+        const rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
+        const T::Stage<float> stage = T::first<float>(tri, r, true);
+        float t_staged = 0.f, t_kept = 0.f;
+        const bool staged = T::second<float>(stage, r, t_staged);
+        alignas(64) float row[2] = {};
+        const bool met = T::first_kept<float>(tri, r, true, row);
+        const bool kept = T::second_kept<float>(row, r, t_kept);
+        CAPTURE(k);
+        CHECK(met == stage.valid);
+        REQUIRE(kept == staged);
+        if (kept) {
+            CHECK(rt::test::bits(t_kept) == rt::test::bits(t_staged));
+            ++valid;
+        }
+    }
+    CHECK(valid > 300);
+}
+
 /// The closest hit of `ray` over the list one primitive at a time in id order by `intersect`
 /// (early exit and all), after an earlier hit (t0, id0).
 template <class K>
@@ -153,12 +211,15 @@ rt::Hit<float> one_at_a_time(const typename K::Arrays& arrays, const rt::Ray<flo
     return hit;
 }
 
-/// closest_in_list (for triangles the software-pipelined scan) against one_at_a_time for every
-/// list length 0 .. 9 (the pipeline's prologue, loop, epilogue and odd tail) and 64.
+/// closest_in_list (for triangles the filtered scan, geometry/list_scan.h)
+/// against one_at_a_time for every list length 0 .. 9 (the two records' odd tails), 31, 32, 33
+/// (filter_block = 32: one block short of full, full, one more), 64 and 100.
 template <class K, class Add, class Aim>
 void check_scan_lengths(Rng& rng, Add&& add, Aim&& aim) {
     int hits = 0, rays = 0;
-    for (const int count : {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 64}) {
+    static_assert(rt::filter_block == 32);
+    const int counts[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 31, 32, 33, 64, 100};
+    for (const int count : counts) {
         typename K::Arrays arrays;
         for (int i = 0; i < count; ++i) add(arrays, i);
         for (int k = 0; k < 300; ++k) {
@@ -182,8 +243,8 @@ void check_scan_lengths(Rng& rng, Add&& add, Aim&& aim) {
             ++rays;
         }
     }
-    CHECK(rays == 11 * 300);
-    CHECK(hits > 1000);
+    CHECK(rays == 15 * 300);
+    CHECK(hits > 1500);
 }
 
 TEST_CASE("the sphere scan gives the hit of one test at a time for every list length", "[kern][scan]") {
@@ -204,7 +265,7 @@ TEST_CASE("the sphere scan gives the hit of one test at a time for every list le
         });
 }
 
-TEST_CASE("the pipelined triangle scan gives the hit of one test at a time for every list length", "[kern][scan]") {
+TEST_CASE("the filtered triangle scan gives the hit of one test at a time for every list length", "[kern][scan]") {
     Rng rng(6106);
     check_scan_lengths<rt::TriangleKind>(
         rng,

@@ -189,7 +189,8 @@ TEST_CASE("sphere_list_hits gives the whole tie rule's hit in any order, at ever
 }
 
 TEST_CASE("triangle_list_hits gives the whole tie rule's hit in any order, at every width", "[kernels][list]") {
-    for (const int count : {1, 2, 7, 64}) {
+    // 33 and 100: the filtered scan's blocks of 32 (geometry/list_scan.h, filter_block).
+    for (const int count : {1, 2, 7, 33, 64, 100}) {
         const std::uint32_t seed = 9200u + std::uint32_t(count);
         CAPTURE(count, seed);
         Rng rng(seed);

@@ -11,68 +11,65 @@
 namespace rt {
 RT_ISA_BEGIN
 
-/// Kinds whose broadcast test comes in two stages (KindTests<K>::first, second: the part before
-/// the test's long-latency operation, and the rest, which gives the lanes hit after t_min): the
-/// triangles. (Spheres are not: scanned so, without their early exit, they ran no faster and
-/// executed a quarter more instructions, docs/benchmarks.md, "Primitive kernels, kern session 6".)
-template <class K, class Float, class Prepared>
-concept StagedTest = requires(const typename K::Arrays& arrays, const Prepared& ray, const simd::Mask<Float>& m,
-                              Float& t) {
-    KindTests<K>::template second<Float>(KindTests<K>::template first<Float>(KindTests<K>::at(arrays, 0), ray, m),
-                                         ray, t);
-};
+/// Kinds whose broadcast test comes in two stages and is scanned filtered
+/// (KindTests<K>::filtered): the triangles. (Spheres are not: scanned so, they ran no faster at
+/// AVX-512 and executed a quarter more instructions at AVX2; nor pipelined without their early
+/// exit: docs/benchmarks.md, "Primitive kernels, kern session 6" and "session 7".)
+/// `KindTests<K>::first_kept(prim, ray, live, row)` keeps the first stage's values in
+/// `stage_rows` rows of lanes at `row` and returns every lane the primitive can hit;
+/// `second_kept(row, ray, t)` finishes the test from them: the lanes hit after t_min, and t.
+template <class K>
+concept FilteredTest = requires { requires KindTests<K>::filtered; };
 
-/// The second stage of one primitive's test (id `id`, first stage `stage`) merged into `hit`:
-/// what `intersect` does for the lanes whose best distance is not -inf, without its early exit
-/// when no lane meets the primitive (a mask of no lanes changes nothing).
-template <class K, class Float, class Prepared, class Stage>
-RT_INLINE void finish_closest(const Stage& stage, std::int32_t id, const Prepared& ray, Hit<Float>& hit) {
-    Float t;
-    const simd::Mask<Float> found =
-        KindTests<K>::template second<Float>(stage, ray, t) && closer<Float, IdOrder::rising>(hit, t, id);
-    hit.t = simd::select(found, t, hit.t);
-    hit.prim = simd::select(found, simd::Int<Float>(id), hit.prim);
-}
+/// Primitives per block of the filtered scan: the first stages of a block are kept on the stack.
+inline constexpr std::size_t filter_block = 32;
 
-/// closest_in_list for kinds with a two-stage test and at least two primitives.
+/// closest_in_list for kinds with a filtered two-stage test (FilteredTest), in blocks of
+/// filter_block primitives: the first stage of every primitive of the block, kept with its id
+/// when some lane of `active` can hit it, then the second stage (the triangle's division) of
+/// the kept ones in id order. SIMD: no branch per primitive on whether a lane is inside it: the
+/// kept count grows by that bit instead, and the second loop, whose divisions are independent
+/// of each other, runs over the kept ones only (docs/benchmarks.md, "Primitive kernels, session 7").
 template <class K, class Float, class Prepared>
-RT_INLINE void closest_in_list_staged(const typename K::Arrays& arrays, std::int32_t first_id, const Prepared& ray,
-                                      Hit<Float>& hit, const simd::Mask<Float>& active) {
+RT_INLINE void closest_in_list_filtered(const typename K::Arrays& arrays, std::int32_t first_id,
+                                        const Prepared& ray, Hit<Float>& hit, const simd::Mask<Float>& active) {
     using T = KindTests<K>;
     const std::size_t n = K::size(arrays);
     // SIMD: lanes outside `active` scan with a best distance of -inf, which no t beats (NaN
     // neither), and get their own back at the end: no mask of `active` on every primitive's
-    // chain. Two hit records, over the even and the odd primitives, as in closest_in_list.
-    const Float kept_t = hit.t;
-    hit.t = simd::select(active, hit.t, Float(-std::numeric_limits<float>::infinity()));
-    Hit<Float> odd = hit;
-    // SIMD: software-pipelined: the first stage of primitives i + 2, i + 3 is issued before the
-    // second stage (the triangle's division) of i, i + 1, so that the out-of-order window holds
-    // independent work rather than one primitive's whole dependent chain (docs/benchmarks.md,
-    // "Primitive kernels, kern session 6").
-    auto even_stage = T::template first<Float>(T::at(arrays, 0), ray, active);
-    auto odd_stage = T::template first<Float>(T::at(arrays, 1), ray, active);
-    std::size_t i = 0;
-    for (; i + 3 < n; i += 2) {
-        const auto next_even = T::template first<Float>(T::at(arrays, i + 2), ray, active);
-        const auto next_odd = T::template first<Float>(T::at(arrays, i + 3), ray, active);
-        const std::int32_t id = first_id + std::int32_t(i);
-        finish_closest<K>(even_stage, id, ray, hit);
-        finish_closest<K>(odd_stage, id + 1, ray, odd);
-        even_stage = next_even;
-        odd_stage = next_odd;
+    // chain. Two hit records over the kept primitives taken alternately, each in rising id order.
+    // (The records are locals and `hit` is written once at the end, as in closest_in_list.)
+    Hit<Float> even = hit;
+    even.t = simd::select(active, hit.t, Float(-std::numeric_limits<float>::infinity()));
+    Hit<Float> odd = even;
+    constexpr std::size_t row = std::size_t(T::stage_rows) * std::size_t(simd::lanes<Float>);
+    alignas(64) float stage[filter_block * row];
+    std::int32_t id[filter_block];
+    const auto finish = [&](std::size_t k, Hit<Float>& h) RT_INLINE_LAMBDA {
+        Float t;
+        const simd::Mask<Float> found =
+            T::template second_kept<Float>(stage + k * row, ray, t) && closer<Float, IdOrder::rising>(h, t, id[k]);
+        h.t = simd::select(found, t, h.t);
+        h.prim = simd::select(found, simd::Int<Float>(id[k]), h.prim);
+    };
+    for (std::size_t start = 0; start < n; start += filter_block) {
+        const std::size_t end = n - start < filter_block ? n : start + filter_block;
+        std::size_t kept = 0;
+        for (std::size_t i = start; i < end; ++i) {
+            const bool keep = simd::any(T::template first_kept<Float>(T::at(arrays, i), ray, active, stage + kept * row) && active);
+            id[kept] = first_id + std::int32_t(i);
+            kept += std::size_t(keep);
+        }
+        std::size_t k = 0;
+        for (; k + 1 < kept; k += 2) {
+            finish(k, even);
+            finish(k + 1, odd);
+        }
+        if (k < kept) finish(k, even);
     }
-    finish_closest<K>(even_stage, first_id + std::int32_t(i), ray, hit);
-    finish_closest<K>(odd_stage, first_id + std::int32_t(i) + 1, ray, odd);
-    i += 2;
-    const simd::Mask<Float> odd_wins = beats(odd.t, odd.prim, hit.t, hit.prim);
-    hit.t = simd::select(odd_wins, odd.t, hit.t);
-    hit.prim = simd::select(odd_wins, odd.prim, hit.prim);
-    if (i < n) {
-        const auto last = T::template first<Float>(T::at(arrays, i), ray, active);
-        finish_closest<K>(last, first_id + std::int32_t(i), ray, hit);
-    }
-    hit.t = simd::select(active, hit.t, kept_t);
+    const simd::Mask<Float> odd_wins = beats(odd.t, odd.prim, even.t, even.prim);
+    hit.t = simd::select(active, simd::select(odd_wins, odd.t, even.t), hit.t);
+    hit.prim = simd::select(odd_wins, odd.prim, even.prim);
 }
 
 /// Every primitive of kind `K` in `arrays` (ids first_id + i) against the rays of `active`,
@@ -83,35 +80,37 @@ template <class K, class Float, class Prepared>
 RT_INLINE void closest_in_list(const typename K::Arrays& arrays, std::int32_t first_id, const Prepared& ray,
                                Hit<Float>& hit, const simd::Mask<Float>& active) {
     const std::size_t n = K::size(arrays);
-    if constexpr (StagedTest<K, Float, Prepared>) {
-        if (n >= 2) {
-            // A kind may hand the scan a more specific preparation (KindTests<TriangleKind>::scan).
-            if constexpr (requires { KindTests<K>::scan(ray, [](const auto&) {}); })
-                KindTests<K>::scan(ray, [&](const auto& r) RT_INLINE_LAMBDA {
-                    closest_in_list_staged<K>(arrays, first_id, r, hit, active);
-                });
-            else
-                closest_in_list_staged<K>(arrays, first_id, ray, hit, active);
-            return;
-        }
+    if constexpr (FilteredTest<K>) {
+        // A kind may hand the scan a more specific preparation (KindTests<TriangleKind>::scan).
+        if constexpr (requires { KindTests<K>::scan(ray, [](const auto&) {}); })
+            KindTests<K>::scan(ray, [&](const auto& r) RT_INLINE_LAMBDA {
+                closest_in_list_filtered<K>(arrays, first_id, r, hit, active);
+            });
+        else
+            closest_in_list_filtered<K>(arrays, first_id, ray, hit, active);
+        return;
     }
     std::size_t i = 0;
+    // SIMD: the records are locals, `hit` is written once at the end: updated through the
+    // reference, the record went to memory at every hit (a 64-byte store per hit at AVX-512).
+    Hit<Float> even = hit;
     if (n >= 2) {
         // SIMD: two hit records, over the even and the odd primitives, so that two independent
         // compare-and-blend chains are in flight instead of one through every primitive; each
         // sees rising ids. Merged by the whole tie rule, they give the (distance, id) minimum
         // that one record would.
-        Hit<Float> odd = hit;
+        Hit<Float> odd = even;
         for (; i + 1 < n; i += 2) {
             const std::int32_t id = first_id + std::int32_t(i);
-            (void)intersect<Float, IdOrder::rising>(KindTests<K>::at(arrays, i), id, ray, hit, active);
+            (void)intersect<Float, IdOrder::rising>(KindTests<K>::at(arrays, i), id, ray, even, active);
             (void)intersect<Float, IdOrder::rising>(KindTests<K>::at(arrays, i + 1), id + 1, ray, odd, active);
         }
-        const simd::Mask<Float> odd_wins = beats(odd.t, odd.prim, hit.t, hit.prim);
-        hit.t = simd::select(odd_wins, odd.t, hit.t);
-        hit.prim = simd::select(odd_wins, odd.prim, hit.prim);
+        const simd::Mask<Float> odd_wins = beats(odd.t, odd.prim, even.t, even.prim);
+        even.t = simd::select(odd_wins, odd.t, even.t);
+        even.prim = simd::select(odd_wins, odd.prim, even.prim);
     }
-    if (i < n) (void)intersect<Float, IdOrder::rising>(KindTests<K>::at(arrays, i), first_id + std::int32_t(i), ray, hit, active);
+    if (i < n) (void)intersect<Float, IdOrder::rising>(KindTests<K>::at(arrays, i), first_id + std::int32_t(i), ray, even, active);
+    hit = even;
 }
 
 /// Lanes of `active` whose segment (t_min, t_max) some primitive of kind `K` in `arrays` blocks;

@@ -29,25 +29,34 @@ struct SphereMeet {
     simd::Mask<Float> meets;  ///< disc >= 0
 };
 
+/// h and disc of SphereMeet, into `h` and `disc`.
+template <class Float>
+RT_INLINE void sphere_h_disc(const Vec3<Float>& center, const Float& radius2, const Vec3<Float>& org,
+                             const Vec3<Float>& dir, Float& h, Float& disc) {
+    const Vec3<Float> oc = center - org;
+    h = dot(dir, oc);
+    const Vec3<Float> off_axis = oc - dir * h;
+    disc = radius2 - dot(off_axis, off_axis);
+}
+
 template <class Float>
 [[nodiscard]] RT_INLINE SphereMeet<Float> sphere_meet(const Vec3<Float>& center, const Float& radius2,
                                                    const Vec3<Float>& org, const Vec3<Float>& dir) {
-    const Vec3<Float> oc = center - org;
-    const Float h = dot(dir, oc);
-    const Vec3<Float> off_axis = oc - dir * h;
-    const Float disc = radius2 - dot(off_axis, off_axis);
+    Float h, disc;
+    sphere_h_disc(center, radius2, org, dir, h, disc);
     return {h, disc, disc >= Float(0.f)};
 }
 
 /// The near root if it lies after t_min, else the far one (meaningful where m.meets), and in
 /// `ahead` the lanes where that root lies after t_min.
 template <class Float>
-[[nodiscard]] RT_INLINE Float sphere_root(const SphereMeet<Float>& m, const Float& t_min, simd::Mask<Float>& ahead) {
+[[nodiscard]] RT_INLINE Float sphere_root(const Float& h, const Float& disc, const Float& t_min,
+                                       simd::Mask<Float>& ahead) {
     // SIMD: maxps, not max's compare and select: maxps(a, b) is a > b ? a : b, max's own rule,
     // for every input (NaN and signed zeros included), without the compare into a mask register
     // and the masked move on the chain to the square root (about 5 cycles on AVX-512).
-    const Float root = simd::sqrt(simd::fast_max(m.disc, Float(0.f)));
-    const Float near = m.h - root, far = m.h + root;
+    const Float root = simd::sqrt(simd::fast_max(disc, Float(0.f)));
+    const Float near = h - root, far = h + root;
     const simd::Mask<Float> near_ahead = near > t_min;
     const Float t = simd::select(near_ahead, near, far);
     // The lanes where t > t_min. SIMD: from the two roots side by side rather than one compare
@@ -55,6 +64,11 @@ template <class Float>
     if constexpr (simd::is_scalar<Float>) ahead = t > t_min;
     else ahead = near_ahead || far > t_min;
     return t;
+}
+
+template <class Float>
+[[nodiscard]] RT_INLINE Float sphere_root(const SphereMeet<Float>& m, const Float& t_min, simd::Mask<Float>& ahead) {
+    return sphere_root(m.h, m.disc, t_min, ahead);
 }
 
 /// The whole test (the two steps above): the lanes that meet the sphere, and their t.
@@ -82,11 +96,15 @@ RT_INLINE simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray,
 template <class Float, IdOrder order = IdOrder::any>
 [[nodiscard]] RT_INLINE simd::Mask<Float> intersect(const SphereData& s, std::int32_t prim, const Ray<Float>& ray,
                                                  Hit<Float>& hit, simd::Mask<Float> active) {
-    const SphereMeet<Float> m = sphere_meet(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir);
-    active = active && m.meets;
+    // SIMD: h and disc as two values, not a SphereMeet: GCC kept that struct in memory, two
+    // 64-byte stores per sphere at AVX-512 that nothing read (docs/benchmarks.md, "Primitive
+    // kernels, session 7").
+    Float h, disc;
+    sphere_h_disc(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir, h, disc);
+    active = active && disc >= Float(0.f);  // SphereMeet::meets
     if (simd::none(active)) return active;  // SIMD: skips sqrt only when every lane missed
     simd::Mask<Float> ahead;
-    const Float t = sphere_root(m, ray.t_min, ahead);
+    const Float t = sphere_root(h, disc, ray.t_min, ahead);
     active = active && ahead && closer<Float, order>(hit, t, prim);
     hit.t = simd::select(active, t, hit.t);
     hit.prim = simd::select(active, simd::Int<Float>(prim), hit.prim);
@@ -97,11 +115,12 @@ template <class Float, IdOrder order = IdOrder::any>
 template <class Float>
 [[nodiscard]] RT_INLINE simd::Mask<Float> occludes(const SphereData& s, const Ray<Float>& ray, const Float& t_max,
                                                 simd::Mask<Float> active) {
-    const SphereMeet<Float> m = sphere_meet(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir);
-    active = active && m.meets;
+    Float h, disc;  // not a SphereMeet: see intersect
+    sphere_h_disc(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir, h, disc);
+    active = active && disc >= Float(0.f);
     if (simd::none(active)) return active;
     simd::Mask<Float> ahead;
-    const Float t = sphere_root(m, ray.t_min, ahead);
+    const Float t = sphere_root(h, disc, ray.t_min, ahead);
     return active && ahead && t < t_max;
 }
 

@@ -4,6 +4,7 @@
 // kind's tests; its data: geometry/triangles.h).
 #pragma once
 
+#include <limits>
 #include <utility>
 
 #include "geometry/kind_tests.h"
@@ -385,6 +386,29 @@ struct KindTests<TriangleKind> {
                                                             Float& t) {
         return second<Float>(s, r.ray, t);
     }
+    /// The filtered list scan (geometry/list_scan.h, closest_in_list_filtered): the first
+    /// stage kept as two rows of lanes, the scaled t (NaN in the lanes outside `valid`: their
+    /// quotient is NaN, after no t_min) and det; the second stage divides and compares with
+    /// t_min. Together the operations and the lanes of `first` and `second`.
+    static constexpr bool filtered = true;
+    static constexpr int stage_rows = 2;
+    template <class Float, class P>
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> first_kept(const TriangleData& tri, const P& ray,
+                                                                const simd::Mask<Float>& live, float* row) {
+        const Stage<Float> s = first<Float>(tri, ray, live);
+        simd::store<Float>(row, simd::select(s.valid, s.t_scaled, Float(std::numeric_limits<float>::quiet_NaN())));
+        simd::store<Float>(row + simd::lanes<Float>, s.det);
+        return s.valid;
+    }
+    template <class Float, class P>
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> second_kept(const float* row, const P& ray, Float& t) {
+        t = simd::load<Float>(row) / simd::load<Float>(row + simd::lanes<Float>);
+        return t > t_min_of(ray);
+    }
+    template <class Float>
+    [[nodiscard]] RT_INLINE static const Float& t_min_of(const TriangleRay<Float>& r) { return r.t_min; }
+    template <class Float, class A>
+    [[nodiscard]] RT_INLINE static const Float& t_min_of(const AxesRay<A, Float>& r) { return r.ray.t_min; }
     /// Calls `f` with the packet `r` as the list scans should see it: an AxesRay when its lanes
     /// share one permutation (six copies of the scan, one branch per list), else `r` itself.
     template <class Float, class F>
