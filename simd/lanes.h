@@ -263,6 +263,20 @@ template <class Float>
     }
 }
 
+/// Lanes where `x` is +0, -0 or NaN (the compare predicate EQ_UQ): one compare on AVX and
+/// AVX-512; SSE4.2's compares have no such predicate, so there it is == 0 or unordered.
+[[nodiscard]] inline bool zero_or_nan(float x) { return x == 0.f || x != x; }
+template <class A>
+[[nodiscard]] inline xsimd::batch_bool<float, A> zero_or_nan(const xsimd::batch<float, A>& x) {
+    if constexpr (std::is_base_of_v<xsimd::avx512f, A>) {
+        return xsimd::batch_bool<float, A>(_mm512_cmp_ps_mask(x, _mm512_setzero_ps(), _CMP_EQ_UQ));
+    } else if constexpr (std::is_base_of_v<xsimd::avx, A>) {
+        return xsimd::batch_bool<float, A>(_mm256_cmp_ps(x, _mm256_setzero_ps(), _CMP_EQ_UQ));
+    } else {
+        return xsimd::batch_bool<float, A>(_mm_or_ps(_mm_cmpeq_ps(x, _mm_setzero_ps()), _mm_cmpunord_ps(x, x)));
+    }
+}
+
 /// Number of set lanes.
 template <class M>
 [[nodiscard]] inline int popcount(const M& m) { return __builtin_popcount(bitmask(m)); }

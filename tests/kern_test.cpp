@@ -1,7 +1,8 @@
 // The kernels' reordered forms: the watertight test's permutation chosen by compile-time index
-// (geometry/triangle.h, with_axes), the two-stage triangle test of the software-pipelined list scan
-// (KindTests<TriangleKind>::first / second, geometry/list_scan.h) and the sphere's lanes after
-// t_min, against the forms they replace, bit for bit.
+// (geometry/triangle.h, with_axes), the two-stage triangle test and its kept stage of the filtered
+// list scan (KindTests<TriangleKind>::first / second / first_kept / second_kept,
+// geometry/list_scan.h), the product that filters the double-precision check (simd::zero_or_nan)
+// and the sphere's lanes after t_min, against the forms they replace, bit for bit.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -139,6 +140,35 @@ TEST_CASE("the triangle test's two stages give solve_watertight's lanes after t_
         }
     }
     CHECK(valid > 300);
+}
+
+TEST_CASE("zero_or_nan holds for +0, -0 and NaN only, and for a product of three wherever a factor is 0",
+          "[kern][zero]") {
+    const float nan = std::numeric_limits<float>::quiet_NaN(), big = std::numeric_limits<float>::max();
+    CHECK(rt::simd::zero_or_nan(0.f));
+    CHECK(rt::simd::zero_or_nan(-0.f));
+    CHECK(rt::simd::zero_or_nan(nan));
+    CHECK_FALSE(rt::simd::zero_or_nan(1e-45f));  // the least denormal is not 0
+    CHECK_FALSE(rt::simd::zero_or_nan(-1.f));
+    CHECK_FALSE(rt::simd::zero_or_nan(inf));
+    CHECK_FALSE(rt::simd::zero_or_nan(-inf));
+    // The watertight test's filter (geometry/triangle.h): (u v) w for every triple of these
+    // values is 0 or NaN whenever one factor is +0 or -0 (0 x inf and 0 x NaN are NaN).
+    const float values[] = {0.f, -0.f, 1e-30f, -2.f, 3.f, big, -big, inf, -inf, nan};
+    int zero_triples = 0;
+    for (float u : values)
+        for (float v : values)
+            for (float w : values) {
+                if (!(u == 0.f || v == 0.f || w == 0.f)) continue;
+                CAPTURE(u, v, w);
+                CHECK(rt::simd::zero_or_nan(u * v * w));
+                ++zero_triples;
+            }
+    CHECK(zero_triples == 1000 - 8 * 8 * 8);
+    // Without a zero factor it holds only where the product underflows or is NaN:
+    CHECK_FALSE(rt::simd::zero_or_nan(1e-30f * -2.f * 3.f));
+    CHECK(rt::simd::zero_or_nan(1e-30f * 1e-30f * 3.f));  // underflows: a false alarm, compared exactly after
+    CHECK(rt::simd::zero_or_nan(inf * -2.f * nan));
 }
 
 TEST_CASE("the triangle's kept stage: scaled t and det of a known hit, NaN where it misses", "[kern][stages]") {

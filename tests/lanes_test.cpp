@@ -365,6 +365,16 @@ std::vector<ProbeSpec> probe_specs() {
                      c.row({0.25f, 0.25f, 1, 0, 0, -1, 1.0000001f});
                      c.row({0.25f, 0.25f, 1e6f, 0, 0, -1, inf});
                  }});
+    s.push_back({Probe::zero_or_nan, "zero_or_nan", 1, 1, {},
+                 [](Rng& r, Columns& c) {
+                     const float pick[] = {0.f, -0.f, std::numeric_limits<float>::quiet_NaN(), 1e-45f, -1e-45f, inf, -inf};
+                     c.row({r.chance(0.3) ? pick[r.integer(0, 6)] : r.uniform(-2.f, 2.f)});
+                 },
+                 [](Columns& c) {
+                     for (float x : {0.f, -0.f, std::numeric_limits<float>::quiet_NaN(), -std::numeric_limits<float>::quiet_NaN(),
+                                     1e-45f, -1e-45f, std::numeric_limits<float>::min(), 1.f, -1.f, inf, -inf})
+                         c.row({x});
+                 }});
     return s;
 }
 

@@ -166,19 +166,26 @@ template <class Float>
     const Float zero(0.f);
     // An edge function that rounds to exactly 0 may have the wrong sign: recompute those lanes
     // in double, as the paper does (rare: rays through edges and vertices, or edge-on slivers).
-    const simd::Mask<Float> exact_zero = live && (u == zero || v == zero || w == zero);
-    if (simd::any(exact_zero)) {
-        // SIMD: the values go to memory here, on this rare path, not before the test: a
-        // function taking them by reference would keep all nine in memory, nine vector stores
-        // per triangle on the common path.
-        ShearedEdges<Float> x;
-        simd::store<Float>(x.s[0], ax); simd::store<Float>(x.s[1], ay); simd::store<Float>(x.s[2], bx);
-        simd::store<Float>(x.s[3], by); simd::store<Float>(x.s[4], cx); simd::store<Float>(x.s[5], cy);
-        simd::store<Float>(x.e[0], u); simd::store<Float>(x.e[1], v); simd::store<Float>(x.e[2], w);
-        recompute_edges_in_double(exact_zero, x);
-        u = simd::load<Float>(x.e[0]);
-        v = simd::load<Float>(x.e[1]);
-        w = simd::load<Float>(x.e[2]);
+    // SIMD: one product filters first. u v w is 0 or NaN in every lane where one of them is 0
+    // (0 times a finite value is 0, times inf or NaN it is NaN, and NaN stays NaN), and
+    // otherwise only where it underflows or one of them is NaN; only then are the three
+    // compared. One multiply-compare instead of three compares, their masks' or and the mask
+    // kept for the call on every triangle's path (docs/benchmarks.md, "Primitive kernels, session 7").
+    if (simd::any(live && simd::zero_or_nan(u * v * w))) [[unlikely]] {
+        const simd::Mask<Float> exact_zero = live && (u == zero || v == zero || w == zero);
+        if (simd::any(exact_zero)) {
+            // SIMD: the values go to memory here, on this rare path, not before the test: a
+            // function taking them by reference would keep all nine in memory, nine vector
+            // stores per triangle on the common path.
+            ShearedEdges<Float> x;
+            simd::store<Float>(x.s[0], ax); simd::store<Float>(x.s[1], ay); simd::store<Float>(x.s[2], bx);
+            simd::store<Float>(x.s[3], by); simd::store<Float>(x.s[4], cx); simd::store<Float>(x.s[5], cy);
+            simd::store<Float>(x.e[0], u); simd::store<Float>(x.e[1], v); simd::store<Float>(x.e[2], w);
+            recompute_edges_in_double(exact_zero, x);
+            u = simd::load<Float>(x.e[0]);
+            v = simd::load<Float>(x.e[1]);
+            w = simd::load<Float>(x.e[2]);
+        }
     }
     const simd::Mask<Float> inside = (u >= zero && v >= zero && w >= zero) || (u <= zero && v <= zero && w <= zero);
     const Float det = u + v + w;

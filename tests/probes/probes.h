@@ -36,6 +36,7 @@ enum class Probe {
     sample_offset, ///< pixel, sample (integers as floats), kind, strata, seed -> u, v
     sphere_occludes,    ///< ray (6) + t_max -> 1 or 0, against the unit sphere at the origin
     triangle_occludes,  ///< ray (6) + t_max -> 1 or 0, against triangle (0,0,0) (1,0,0) (0,1,0)
+    zero_or_nan,        ///< x -> 1 where x is +0, -0 or NaN, else 0 (simd::zero_or_nan)
 };
 
 /// The fixed camera of Probe::camera_ray: eye (0,0,5) looking at the origin, fov_y 60, 64x48.

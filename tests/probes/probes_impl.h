@@ -254,6 +254,7 @@ void probe(Probe kernel, const float* const* in, float* const* out, const std::i
                 put(0, flag(occludes(SphereData{Float3{0, 0, 0}, 1.f}, r, col(6), active)));
                 break;
             }
+            case Probe::zero_or_nan: put(0, flag(simd::zero_or_nan(col(0)))); break;
             case Probe::triangle_occludes: {
                 Ray<Float> r{vec(0), vec(3), Float(0.f)};
                 const TriangleData tri{Float3{0, 0, 0}, Float3{1, 0, 0}, Float3{0, 1, 0}};
