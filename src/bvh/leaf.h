@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <new>
 #include <tuple>
 
 #include "bvh/walk.h"
@@ -74,7 +75,7 @@ public:
     }
 
 private:
-    typename KindTests<K>::One value_{};
+    typename KindTests<K>::One value_;  // set before its first read (ready_); not zeroed: a packet holds one per lane
     bool ready_ = false;
 };
 
@@ -91,6 +92,27 @@ template <class Float, class... K>
     return PerKind<KindSlot<K, decltype(KindTests<K>::packet(ray))>...>{{KindTests<K>::packet(ray)}...};
 }
 
+/// One ray (its preparation `prepared` for kind K, t_min `t_min`) against group `g` (SIMD:
+/// primitives in lanes). Closest hit (`any_hit` false): (t, id) updated in place, `t` the
+/// segment's far end so far; returns false. Any hit: returns true if something blocks
+/// (t_min, t). Counters::tests(n) counts the primitives tested (n per chunk of the group).
+template <class Float, bool any_hit, class Counters, class K>
+RT_INLINE bool one_ray_group(const LeafGroup<K>& g, const typename KindTests<K>::One& prepared, float t_min, float& t,
+                             std::int32_t& id) {
+    constexpr int step = row_lanes<Float>;
+    const simd::Mask<Float> live = row_mask<Float>();
+    bool blocked = false;
+    for (int c = 0; c < g.count && !blocked; c += step) {
+        if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
+        Float t_hit;
+        const simd::Mask<Float> hits = KindTests<K>::template group<Float>(g, c, prepared, live, t_hit);
+        const simd::Mask<Float> ahead = live && hits && t_hit > Float(t_min);
+        if constexpr (any_hit) blocked = simd::any(ahead && t_hit < Float(t));
+        else merge_closest<Float>(ahead && t_hit <= Float(t), t_hit, g.id + c, t, id);
+    }
+    return blocked;
+}
+
 /// One ray (`ray`, its preparations in `rays`) against the groups of a leaf (SIMD: primitives in
 /// lanes), the last kind first. Closest hit (`any_hit` false): (t, id) updated in place, `t` the
 /// segment's far end so far; returns false. Any hit: returns true if something blocks
@@ -98,37 +120,110 @@ template <class Float, class... K>
 template <class Float, bool any_hit, class Counters = NoCounters>
 RT_INLINE bool one_ray_leaf(const WideBvh& bvh, const LeafGroups& leaf, const Ray<float>& ray, OneRays& rays,
                             float& t, std::int32_t& id) {
-    const float t_min = ray.t_min;
-    constexpr int step = row_lanes<Float>;
-    const simd::Mask<Float> live = row_mask<Float>();
     bool blocked = false;
     for_each_kind_reversed([&](auto kind) RT_INLINE_LAMBDA {
         using K = decltype(kind);
         const std::int32_t gi = leaf[kind_ordinal<K>];
         if (gi == 0 || blocked) return;
         const LeafGroup<K>& g = bvh.groups_of<K>()[std::size_t(gi)];
-        const auto& prepared = slot<K>(rays).get(ray);
-        for (int c = 0; c < g.count && !blocked; c += step) {
-            if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
-            Float t_hit;
-            const simd::Mask<Float> hits = KindTests<K>::template group<Float>(g, c, prepared, live, t_hit);
-            const simd::Mask<Float> ahead = live && hits && t_hit > Float(t_min);
-            if constexpr (any_hit) blocked = simd::any(ahead && t_hit < Float(t));
-            else merge_closest<Float>(ahead && t_hit <= Float(t), t_hit, g.id + c, t, id);
-        }
+        blocked = one_ray_group<Float, any_hit, Counters>(g, slot<K>(rays).get(ray), ray.t_min, t, id);
     });
     return blocked;
 }
 
-/// A packet against the groups of a leaf (SIMD: each primitive broadcast to the lanes of `reach`),
-/// the last kind first. Closest hit: `hit` updated. Any hit: lanes blocked within
-/// (t_min, hit.t) added to `blocked`.
+/// SIMD: the lanes of a packet as single rays, for the leaf groups that few of its lanes reach
+/// (packet_leaf): each such lane tests the group's primitives in lanes, 8 per instruction,
+/// instead of each primitive being broadcast to every lane (the switch from packets to single
+/// rays of Benthin, Wald, Woop, Ernst, Mark 2012, "Combining single and packet-ray tracing for
+/// arbitrary ray distributions on the Intel MIC architecture", in Embree's hybrid traversal).
+/// The lanes are stored, and each lane's preparation made, when a leaf first needs them.
+template <class Float>
+class PacketLanes {
+public:
+    static constexpr int width = simd::lanes<Float>;
+    explicit PacketLanes(const Ray<Float>& ray) : packet_(ray) {}
+
+    /// Lane k of the packet as one ray.
+    [[nodiscard]] RT_INLINE Ray<float> ray(int k) {
+        if (!stored_) {
+            simd::store<Float>(ox_, packet_.org.x), simd::store<Float>(oy_, packet_.org.y);
+            simd::store<Float>(oz_, packet_.org.z), simd::store<Float>(dx_, packet_.dir.x);
+            simd::store<Float>(dy_, packet_.dir.y), simd::store<Float>(dz_, packet_.dir.z);
+            simd::store<Float>(t_min_, packet_.t_min);
+            for (int i = 0; i < width; ++i) new (&rays_[i]) OneRays(one_rays(PrimitiveKinds{}));
+            stored_ = true;
+        }
+        Ray<float> r;
+        r.org = {ox_[k], oy_[k], oz_[k]};
+        r.dir = {dx_[k], dy_[k], dz_[k]};
+        r.t_min = t_min_[k];
+        return r;
+    }
+    /// Lane k's preparation for kind K (after ray(k)).
+    template <class K>
+    [[nodiscard]] RT_INLINE const typename KindTests<K>::One& prepared(int k, const Ray<float>& r) {
+        return slot<K>(rays_[k]).get(r);
+    }
+
+private:
+    const Ray<Float>& packet_;
+    bool stored_ = false;
+    alignas(64) float ox_[width], oy_[width], oz_[width], dx_[width], dy_[width], dz_[width], t_min_[width];
+    union {  // constructed with the lanes (ray): a packet that never needs them never builds them
+        OneRays rays_[width];
+    };
+};
+
+/// A group is tested lane by lane (PacketLanes) when its `lanes` live lanes need fewer group
+/// chunks than the group has primitives to broadcast.
+template <class Float>
+[[nodiscard]] RT_INLINE bool by_lanes(int count, int lanes) {
+    constexpr int step = row_lanes<Float>;
+    return 2 * lanes * ((count + step - 1) / step) <= count;
+}
+
+/// The lanes `todo` of a packet, one at a time, against group `g` (primitives in lanes). Closest
+/// hit: `hit` updated. Any hit: returns the lanes blocked within (t_min, hit.t). Inlined: a call
+/// in the traversal loop makes the compiler spill the packet's registers around every leaf.
+template <class Float, bool any_hit, class K>
+RT_INLINE std::uint32_t group_by_lanes(const LeafGroup<K>& g, PacketLanes<Float>& lanes, Hit<Float>& hit,
+                                               const simd::Mask<Float>& todo) {
+    alignas(64) float t[simd::lanes<Float>];
+    alignas(64) std::int32_t id[simd::lanes<Float>];
+    simd::store<Float>(t, hit.t);
+    if constexpr (!any_hit) simd::store<Float>(id, hit.prim);
+    std::uint32_t found = 0;
+    simd::for_each_lane(todo, [&](int k) RT_INLINE_LAMBDA {
+        const Ray<float> r = lanes.ray(k);
+        if (one_ray_group<Float, any_hit, NoCounters>(g, lanes.template prepared<K>(k, r), r.t_min, t[k], id[k]))
+            found |= 1u << k;
+    });
+    if constexpr (!any_hit) {
+        hit.t = simd::load<Float>(t);
+        hit.prim = simd::load<Float>(id);
+    }
+    return found;
+}
+
+/// A packet against the groups of a leaf, the last kind first. SIMD: each primitive broadcast
+/// to the lanes of `reach`, or, for a group that few lanes reach (by_lanes), each of those
+/// lanes against the group's primitives in lanes (`lanes`); either way the same hits (the kinds'
+/// two forms give the same bits, and ties go by `beats`). Closest hit: `hit` updated. Any hit:
+/// lanes blocked within (t_min, hit.t) added to `blocked`.
 template <class Float, bool any_hit, class Rays>
-RT_INLINE void packet_leaf(const WideBvh& bvh, const LeafGroups& leaf, const Rays& rays, Hit<Float>& hit,
-                           simd::Mask<Float>& blocked, const simd::Mask<Float>& reach) {
+RT_INLINE void packet_leaf(const WideBvh& bvh, const LeafGroups& leaf, const Rays& rays, PacketLanes<Float>& lanes,
+                           Hit<Float>& hit, simd::Mask<Float>& blocked, const simd::Mask<Float>& reach) {
     for_each_kind_reversed([&](auto kind) RT_INLINE_LAMBDA {
         using K = decltype(kind);
         const LeafGroup<K>& g = bvh.groups_of<K>()[std::size_t(leaf[kind_ordinal<K>])];
+        const simd::Mask<Float> todo = any_hit ? reach && !blocked : reach;
+        const int n = simd::popcount(todo);
+        if (g.count == 0 || n == 0) return;  // no group of the kind, or an any-hit packet's lanes all blocked
+        if (by_lanes<Float>(g.count, n)) {
+            const std::uint32_t found = group_by_lanes<Float, any_hit>(g, lanes, hit, todo);
+            if constexpr (any_hit) blocked = blocked || simd::from_bitmask<Float>(found);
+            return;
+        }
         const auto& ray = slot<K>(rays);
         for (int k = 0; k < g.count; ++k) {
             if constexpr (any_hit)

@@ -88,6 +88,7 @@ RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray,
         }
         simd::Mask<Float> blocked(false);
         const auto rays = packet_rays(ray, PrimitiveKinds{});  // once per packet, not per primitive
+        PacketLanes<Float> lanes(ray);  // its lanes as single rays, for leaves few lanes reach
         // An ordered packet culls a node's children against its bounds first (bvh/node_test.h);
         // the other plans run the loop without that code.
         PacketBounds bounds;
@@ -100,7 +101,7 @@ RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray,
         };
         const auto far = [&]() RT_INLINE_LAMBDA { return hit.t; };
         const auto leaf = [&](const LeafGroups& groups, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
-            packet_leaf<Float, any_hit>(bvh, groups, rays, hit, blocked, reach);
+            packet_leaf<Float, any_hit>(bvh, groups, rays, lanes, hit, blocked, reach);
         };
         if (plan == PacketPlan::ordered) traverse_packet<Float, true>(bvh, ray, inv, true, near_row, bound, live, far, leaf);
         else traverse_packet<Float, false>(bvh, ray, inv, false, near_row, bound, live, far, leaf);
