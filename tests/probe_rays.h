@@ -45,8 +45,10 @@ struct ProbeRayColumns {
 /// Closest and any hit of every ray through the BVH, at width 1 and at every SIMD width this CPU
 /// runs, against brute force: the same primitive and the same t bits; occluded within
 /// (0, t_max) exactly when brute force hits nearer than t_max. Returns how many rays hit.
+/// The SIMD widths trace the rays i with i % every == 0 only (every > 1: packets of few live
+/// lanes), and must leave the others' hits untouched.
 inline std::size_t check_against_brute_force(const SceneData& data, const ProbeRayColumns& rays, Rng& rng,
-                                             const std::string& what) {
+                                             const std::string& what, std::size_t every = 1) {
     constexpr float inf = std::numeric_limits<float>::infinity();
     const std::size_t n = rays.count;
     std::vector<Hit<float>> want(n);
@@ -76,7 +78,7 @@ inline std::size_t check_against_brute_force(const SceneData& data, const ProbeR
         expect("width 1", i, got.prim, got.t, blocked ? 1 : 0);
     }
     simd::AlignedArray<std::int32_t> active(rays.padded);
-    for (std::size_t i = 0; i < rays.padded; ++i) active[i] = i < n ? 1 : 0;
+    for (std::size_t i = 0; i < rays.padded; ++i) active[i] = i < n && i % every == 0 ? 1 : 0;
     for (simd::Isa isa : test::runnable_simd_isas()) {
         const ProbeKernels& k = probe_kernels(isa);
         simd::AlignedArray<float> t(rays.padded);
@@ -84,7 +86,11 @@ inline std::size_t check_against_brute_force(const SceneData& data, const ProbeR
         for (std::size_t i = 0; i < rays.padded; ++i) t[i] = inf, prim[i] = no_hit, occ[i] = -1;
         k.closest_hits(data, rays.probe(), active.data(), ProbeHits{t.data(), prim.data()});
         k.any_hits(data, rays.probe(), t_max.data(), active.data(), occ.data());
-        for (std::size_t i = 0; i < n; ++i) expect(simd::isa_name(isa), i, prim[i], t[i], occ[i]);
+        for (std::size_t i = 0; i < n; ++i) {
+            if (active[i] != 0) expect(simd::isa_name(isa), i, prim[i], t[i], occ[i]);
+            else if ((prim[i] != no_hit || t[i] != inf) && wrong++ < 4)
+                first << simd::isa_name(isa) << " ray " << i << " is not active, but its hit was written\n";
+        }
     }
     INFO(what << ": " << n << " rays, " << hits << " hit; first mismatches:\n" << first.str());
     CHECK(wrong == 0);

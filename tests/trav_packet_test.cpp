@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "bvh/leaf.h"
 #include "bvh/node_test.h"
 #include "bvh/packet_plan.h"
 #include "probes/probes.h"
@@ -175,4 +176,38 @@ TEST_CASE("Packet traversal: camera tiles and shadow rays over a terrain equal b
     }
     const std::size_t blocked = rt::test::check_against_brute_force(data, shadow, rng, "shadow rays");
     CHECK(blocked > 0);
+}
+
+TEST_CASE("Packet leaves: a group is tested lane by lane when twice its lanes times its chunks are at most its primitives", "[trav]") {
+    // Four lanes (SSE): a group of 8 is two chunks of 4.
+    CHECK(rt::by_lanes<Float>(8, 2));   // 2 * 2 * 2 = 8 <= 8
+    CHECK(!rt::by_lanes<Float>(8, 3));  // 12 > 8
+    CHECK(rt::by_lanes<Float>(4, 2));   // 2 * 2 * 1 = 4 <= 4
+    CHECK(!rt::by_lanes<Float>(3, 2));  // 4 > 3
+    CHECK(!rt::by_lanes<Float>(1, 1));  // 2 > 1: one primitive is broadcast
+}
+
+TEST_CASE("Packet leaves: packets of few live lanes over a terrain equal brute force at every width", "[trav]") {
+    // Camera rays and shadow rays as in the case above, with one ray in 5 or in 13 live: packets
+    // of 1-4 live lanes, whose leaves are tested lane by lane (bvh/leaf.h, by_lanes).
+    rt::Scene scene = terrain(48);
+    const rt::SceneData data = rt::make_scene_data(scene);
+    Rng rng(6303);
+    constexpr int size = 64;
+    const V eye(0.f, 0.9f, 1.8f), light(-3.f, 0.6f, -2.f);
+    Rays primary(size * size), shadow(size * size);
+    for (int k = 0; k < size * size; ++k) {
+        const int x = k % size, y = k / size;
+        const V target(-1.2f + 2.4f * (float(x) + 0.5f) / size, 0.f, -1.2f + 2.4f * (float(y) + 0.5f) / size);
+        primary.set(std::size_t(k), eye, rt::normalize(target - eye));
+        const rt::Ray<float> r = primary.ray(std::size_t(k));
+        const rt::Hit<float> h = rt::brute_force_closest<float>(data, r, true);
+        const float t = h.prim != rt::no_hit ? h.t : -r.org.y / r.dir.y;
+        const V p = r.org + r.dir * t + V(0.f, 1e-4f, 0.f);
+        shadow.set(std::size_t(k), p, rt::normalize(light - p));
+    }
+    for (std::size_t every : {std::size_t(5), std::size_t(13)}) {
+        CHECK(rt::test::check_against_brute_force(data, primary, rng, "primary, sparse", every) > primary.count / 2);
+        CHECK(rt::test::check_against_brute_force(data, shadow, rng, "shadow, sparse", every) > 0);
+    }
 }

@@ -174,12 +174,15 @@ private:
     };
 };
 
-/// A group is tested lane by lane (PacketLanes) when its `lanes` live lanes need fewer group
-/// chunks than the group has primitives to broadcast.
+/// A group is tested lane by lane (PacketLanes) when twice its `lanes` live lanes times its
+/// chunks (row_lanes primitives each) are at most its primitives: a lane's group test costs
+/// about what a broadcast test of one primitive does, plus the lane's extraction and merge
+/// (docs/benchmarks.md, "BVH traversal, session 7").
+inline constexpr int by_lanes_factor = 2;
 template <class Float>
 [[nodiscard]] RT_INLINE bool by_lanes(int count, int lanes) {
     constexpr int step = row_lanes<Float>;
-    return 2 * lanes * ((count + step - 1) / step) <= count;
+    return by_lanes_factor * lanes * ((count + step - 1) / step) <= count;
 }
 
 /// The lanes `todo` of a packet, one at a time, against group `g` (primitives in lanes). Closest
@@ -187,7 +190,7 @@ template <class Float>
 /// in the traversal loop makes the compiler spill the packet's registers around every leaf.
 template <class Float, bool any_hit, class K>
 RT_INLINE std::uint32_t group_by_lanes(const LeafGroup<K>& g, PacketLanes<Float>& lanes, Hit<Float>& hit,
-                                               const simd::Mask<Float>& todo) {
+                                        const simd::Mask<Float>& todo) {
     alignas(64) float t[simd::lanes<Float>];
     alignas(64) std::int32_t id[simd::lanes<Float>];
     simd::store<Float>(t, hit.t);
@@ -213,16 +216,21 @@ RT_INLINE std::uint32_t group_by_lanes(const LeafGroup<K>& g, PacketLanes<Float>
 template <class Float, bool any_hit, class Rays>
 RT_INLINE void packet_leaf(const WideBvh& bvh, const LeafGroups& leaf, const Rays& rays, PacketLanes<Float>& lanes,
                            Hit<Float>& hit, simd::Mask<Float>& blocked, const simd::Mask<Float>& reach) {
+    // A group holds at most wide_arity primitives, so a packet of more live lanes than this
+    // broadcasts every group: one test per leaf, not one per kind (full packets pay no more).
+    const bool few = by_lanes_factor * simd::popcount(reach) <= wide_arity;
     for_each_kind_reversed([&](auto kind) RT_INLINE_LAMBDA {
         using K = decltype(kind);
         const LeafGroup<K>& g = bvh.groups_of<K>()[std::size_t(leaf[kind_ordinal<K>])];
-        const simd::Mask<Float> todo = any_hit ? reach && !blocked : reach;
-        const int n = simd::popcount(todo);
-        if (g.count == 0 || n == 0) return;  // no group of the kind, or an any-hit packet's lanes all blocked
-        if (by_lanes<Float>(g.count, n)) {
-            const std::uint32_t found = group_by_lanes<Float, any_hit>(g, lanes, hit, todo);
-            if constexpr (any_hit) blocked = blocked || simd::from_bitmask<Float>(found);
-            return;
+        if (few && g.count > 0) {
+            const simd::Mask<Float> todo = any_hit ? reach && !blocked : reach;
+            const int n = simd::popcount(todo);
+            if (n == 0) return;  // an any-hit packet whose lanes here are all blocked
+            if (by_lanes<Float>(g.count, n)) {
+                const std::uint32_t found = group_by_lanes<Float, any_hit>(g, lanes, hit, todo);
+                if constexpr (any_hit) blocked = blocked || simd::from_bitmask<Float>(found);
+                return;
+            }
         }
         const auto& ray = slot<K>(rays);
         for (int k = 0; k < g.count; ++k) {
