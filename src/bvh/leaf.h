@@ -186,8 +186,7 @@ template <class Float>
 }
 
 /// The lanes `todo` of a packet, one at a time, against group `g` (primitives in lanes). Closest
-/// hit: `hit` updated. Any hit: returns the lanes blocked within (t_min, hit.t). Inlined: a call
-/// in the traversal loop makes the compiler spill the packet's registers around every leaf.
+/// hit: `hit` updated. Any hit: returns the lanes blocked within (t_min, hit.t).
 template <class Float, bool any_hit, class K>
 RT_INLINE std::uint32_t group_by_lanes(const LeafGroup<K>& g, PacketLanes<Float>& lanes, Hit<Float>& hit,
                                         const simd::Mask<Float>& todo) {
