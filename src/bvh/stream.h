@@ -188,7 +188,8 @@ void stream_piece(const WideBvh& bvh, const StreamRays& in, StreamWork& work) {
                     if (simd::none(live)) continue;
                     const auto rays = packet_rays(ray, PrimitiveKinds{});
                     simd::Mask<Float> blocked(false);
-                    packet_leaf<Float, any_hit>(bvh, leaf, rays, hit, blocked, live);
+                    PacketLanes<Float> lanes(ray);  // lanes as single rays where few reach a group
+                    packet_leaf<Float, any_hit>(bvh, leaf, rays, lanes, hit, blocked, live);
                     alignas(64) std::int32_t lane_id[w], lane_prim[w];
                     alignas(64) float lane_t[w];
                     id.store_aligned(lane_id);
