@@ -317,6 +317,28 @@ template <class Float>
     }
 }
 
+/// base[idx] per lane: the hardware gather where the ISA has one (AVX2, AVX-512: one instruction
+/// per packet), else gather's lane loop. For reading queued rays through a permutation
+/// (render/queue.h) and a ray stream's rays by id (bvh/stream.h).
+template <class Float, class T>
+[[nodiscard]] RT_INLINE auto gather_lanes(const T* base, const Int<Float>& idx) {
+    static_assert(sizeof(T) == 4);
+    if constexpr (is_scalar<Float>) {
+        return base[idx];
+    } else {
+        using Arch = typename Float::arch_type;
+        if constexpr (std::is_base_of_v<xsimd::avx512f, Arch>) {
+            if constexpr (std::is_same_v<T, float>) return Float(_mm512_i32gather_ps(idx, base, 4));
+            else return Int<Float>(_mm512_i32gather_epi32(idx, base, 4));
+        } else if constexpr (std::is_base_of_v<xsimd::avx2, Arch>) {
+            if constexpr (std::is_same_v<T, float>) return Float(_mm256_i32gather_ps(base, idx, 4));
+            else return Int<Float>(_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), idx, 4));
+        } else {
+            return gather<Float>(base, idx);
+        }
+    }
+}
+
 /// Calls f(lane) for every lane set in `m`, lowest first (scatters to scalar sinks).
 template <class M, class F>
 RT_INLINE void for_each_lane(const M& m, F&& f) {

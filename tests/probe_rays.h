@@ -16,10 +16,30 @@
 #include "probes/probes.h"
 #include "render/intersect.h"
 #include "render/scene_data.h"
+#include "scene/append_triangle.h"
 #include "simd/aligned.h"
 #include "test_util.h"
 
 namespace rt::test {
+
+/// An empty test scene of one grey material, camera at (0, 0, 10) looking at the origin, 16x16.
+inline Scene probe_scene(const std::string& name) {
+    return grey_scene(name, CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16});
+}
+
+/// Appends a sphere (material 0) to a test scene.
+inline void add_sphere(Scene& s, const Vec3<float>& c, float r) {
+    s.spheres.cx.push_back(c.x);
+    s.spheres.cy.push_back(c.y);
+    s.spheres.cz.push_back(c.z);
+    s.spheres.radius.push_back(r);
+    s.spheres.material.push_back(0);
+}
+
+/// Appends a triangle (material 0) to a test scene.
+inline void add_triangle(Scene& s, const Vec3<float>& a, const Vec3<float>& b, const Vec3<float>& c) {
+    (void)append_triangle(s.triangles, Float3{a.x, a.y, a.z}, Float3{b.x, b.y, b.z}, Float3{c.x, c.y, c.z}, 0);
+}
 
 /// `count` rays, each column padded to a multiple of 16 floats so every ISA's packets stay inside.
 struct ProbeRayColumns {

@@ -24,22 +24,9 @@ using rt::test::Rng;
 
 constexpr float inf = std::numeric_limits<float>::infinity();
 
-rt::Scene empty_scene(const std::string& name) {
-    return rt::test::grey_scene("<trav_test:" + name + ">", rt::CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16});
-}
-
-void add_sphere(rt::Scene& s, const V& c, float r) {
-    s.spheres.cx.push_back(c.x);
-    s.spheres.cy.push_back(c.y);
-    s.spheres.cz.push_back(c.z);
-    s.spheres.radius.push_back(r);
-    s.spheres.material.push_back(0);
-}
-
-void add_triangle(rt::Scene& s, const V& a, const V& b, const V& c) {
-    (void)rt::append_triangle(s.triangles, rt::Float3{a.x, a.y, a.z}, rt::Float3{b.x, b.y, b.z},
-                              rt::Float3{c.x, c.y, c.z}, 0);
-}
+rt::Scene empty_scene(const std::string& name) { return rt::test::probe_scene("<trav_test:" + name + ">"); }
+using rt::test::add_sphere;
+using rt::test::add_triangle;
 
 using Rays = rt::test::ProbeRayColumns;
 

@@ -100,22 +100,7 @@ inline constexpr int stream_rays = 1024, stream_arena_per_ray = 16;
 
 namespace stream_detail {
 
-/// base[idx] per lane: the hardware gathers at AVX2 and AVX-512 (as gather_lanes, render/queue.h).
-template <class Float, class T>
-[[nodiscard]] RT_INLINE auto gather(const T* base, const simd::Int<Float>& idx) {
-    static_assert(sizeof(T) == 4);
-    using Arch = typename Float::arch_type;
-    using Int = simd::Int<Float>;
-    if constexpr (std::is_base_of_v<xsimd::avx512f, Arch>) {
-        if constexpr (std::is_same_v<T, float>) return Float(_mm512_i32gather_ps(idx, base, 4));
-        else return Int(_mm512_i32gather_epi32(idx, base, 4));
-    } else if constexpr (std::is_base_of_v<xsimd::avx2, Arch>) {
-        if constexpr (std::is_same_v<T, float>) return Float(_mm256_i32gather_ps(base, idx, 4));
-        else return Int(_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), idx, 4));
-    } else {
-        return simd::gather<Float>(base, idx);
-    }
-}
+using simd::gather_lanes;  // base[idx] per lane, the hardware gathers (simd/lanes.h)
 
 /// Ids list[c .. c + W) in lanes, lanes past `n` (the list's end) set to 0 (a valid ray).
 template <class Float>
@@ -178,13 +163,15 @@ void stream_piece(const WideBvh& bvh, const StreamRays& in, StreamWork& work) {
                     simd::Mask<Float> live;
                     const Int id = load_ids<Float>(list, c, n, live);
                     Ray<Float> ray;
-                    ray.org = {gather<Float>(in.ox, id), gather<Float>(in.oy, id), gather<Float>(in.oz, id)};
-                    ray.dir = {gather<Float>(in.dx, id), gather<Float>(in.dy, id), gather<Float>(in.dz, id)};
-                    ray.t_min = gather<Float>(tmin, id);
+                    ray.org = {gather_lanes<Float>(in.ox, id), gather_lanes<Float>(in.oy, id),
+                               gather_lanes<Float>(in.oz, id)};
+                    ray.dir = {gather_lanes<Float>(in.dx, id), gather_lanes<Float>(in.dy, id),
+                               gather_lanes<Float>(in.dz, id)};
+                    ray.t_min = gather_lanes<Float>(tmin, id);
                     Hit<Float> hit;
-                    hit.t = gather<Float>(t, id);
+                    hit.t = gather_lanes<Float>(t, id);
                     if constexpr (any_hit) live = live && hit.t > Float(blocked_t);
-                    else hit.prim = gather<Float>(prim, id);
+                    else hit.prim = gather_lanes<Float>(prim, id);
                     if (simd::none(live)) continue;
                     const auto rays = packet_rays(ray, PrimitiveKinds{});
                     simd::Mask<Float> blocked(false);
@@ -224,9 +211,11 @@ void stream_piece(const WideBvh& bvh, const StreamRays& in, StreamWork& work) {
             for (int c = 0; c < n; c += w) {
                 simd::Mask<Float> live;
                 const Int id = load_ids<Float>(list, c, n, live);
-                const Vec3<Float> org{gather<Float>(in.ox, id), gather<Float>(in.oy, id), gather<Float>(in.oz, id)};
-                const Vec3<Float> inv{gather<Float>(ix, id), gather<Float>(iy, id), gather<Float>(iz, id)};
-                const Float lo = gather<Float>(tmin, id), far = gather<Float>(t, id);
+                const Vec3<Float> org{gather_lanes<Float>(in.ox, id), gather_lanes<Float>(in.oy, id),
+                                      gather_lanes<Float>(in.oz, id)};
+                const Vec3<Float> inv{gather_lanes<Float>(ix, id), gather_lanes<Float>(iy, id),
+                                      gather_lanes<Float>(iz, id)};
+                const Float lo = gather_lanes<Float>(tmin, id), far = gather_lanes<Float>(t, id);
                 for (int k = 0; k < used; ++k) {
                     const Vec3<Float> p0{Float(node.x[k]), Float(node.y[k]), Float(node.z[k])};
                     const Vec3<Float> p1{Float(node.x[wide_arity + k]), Float(node.y[wide_arity + k]),

@@ -43,6 +43,20 @@ template <class Float, class Counters = NoCounters>
     return scene.triangles != nullptr && scene.triangles->size() > spheres;
 }
 
+/// Rays [i, i + W) of a ray set (t_min 0 where it has none).
+template <class Float>
+[[nodiscard]] RT_INLINE Ray<Float> stream_ray(const StreamRays& rays, int i) {
+    const auto load = [i](const float* column) RT_INLINE_LAMBDA {
+        if constexpr (simd::is_scalar<Float>) return column[i];
+        else return Float::load_unaligned(column + i);
+    };
+    Ray<Float> r;
+    r.org = {load(rays.ox), load(rays.oy), load(rays.oz)};
+    r.dir = {load(rays.dx), load(rays.dy), load(rays.dz)};
+    r.t_min = rays.t_min != nullptr ? load(rays.t_min) : Float(0.f);
+    return r;
+}
+
 /// The closest hits of a set of rays (`rays`, columns readable to a multiple of the lane count
 /// past `count`) by the stream traversal (bvh/stream.h), then the planes packet by packet: for
 /// each ray i, (t[i], prim[i]) updated as intersect_closest would (t[i] the far end, prim[i]
@@ -54,10 +68,7 @@ inline void intersect_closest_stream(const SceneData& scene, const StreamRays& r
     constexpr int w = simd::lanes<Float>;
     if constexpr (simd::is_scalar<Float>) {
         for (int i = 0; i < rays.count; ++i) {
-            Ray<float> r;
-            r.org = {rays.ox[i], rays.oy[i], rays.oz[i]};
-            r.dir = {rays.dx[i], rays.dy[i], rays.dz[i]};
-            r.t_min = rays.t_min != nullptr ? rays.t_min[i] : 0.f;
+            const Ray<float> r = stream_ray<float>(rays, i);
             Hit<float> hit = bvh_closest<float>(scene.wide, r, true);
             if (scene.ids.planes() != 0) planes_closest(*scene.planes, scene.ids.count(), r, hit, true);
             if (beats<float>(hit.t, hit.prim, t[i], prim[i])) t[i] = hit.t, prim[i] = hit.prim;
@@ -66,12 +77,7 @@ inline void intersect_closest_stream(const SceneData& scene, const StreamRays& r
         stream_closest<Float>(scene.wide, rays, t, prim, work);
         if (scene.ids.planes() == 0) return;
         for (int i = 0; i < rays.count; i += w) {
-            Ray<Float> r;
-            r.org = {Float::load_unaligned(rays.ox + i), Float::load_unaligned(rays.oy + i),
-                     Float::load_unaligned(rays.oz + i)};
-            r.dir = {Float::load_unaligned(rays.dx + i), Float::load_unaligned(rays.dy + i),
-                     Float::load_unaligned(rays.dz + i)};
-            r.t_min = rays.t_min != nullptr ? Float::load_unaligned(rays.t_min + i) : Float(0.f);
+            const Ray<Float> r = stream_ray<Float>(rays, i);
             Hit<Float> hit;
             hit.t = Float::load_unaligned(t + i);
             hit.prim = simd::Int<Float>::load_unaligned(prim + i);
@@ -90,10 +96,7 @@ inline void occluded_stream(const SceneData& scene, const StreamRays& rays, cons
     constexpr int w = simd::lanes<Float>;
     if constexpr (simd::is_scalar<Float>) {
         for (int i = 0; i < rays.count; ++i) {
-            Ray<float> r;
-            r.org = {rays.ox[i], rays.oy[i], rays.oz[i]};
-            r.dir = {rays.dx[i], rays.dy[i], rays.dz[i]};
-            r.t_min = rays.t_min != nullptr ? rays.t_min[i] : 0.f;
+            const Ray<float> r = stream_ray<float>(rays, i);
             blocked[i] = occluded<float>(scene, r, t_max[i], true) ? 1 : 0;
         }
     } else {
@@ -101,12 +104,7 @@ inline void occluded_stream(const SceneData& scene, const StreamRays& rays, cons
         stream_occluded<Float>(scene.wide, rays, t_max, blocked, work);
         if (scene.ids.planes() == 0) return;
         for (int i = 0; i < rays.count; i += w) {
-            Ray<Float> r;
-            r.org = {Float::load_unaligned(rays.ox + i), Float::load_unaligned(rays.oy + i),
-                     Float::load_unaligned(rays.oz + i)};
-            r.dir = {Float::load_unaligned(rays.dx + i), Float::load_unaligned(rays.dy + i),
-                     Float::load_unaligned(rays.dz + i)};
-            r.t_min = rays.t_min != nullptr ? Float::load_unaligned(rays.t_min + i) : Float(0.f);
+            const Ray<Float> r = stream_ray<Float>(rays, i);
             const Int b = Int::load_unaligned(blocked + i);
             const simd::Mask<Float> live = simd::first_lanes<Float>(rays.count - i);
             const simd::Mask<Float> open = live && simd::float_mask<Float>(b == Int(0));

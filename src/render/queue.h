@@ -122,27 +122,7 @@ template <class Float>
 template <class Float>
 [[nodiscard]] RT_INLINE ShadowRay<Float> load_shadow(const ShadowQueue& q, int i) { return load_rays<Float>(q, i); }
 
-/// base[idx] per lane: the hardware gather where the ISA has one (AVX2, AVX-512: one instruction
-/// per packet), else simd::gather's lane loop. For reading queued rays through a permutation.
-template <class Float, class T>
-[[nodiscard]] RT_INLINE auto gather_lanes(const T* base, const simd::Int<Float>& idx) {
-    static_assert(sizeof(T) == 4);
-    if constexpr (simd::is_scalar<Float>) {
-        return base[idx];
-    } else {
-        using Arch = typename Float::arch_type;
-        using Int = simd::Int<Float>;
-        if constexpr (std::is_base_of_v<xsimd::avx512f, Arch>) {
-            if constexpr (std::is_same_v<T, float>) return Float(_mm512_i32gather_ps(idx, base, 4));
-            else return Int(_mm512_i32gather_epi32(idx, base, 4));
-        } else if constexpr (std::is_base_of_v<xsimd::avx2, Arch>) {
-            if constexpr (std::is_same_v<T, float>) return Float(_mm256_i32gather_ps(base, idx, 4));
-            else return Int(_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), idx, 4));
-        } else {
-            return simd::gather<Float>(base, idx);
-        }
-    }
-}
+using simd::gather_lanes;  // the hardware gathers (simd/lanes.h)
 
 /// The rays of `q` at slots `slot` (one per lane, each < q.capacity), with t_min = 0.
 template <class Float, class Fields>
