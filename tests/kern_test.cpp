@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include "geometry/all_kinds.h"
@@ -198,6 +199,55 @@ TEST_CASE("the triangle's kept stage: scaled t and det of a known hit, NaN where
     rt::TriangleRay<float> below = r;
     below.t_min = -inf;
     CHECK_FALSE(T::second_kept<float>(row, below, t));
+}
+
+TEST_CASE("the watertight first stage by reference: scaled t and det of a known hit", "[kern][stages]") {
+    // The triangle of the kept stage's test, relative to the origin, unsheared (sx = sy = 0,
+    // sz = 1): u = cx by - cy bx = 0 (-1) - 1 (1) = -1, v = ax cy - ay cx = (-1) 1 - (-1) 0 = -1,
+    // w = bx ay - by ax = 1 (-1) - (-1)(-1) = -2: inside; det = -4; scaled t = (u + v + w) 2 = -8.
+    const V a(-1.f, -1.f, 2.f), b(1.f, -1.f, 2.f), c(0.f, 1.f, 2.f);
+    float t_scaled = 0.f, det = 0.f;
+    CHECK(rt::watertight_stage<float>(a, b, c, 0.f, 0.f, 1.f, true, t_scaled, det));
+    CHECK(t_scaled == -8.f);
+    CHECK(det == -4.f);
+    // Sheared by sx = 0.5: ax = -1 - 0.5 (2) = -2, bx = 0, cx = -1 (y unchanged):
+    // u = cx by - cy bx = (-1)(-1) - 0 = 1, v = ax cy - ay cx = -2 - 1 = -3, w = bx ay - by ax = 0 - 2 = -2:
+    // mixed signs, outside; det = -4 and scaled t = (1 - 3 - 2) 2 = -8 all the same.
+    CHECK_FALSE(rt::watertight_stage<float>(a, b, c, 0.5f, 0.f, 1.f, true, t_scaled, det));
+    CHECK(t_scaled == -8.f);
+    CHECK(det == -4.f);
+}
+
+TEST_CASE("the watertight first stage by reference gives the struct form's bits, both preparations",
+          "[kern][stages]") {
+    using T = rt::KindTests<rt::TriangleKind>;
+    Rng rng(7203);
+    int valid = 0;
+    for (int k = 0; k < 2000; ++k) {
+        rt::Ray<float> ray;
+        ray.org = rng.in_box(4.f);
+        ray.dir = rng.unit();
+        ray.t_min = 0.f;
+        const rt::TriangleData tri = random_triangle(rng, ray.org + ray.dir * rng.uniform(0.5f, 4.f));
+        const rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
+        const T::Stage<float> s = T::first<float>(tri, r, true);
+        float t_scaled = 0.f, det = 0.f;
+        const bool v = T::first_values<float>(tri, r, true, t_scaled, det);
+        CAPTURE(k);
+        CHECK(v == s.valid);
+        CHECK(rt::test::bits(t_scaled) == rt::test::bits(s.t_scaled));
+        CHECK(rt::test::bits(det) == rt::test::bits(s.det));
+        T::scan(r, [&](const auto& p) {
+            if constexpr (!std::is_same_v<std::decay_t<decltype(p)>, rt::TriangleRay<float>>) {
+                float ta = 0.f, da = 0.f;
+                CHECK(T::first_values<float>(tri, p, true, ta, da) == s.valid);
+                CHECK(rt::test::bits(ta) == rt::test::bits(s.t_scaled));
+                CHECK(rt::test::bits(da) == rt::test::bits(s.det));
+            }
+        });
+        valid += int(v);
+    }
+    CHECK(valid > 300);
 }
 
 TEST_CASE("the triangle's kept stages give the lanes and t of its two stages", "[kern][stages]") {

@@ -153,10 +153,15 @@ struct WatertightStage {
     simd::Mask<Float> valid;  ///< inside the edges, and det != 0
 };
 
+/// The first stage into `t_scaled` and `det`, returning `valid`. SIMD: the values by reference,
+/// not a WatertightStage: GCC kept the returned struct in memory, two vector stores per triangle
+/// that nothing read (64 bytes each at AVX-512; docs/benchmarks.md, "Primitive kernels, session 7",
+/// the kern2 section). The struct forms below call this one.
 template <class Float>
-[[nodiscard]] RT_INLINE WatertightStage<Float> watertight_stage(const Vec3<Float>& a, const Vec3<Float>& b,
-                                                             const Vec3<Float>& c, const Float& sx, const Float& sy,
-                                                             const Float& sz, const simd::Mask<Float>& live) {
+[[nodiscard]] RT_INLINE simd::Mask<Float> watertight_stage(const Vec3<Float>& a, const Vec3<Float>& b,
+                                                        const Vec3<Float>& c, const Float& sx, const Float& sy,
+                                                        const Float& sz, const simd::Mask<Float>& live,
+                                                        Float& t_scaled, Float& det) {
     const Float ax = a.x - sx * a.z, ay = a.y - sy * a.z;
     const Float bx = b.x - sx * b.z, by = b.y - sy * b.z;
     const Float cx = c.x - sx * c.z, cy = c.y - sy * c.z;
@@ -188,9 +193,18 @@ template <class Float>
         }
     }
     const simd::Mask<Float> inside = (u >= zero && v >= zero && w >= zero) || (u <= zero && v <= zero && w <= zero);
-    const Float det = u + v + w;
-    const Float t_scaled = u * (sz * a.z) + v * (sz * b.z) + w * (sz * c.z);
-    return {t_scaled, det, inside && det != zero};
+    det = u + v + w;
+    t_scaled = u * (sz * a.z) + v * (sz * b.z) + w * (sz * c.z);
+    return inside && det != zero;
+}
+
+template <class Float>
+[[nodiscard]] RT_INLINE WatertightStage<Float> watertight_stage(const Vec3<Float>& a, const Vec3<Float>& b,
+                                                             const Vec3<Float>& c, const Float& sx, const Float& sy,
+                                                             const Float& sz, const simd::Mask<Float>& live) {
+    WatertightStage<Float> s;
+    s.valid = watertight_stage(a, b, c, sx, sy, sz, live, s.t_scaled, s.det);
+    return s;
 }
 
 template <class Float>
@@ -205,7 +219,11 @@ template <class Float>
 [[nodiscard]] RT_INLINE Watertight<Float> watertight_sheared(const Vec3<Float>& a, const Vec3<Float>& b,
                                                           const Vec3<Float>& c, const Float& sx, const Float& sy,
                                                           const Float& sz, const simd::Mask<Float>& live) {
-    return watertight_finish(watertight_stage(a, b, c, sx, sy, sz, live));
+    Float t_scaled, det;  // not a WatertightStage: see watertight_stage
+    Watertight<Float> out;
+    out.valid = watertight_stage(a, b, c, sx, sy, sz, live, t_scaled, det);
+    out.t = t_scaled / det;
+    return out;
 }
 
 /// An axis permutation (kx, ky, kz) known at compile time.
@@ -243,21 +261,30 @@ RT_INLINE decltype(auto) with_axes(const TriangleRay<Float>& r, F&& f) {
 /// permutation `A` (r.uniform): `tri`'s coordinates chosen at compile time, the same values as
 /// the selects of `permute` give.
 template <class A, class Float>
-[[nodiscard]] RT_INLINE WatertightStage<Float> watertight_stage_axes(const TriangleData& tri,
-                                                                  const TriangleRay<Float>& r,
-                                                                  const simd::Mask<Float>& live) {
+[[nodiscard]] RT_INLINE simd::Mask<Float> watertight_stage_axes(const TriangleData& tri, const TriangleRay<Float>& r,
+                                                             const simd::Mask<Float>& live, Float& t_scaled,
+                                                             Float& det) {
     const auto rel = [&](const Float3& v) RT_INLINE_LAMBDA {
         return Vec3<Float>{Float(coord<A::kx>(v)) - r.org_k.x, Float(coord<A::ky>(v)) - r.org_k.y,
                            Float(coord<A::kz>(v)) - r.org_k.z};
     };
-    return watertight_stage(rel(tri.a), rel(tri.b), rel(tri.c), r.sx, r.sy, r.sz, live);
+    return watertight_stage(rel(tri.a), rel(tri.b), rel(tri.c), r.sx, r.sy, r.sz, live, t_scaled, det);
+}
+
+template <class A, class Float>
+[[nodiscard]] RT_INLINE WatertightStage<Float> watertight_stage_axes(const TriangleData& tri,
+                                                                  const TriangleRay<Float>& r,
+                                                                  const simd::Mask<Float>& live) {
+    WatertightStage<Float> s;
+    s.valid = watertight_stage_axes<A>(tri, r, live, s.t_scaled, s.det);
+    return s;
 }
 
 /// The first stage of the watertight test of `tri` against the packet `r` (watertight_stage).
 template <class Float>
-[[nodiscard]] RT_INLINE WatertightStage<Float> solve_watertight_stage(const TriangleData& tri,
-                                                                   const TriangleRay<Float>& r,
-                                                                   const simd::Mask<Float>& live) {
+[[nodiscard]] RT_INLINE simd::Mask<Float> solve_watertight_stage(const TriangleData& tri, const TriangleRay<Float>& r,
+                                                              const simd::Mask<Float>& live, Float& t_scaled,
+                                                              Float& det) {
     if (r.uniform) {
         // SIMD: only the nine vertex coordinates are chosen per case; the test itself is one
         // copy after the switch (six copies would be six times the code in every leaf loop).
@@ -272,12 +299,21 @@ template <class Float>
             b = rel(tri.b);
             c = rel(tri.c);
         });
-        return watertight_stage(a, b, c, r.sx, r.sy, r.sz, live);
+        return watertight_stage(a, b, c, r.sx, r.sy, r.sz, live, t_scaled, det);
     }
     const Vec3<Float> a = permute(r, Vec3<Float>(tri.a) - r.org);
     const Vec3<Float> b = permute(r, Vec3<Float>(tri.b) - r.org);
     const Vec3<Float> c = permute(r, Vec3<Float>(tri.c) - r.org);
-    return watertight_stage(a, b, c, r.sx, r.sy, r.sz, live);
+    return watertight_stage(a, b, c, r.sx, r.sy, r.sz, live, t_scaled, det);
+}
+
+template <class Float>
+[[nodiscard]] RT_INLINE WatertightStage<Float> solve_watertight_stage(const TriangleData& tri,
+                                                                   const TriangleRay<Float>& r,
+                                                                   const simd::Mask<Float>& live) {
+    WatertightStage<Float> s;
+    s.valid = solve_watertight_stage(tri, r, live, s.t_scaled, s.det);
+    return s;
 }
 
 /// A packet whose lanes share the permutation `A` (TriangleRay::uniform), `A` known at compile
@@ -290,7 +326,11 @@ struct AxesRay {
 template <class Float>
 [[nodiscard]] RT_INLINE Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r,
                                                         const simd::Mask<Float>& live = simd::Mask<Float>(true)) {
-    return watertight_finish(solve_watertight_stage(tri, r, live));
+    Float t_scaled, det;  // not a WatertightStage: see watertight_stage
+    Watertight<Float> out;
+    out.valid = solve_watertight_stage(tri, r, live, t_scaled, det);
+    out.t = t_scaled / det;
+    return out;
 }
 
 /// Nearest hit with triangle `tri` (id `prim`) by the watertight test; updates lanes in
@@ -402,10 +442,23 @@ struct KindTests<TriangleKind> {
     template <class Float, class P>
     [[nodiscard]] RT_INLINE static simd::Mask<Float> first_kept(const TriangleData& tri, const P& ray,
                                                                 const simd::Mask<Float>& live, float* row) {
-        const Stage<Float> s = first<Float>(tri, ray, live);
-        simd::store<Float>(row, simd::select(s.valid, s.t_scaled, Float(std::numeric_limits<float>::quiet_NaN())));
-        simd::store<Float>(row + simd::lanes<Float>, s.det);
-        return s.valid;
+        Float t_scaled, det;  // not a Stage: see watertight_stage
+        const simd::Mask<Float> valid = first_values<Float>(tri, ray, live, t_scaled, det);
+        simd::store<Float>(row, simd::select(valid, t_scaled, Float(std::numeric_limits<float>::quiet_NaN())));
+        simd::store<Float>(row + simd::lanes<Float>, det);
+        return valid;
+    }
+    template <class Float>
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> first_values(const TriangleData& tri, const TriangleRay<Float>& ray,
+                                                                  const simd::Mask<Float>& live, Float& t_scaled,
+                                                                  Float& det) {
+        return solve_watertight_stage(tri, ray, live, t_scaled, det);
+    }
+    template <class Float, class A>
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> first_values(const TriangleData& tri, const AxesRay<A, Float>& r,
+                                                                  const simd::Mask<Float>& live, Float& t_scaled,
+                                                                  Float& det) {
+        return watertight_stage_axes<A>(tri, r.ray, live, t_scaled, det);
     }
     template <class Float, class P>
     [[nodiscard]] RT_INLINE static simd::Mask<Float> second_kept(const float* row, const P& ray, Float& t) {
