@@ -61,7 +61,8 @@ class Wavefront {
 public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
         : scene_(scene), film_(film), counters_(counters), q_(q),
-          stream_queues_(!simd::is_scalar<Float> && !counting<Counters> && stream_scene(scene)) {}
+          stream_queues_(!simd::is_scalar<Float> && !counting<Counters> && stream_scene(scene)),
+          bin_camera_(scene.materials.type.size() > 1) {}
 
     /// Generate, intersect and, for full one-material packets, shade: the camera rays of every
     /// sample of every pixel of the tile go straight from the camera into the closest-hit query,
@@ -97,7 +98,10 @@ public:
             stats.lanes_issued += std::uint64_t(w);
             if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, inside, 0);
             const Hit<Float> h = intersect_closest<Float, Counters>(scene_, rays.ray, inside);
-            if (live == w && one_material(h.prim, inside)) {
+            // In a scene of one material nothing is binned (a packet holds that material and
+            // escaped rays, which shade() takes under masks): every packet, a tile's edges
+            // included, is shaded in place, as packet mode does, and no per-packet test is run.
+            if (!bin_camera_ || (live == w && one_material_full(h.prim))) {
                 // A full packet of one material is already what binning would make: shaded
                 // straight from registers, never stored (its time counts as intersect).
                 shade_rays(rays, h, inside, 0, stats, first, first_stats);
@@ -257,10 +261,15 @@ private:
         return simd::all(!live || simd::float_mask<Float>(key == simd::Int<Float>(first)));
     }
 
-    /// Whether the lanes in `live` hit one material (or all escaped): the primitive first (one
-    /// compare), the material keys only when the primitives differ.
-    [[nodiscard]] RT_INLINE bool one_material(const simd::Int<Float>& prim, const simd::Mask<Float>& live) const {
-        return all_same(prim, live) || all_same(material_key(prim), live);
+    /// Whether every lane holds lane 0's value (a full packet: no mask to test or skip).
+    [[nodiscard]] RT_INLINE static bool all_equal(const simd::Int<Float>& key) {
+        return simd::all(simd::float_mask<Float>(key == simd::Int<Float>(simd::lane(key, 0))));
+    }
+
+    /// Whether the lanes of a full packet hit one material (or all escaped): the primitive
+    /// first (one compare), the material keys only when the primitives differ.
+    [[nodiscard]] RT_INLINE bool one_material_full(const simd::Int<Float>& prim) const {
+        return all_equal(prim) || all_equal(material_key(prim));
     }
 
     /// Shade: first every packet of the chunk whose live lanes share one material, read
@@ -330,6 +339,7 @@ private:
             if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats, true);
         };
         const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
+        if (depth >= scene_.render.max_depth) return;  // shade() spawns nothing there: no mask to test
         spawn(spawned.reflect, spawned.reflect_active, depth + 1, next, child);
         spawn(spawned.refract, spawned.refract_active, depth + 1, next, child);
     }
@@ -433,6 +443,7 @@ private:
     RenderCounters& counters_;
     WavefrontQueues& q_;
     const bool stream_queues_;  ///< the queues at depth >= 1 go through the stream traversal
+    const bool bin_camera_;     ///< the scene has more than one material: camera packets may need binning
     StageClock clock_;
 };
 
