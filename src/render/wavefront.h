@@ -33,25 +33,48 @@ struct WavefrontQueues {
     std::vector<int> offsets;
     ShadowQueue shadow;
     int lights = -1;
+    bool binning = false;  ///< hits, key, order and mixed are sized (prepare_binning)
+    bool camera = false;   ///< primary_hits is sized (prepare_camera)
 
     /// The queue of bounce `d`: the camera rays' (d = 0) holds at most one chunk (it is
     /// traced whenever the next packet would not fit), a deeper one up to three (see flush).
+    /// Queue 0 is sized by camera_queue() only: a thread that never queues a camera ray (a
+    /// scene of one material) never allocates or zeroes it. It is read through at(0) only after
+    /// camera_queue() (after_intersect at depth 0 runs on queued camera rays).
     RayQueue& at(int d) {
         while (depth.size() <= std::size_t(d)) {
             depth.push_back(std::make_unique<RayQueue>());
-            depth.back()->reserve(depth.size() == 1 ? wavefront_chunk : 3 * wavefront_chunk);
+            if (depth.size() > 1) depth.back()->reserve(3 * wavefront_chunk);
         }
         return *depth[std::size_t(d)];
     }
+    /// Queue 0, sized on first use.
+    RayQueue& camera_queue() {
+        RayQueue& q = at(0);
+        if (q.capacity == 0) q.reserve(wavefront_chunk);
+        return q;
+    }
     void prepare(int light_count) {
         if (lights == light_count) return;
+        shadow.reserve(wavefront_chunk);
+        lights = light_count;
+    }
+    /// Sizes, on first use, what binning and tracing a chunk take: a thread whose tiles never
+    /// bin (one material, max_depth 0) never allocates or zeroes them.
+    void prepare_binning() {
+        if (binning) return;
         hits.reserve(wavefront_chunk);
-        primary_hits.reserve(wavefront_chunk);
         key.reset(wavefront_chunk);
         order.reset(wavefront_chunk);
         mixed.reserve(wavefront_chunk);
-        shadow.reserve(wavefront_chunk);
-        lights = light_count;
+        binning = true;
+    }
+    /// Sizes, on first use, the queued camera rays' hits (and binning's arrays).
+    void prepare_camera() {
+        prepare_binning();
+        if (camera) return;
+        primary_hits.reserve(wavefront_chunk);
+        camera = true;
     }
 };
 
@@ -70,11 +93,15 @@ public:
     /// leave it as it is); the other packets (a tile's edges, mixed materials) are queued with
     /// their hits, and each full chunk of them runs the rest of its bounce.
     void render_tile() {
-        RayQueue& primary = q_.at(0);
+        // In a scene of one material no camera ray is queued, and at max_depth 0 none is
+        // spawned: those queues stay unmade (`unused`, never pushed to, holds nothing).
+        RayQueue unused;
+        if (bin_camera_) q_.prepare_camera();
+        else if (scene_.render.max_depth > 0) q_.prepare_binning();  // for flush
+        RayQueue& primary = bin_camera_ ? q_.camera_queue() : unused;
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
         BounceStats& stats = counters_.at(0);
-        // Depth 1; at max_depth 0 nothing is spawned, and no depth-1 queue is made (or zeroed).
-        RayQueue& first = q_.at(std::min(1, scene_.render.max_depth));
+        RayQueue& first = scene_.render.max_depth > 0 ? q_.at(1) : unused;
         BounceStats& first_stats = counters_.at(1);
         // Time in the packet loop, less the shadow queue's (timed as itself), counts as intersect.
         clock_.start(stats.seconds_intersect);
