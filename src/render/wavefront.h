@@ -33,25 +33,48 @@ struct WavefrontQueues {
     std::vector<int> offsets;
     ShadowQueue shadow;
     int lights = -1;
+    bool binning = false;  ///< hits, key, order and mixed are sized (prepare_binning)
+    bool camera = false;   ///< primary_hits is sized (prepare_camera)
 
     /// The queue of bounce `d`: the camera rays' (d = 0) holds at most one chunk (it is
     /// traced whenever the next packet would not fit), a deeper one up to three (see flush).
+    /// Queue 0 is sized by camera_queue() only: a thread that never queues a camera ray (a
+    /// scene of one material) never allocates or zeroes it. It is read through at(0) only after
+    /// camera_queue() (after_intersect at depth 0 runs on queued camera rays).
     RayQueue& at(int d) {
         while (depth.size() <= std::size_t(d)) {
             depth.push_back(std::make_unique<RayQueue>());
-            depth.back()->reserve(depth.size() == 1 ? wavefront_chunk : 3 * wavefront_chunk);
+            if (depth.size() > 1) depth.back()->reserve(3 * wavefront_chunk);
         }
         return *depth[std::size_t(d)];
     }
+    /// Queue 0, sized on first use.
+    RayQueue& camera_queue() {
+        RayQueue& q = at(0);
+        if (q.capacity == 0) q.reserve(wavefront_chunk);
+        return q;
+    }
     void prepare(int light_count) {
         if (lights == light_count) return;
+        shadow.reserve(wavefront_chunk);
+        lights = light_count;
+    }
+    /// Sizes, on first use, what binning and tracing a chunk take: a thread whose tiles never
+    /// bin (one material, max_depth 0) never allocates or zeroes them.
+    void prepare_binning() {
+        if (binning) return;
         hits.reserve(wavefront_chunk);
-        primary_hits.reserve(wavefront_chunk);
         key.reset(wavefront_chunk);
         order.reset(wavefront_chunk);
         mixed.reserve(wavefront_chunk);
-        shadow.reserve(wavefront_chunk);
-        lights = light_count;
+        binning = true;
+    }
+    /// Sizes, on first use, the queued camera rays' hits (and binning's arrays).
+    void prepare_camera() {
+        prepare_binning();
+        if (camera) return;
+        primary_hits.reserve(wavefront_chunk);
+        camera = true;
     }
 };
 
@@ -61,7 +84,8 @@ class Wavefront {
 public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
         : scene_(scene), film_(film), counters_(counters), q_(q),
-          stream_queues_(!simd::is_scalar<Float> && !counting<Counters> && stream_scene(scene)) {}
+          stream_queues_(!simd::is_scalar<Float> && !counting<Counters> && stream_scene(scene)),
+          bin_camera_(scene.materials.type.size() > 1) {}
 
     /// Generate, intersect and, for full one-material packets, shade: the camera rays of every
     /// sample of every pixel of the tile go straight from the camera into the closest-hit query,
@@ -69,11 +93,15 @@ public:
     /// leave it as it is); the other packets (a tile's edges, mixed materials) are queued with
     /// their hits, and each full chunk of them runs the rest of its bounce.
     void render_tile() {
-        RayQueue& primary = q_.at(0);
+        // In a scene of one material no camera ray is queued, and at max_depth 0 none is
+        // spawned: those queues stay unmade (`unused`, never pushed to, holds nothing).
+        RayQueue unused;
+        if (bin_camera_) q_.prepare_camera();
+        else if (scene_.render.max_depth > 0) q_.prepare_binning();  // for flush
+        RayQueue& primary = bin_camera_ ? q_.camera_queue() : unused;
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
         BounceStats& stats = counters_.at(0);
-        // Depth 1; at max_depth 0 nothing is spawned, and no depth-1 queue is made (or zeroed).
-        RayQueue& first = q_.at(std::min(1, scene_.render.max_depth));
+        RayQueue& first = scene_.render.max_depth > 0 ? q_.at(1) : unused;
         BounceStats& first_stats = counters_.at(1);
         // Time in the packet loop, less the shadow queue's (timed as itself), counts as intersect.
         clock_.start(stats.seconds_intersect);
@@ -97,7 +125,10 @@ public:
             stats.lanes_issued += std::uint64_t(w);
             if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, inside, 0);
             const Hit<Float> h = intersect_closest<Float, Counters>(scene_, rays.ray, inside);
-            if (live == w && one_material(h.prim, inside)) {
+            // In a scene of one material nothing is binned (a packet holds that material and
+            // escaped rays, which shade() takes under masks): every packet, a tile's edges
+            // included, is shaded in place, as packet mode does, and no per-packet test is run.
+            if (!bin_camera_ || (live == w && one_material_full(h.prim))) {
                 // A full packet of one material is already what binning would make: shaded
                 // straight from registers, never stored (its time counts as intersect).
                 shade_rays(rays, h, inside, 0, stats, first, first_stats);
@@ -257,10 +288,15 @@ private:
         return simd::all(!live || simd::float_mask<Float>(key == simd::Int<Float>(first)));
     }
 
-    /// Whether the lanes in `live` hit one material (or all escaped): the primitive first (one
-    /// compare), the material keys only when the primitives differ.
-    [[nodiscard]] RT_INLINE bool one_material(const simd::Int<Float>& prim, const simd::Mask<Float>& live) const {
-        return all_same(prim, live) || all_same(material_key(prim), live);
+    /// Whether every lane holds lane 0's value (a full packet: no mask to test or skip).
+    [[nodiscard]] RT_INLINE static bool all_equal(const simd::Int<Float>& key) {
+        return simd::all(simd::float_mask<Float>(key == simd::Int<Float>(simd::lane(key, 0))));
+    }
+
+    /// Whether the lanes of a full packet hit one material (or all escaped): the primitive
+    /// first (one compare), the material keys only when the primitives differ.
+    [[nodiscard]] RT_INLINE bool one_material_full(const simd::Int<Float>& prim) const {
+        return all_equal(prim) || all_equal(material_key(prim));
     }
 
     /// Shade: first every packet of the chunk whose live lanes share one material, read
@@ -330,6 +366,7 @@ private:
             if (shadow.size + w > shadow.capacity) trace_shadows(shadow, stats, true);
         };
         const Spawned<Float> spawned = shade(scene_, r, h, depth, film_, cast_shadow, live);
+        if (depth >= scene_.render.max_depth) return;  // shade() spawns nothing there: no mask to test
         spawn(spawned.reflect, spawned.reflect_active, depth + 1, next, child);
         spawn(spawned.refract, spawned.refract_active, depth + 1, next, child);
     }
@@ -433,6 +470,7 @@ private:
     RenderCounters& counters_;
     WavefrontQueues& q_;
     const bool stream_queues_;  ///< the queues at depth >= 1 go through the stream traversal
+    const bool bin_camera_;     ///< the scene has more than one material: camera packets may need binning
     StageClock clock_;
 };
 
