@@ -2,6 +2,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cstddef>
 #include <limits>
 
 #include "bvh/wide.h"
@@ -21,6 +22,12 @@ enum class PacketPlan { ordered, mixed, single };
 /// origins spanning more than this fraction of the scene box (summed over the axes).
 inline constexpr float incoherent_direction_spread = 1.0f;
 inline constexpr float incoherent_origin_spread = 0.25f;
+
+/// An ordered packet keeps its bounds (bvh/node_test.h, packet_children) through the whole walk
+/// when the tree has at least this many 8-wide nodes, and walks without them otherwise: a deep
+/// tree's every level culls children, a tree of a few nodes pays the bounds for nothing
+/// (docs/benchmarks.md, "BVH traversal, session 7, round 2").
+inline constexpr std::size_t packet_bounds_min_nodes = 64;
 
 /// max - min of `x` over the lanes of `active`.
 template <class Float>

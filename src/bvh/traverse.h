@@ -89,8 +89,9 @@ RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray,
         simd::Mask<Float> blocked(false);
         const auto rays = packet_rays(ray, PrimitiveKinds{});  // once per packet, not per primitive
         PacketLanes<Float> lanes(ray);  // its lanes as single rays, for leaves few lanes reach
-        // An ordered packet culls a node's children against its bounds first (bvh/node_test.h);
-        // the other plans run the loop without that code.
+        // An ordered packet over a tree of at least packet_bounds_min_nodes nodes culls each
+        // node's children against its bounds first (bvh/node_test.h); the other packets run
+        // the loop without that code.
         PacketBounds bounds;
         const auto bound = [&]() RT_INLINE_LAMBDA -> const PacketBounds* {
             return bound_packet(ray, inv, active, near_row, bounds) ? &bounds : nullptr;
@@ -103,8 +104,10 @@ RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray,
         const auto leaf = [&](const LeafGroups& groups, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
             packet_leaf<Float, any_hit>(bvh, groups, rays, lanes, hit, blocked, reach);
         };
-        if (plan == PacketPlan::ordered) traverse_packet<Float, true>(bvh, ray, inv, true, near_row, bound, live, far, leaf);
-        else traverse_packet<Float, false>(bvh, ray, inv, false, near_row, bound, live, far, leaf);
+        if (plan == PacketPlan::mixed) traverse_packet<Float, false>(bvh, ray, inv, false, near_row, bound, live, far, leaf);
+        else if (bvh.nodes.size() >= packet_bounds_min_nodes)
+            traverse_packet<Float, true>(bvh, ray, inv, true, near_row, bound, live, far, leaf);
+        else traverse_packet<Float, false>(bvh, ray, inv, true, near_row, bound, live, far, leaf);
         return blocked;
     }
 }

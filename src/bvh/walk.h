@@ -124,7 +124,7 @@ struct PacketEntry {
 /// Benthin 2001). If `ordered`, every lane's direction has the same sign on each axis
 /// (`near_row` holds the offsets of the near plane rows), so each slab's entry and exit planes
 /// are the same for all lanes (see slab_test). If `cull` (an ordered packet), `bound()` gives the
-/// packet's bounds (bound_packet) or nullptr; from the second node on, while they pay, each node first
+/// packet's bounds (bound_packet) or nullptr, made once at the root; each node first
 /// tests its children against the bounds, and only the children some lane may reach are tested
 /// lane by lane (packet_children): the same children pass, without testing all-miss children
 /// against every lane.
@@ -137,12 +137,14 @@ RT_INLINE void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const 
     stack[top++] = {ray.t_min, {0, {}}};
     const Float inf(std::numeric_limits<float>::infinity());
     const int nx = ordered ? near_row[0] : 0, ny = ordered ? near_row[1] : 0, nz = ordered ? near_row[2] : 0;
-    // The bounds, made at the second node (a packet that meets one node, as in a scene of one
-    // leaf, never pays for them), and dropped when they stop paying: each bounded node adds the
-    // children it culls minus 2 (its test costs about as much as two per-lane child tests).
+    // The bounds, made at the first node and kept to the end: the caller takes this loop only
+    // for trees deep enough to pay for them (packet_bounds_min_nodes, bvh/packet_plan.h).
     [[maybe_unused]] const PacketBounds* bounds = nullptr;
-    [[maybe_unused]] int nodes = 0, credit = 0;
     [[maybe_unused]] float far_bound = 0.f;  // the bounds' far distance: the largest far() of the live lanes
+    if constexpr (cull) {
+        bounds = bound();
+        if (bounds != nullptr) far_bound = lane_max<Float>(far(), live());
+    }
     while (top > 0) {
         const PacketEntry<Float> e = stack[--top];
         const simd::Mask<Float> reach = live() && e.near <= far() * Float(slab_widening);
@@ -156,18 +158,13 @@ RT_INLINE void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const 
         const WideNode& node = bvh.nodes[std::size_t(e.child.ref)];
         [[maybe_unused]] std::uint32_t todo = 0;
         if constexpr (cull) {
-            int used = 0;  // the used slots (children fill the first slots)
-            while (used < wide_arity && node.child[used] != wide_empty) ++used;
-            todo = (1u << used) - 1;
-            if (++nodes == 2) {
-                bounds = bound();
-                if (bounds != nullptr) far_bound = lane_max<Float>(far(), live());
-            }
             if (bounds != nullptr) {
                 todo = packet_children<Float>(node, *bounds, far_bound);
-                credit += used - __builtin_popcount(todo) - 2;
-                if (credit < -4) bounds = nullptr;
                 if (todo == 0) continue;
+            } else {
+                int used = 0;  // the used slots (children fill the first slots)
+                while (used < wide_arity && node.child[used] != wide_empty) ++used;
+                todo = (1u << used) - 1;
             }
         }
         const Float t_far = far();
