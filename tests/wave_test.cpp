@@ -54,11 +54,13 @@ long first_difference(const rt::Image& a, const rt::Image& b) {
     return -1;
 }
 
-rt::RenderResult render(const rt::Scene& scene, rt::Mode mode, rt::simd::Isa isa) {
+/// One thread, `tile` x `tile` tiles (0: the default size).
+rt::RenderResult render(const rt::Scene& scene, rt::Mode mode, rt::simd::Isa isa, int tile = 0) {
     rt::RenderOptions o;
     o.mode = mode;
     o.isa = isa;
     o.threads = 1;
+    if (tile != 0) o.tile_size = tile;
     return rt::render(scene, o);
 }
 
@@ -163,14 +165,8 @@ TEST_CASE("camera packets shaded in place: depth 1 filling past a chunk mid-tile
     for (rt::simd::Isa isa : rt::simd::built_isas()) {
         if (!rt::simd::cpu_supports(isa)) continue;
         INFO("isa " << rt::simd::isa_name(isa));
-        rt::RenderOptions o;
-        o.isa = isa;
-        o.threads = 1;
-        o.tile_size = 64;
-        o.mode = rt::Mode::packet;
-        const rt::RenderResult p = rt::render(scene, o);
-        o.mode = rt::Mode::wavefront;
-        const rt::RenderResult wf = rt::render(scene, o);
+        const rt::RenderResult p = render(scene, rt::Mode::packet, isa, 64);
+        const rt::RenderResult wf = render(scene, rt::Mode::wavefront, isa, 64);
         CHECK(first_difference(p.image, wf.image) == -1);
         REQUIRE(wf.counters.bounces.size() >= 3);
         CHECK(wf.counters.bounces[0].rays == 64u * 64u * 4u);
@@ -198,14 +194,8 @@ TEST_CASE("a one-bounce scene without reflections renders the same bits in place
         if (!rt::simd::cpu_supports(isa)) continue;
         for (const int tile : {16, 13}) {
             INFO("isa " << rt::simd::isa_name(isa) << " tile " << tile);
-            rt::RenderOptions o;
-            o.isa = isa;
-            o.threads = 1;
-            o.tile_size = tile;
-            o.mode = rt::Mode::packet;
-            const rt::RenderResult p = rt::render(scene, o);
-            o.mode = rt::Mode::wavefront;
-            const rt::RenderResult wf = rt::render(scene, o);
+            const rt::RenderResult p = render(scene, rt::Mode::packet, isa, tile);
+            const rt::RenderResult wf = render(scene, rt::Mode::wavefront, isa, tile);
             CHECK(first_difference(p.image, wf.image) == -1);
             REQUIRE(!wf.counters.bounces.empty());
             CHECK(wf.counters.bounces[0].rays == p.counters.bounces[0].rays);
@@ -230,14 +220,8 @@ TEST_CASE("full packets of spawned rays are traced at once, and every ray they q
         if (!rt::simd::cpu_supports(isa)) continue;
         for (const int tile : {64, 16}) {
             INFO("isa " << rt::simd::isa_name(isa) << " tile " << tile);
-            rt::RenderOptions o;
-            o.isa = isa;
-            o.threads = 1;
-            o.tile_size = tile;
-            o.mode = rt::Mode::packet;
-            const rt::RenderResult p = rt::render(scene, o);
-            o.mode = rt::Mode::wavefront;
-            const rt::RenderResult wf = rt::render(scene, o);
+            const rt::RenderResult p = render(scene, rt::Mode::packet, isa, tile);
+            const rt::RenderResult wf = render(scene, rt::Mode::wavefront, isa, tile);
             CHECK(first_difference(p.image, wf.image) == -1);
             REQUIRE(wf.counters.bounces.size() == p.counters.bounces.size());
             REQUIRE(wf.counters.bounces.size() >= 4);
