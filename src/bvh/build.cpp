@@ -63,6 +63,62 @@ struct Box {
     }
 };
 
+/// Rows of boxes side by side, four at a time for `half_areas`: lo[k] and hi[k] are box k's rows
+/// (pad lanes included, as `Box` holds them).
+template <int N>
+struct BoxRows {
+    static_assert(N % 4 == 0);
+    alignas(16) float lo[N][4];
+    alignas(16) float hi[N][4];
+
+    void set(int k, const Row& l, const Row& h) {
+        l.store_aligned(lo[k]);
+        h.store_aligned(hi[k]);
+    }
+    void set(int k, const Box& b) { set(k, Row::load_aligned(b.lo), Row::load_aligned(b.hi)); }
+    [[nodiscard]] Box box(int k) const {
+        Box b;
+        Row::load_aligned(lo[k]).store_aligned(b.lo);
+        Row::load_aligned(hi[k]).store_aligned(b.hi);
+        return b;
+    }
+    /// Copies box n - 1 into the slots up to the next multiple of 4, so `half_areas` reads only
+    /// boxes that were set.
+    void pad(int n) {
+        for (int k = n; k % 4 != 0; ++k) {
+            Row::load_aligned(lo[n - 1]).store_aligned(lo[k]);
+            Row::load_aligned(hi[n - 1]).store_aligned(hi[k]);
+        }
+    }
+};
+
+/// x, y and z of four rows in three rows (the transpose of rows a, b, c, d; their pad lanes dropped).
+[[gnu::always_inline]] inline void transpose(const float (*r)[4], Row& x, Row& y, Row& z) {
+    const Row a = Row::load_aligned(r[0]), b = Row::load_aligned(r[1]), c = Row::load_aligned(r[2]),
+              d = Row::load_aligned(r[3]);
+    const Row ab_lo = xsimd::zip_lo(a, b), cd_lo = xsimd::zip_lo(c, d);  // (ax bx ay by), (cx dx cy dy)
+    const Row ab_hi = xsimd::zip_hi(a, b), cd_hi = xsimd::zip_hi(c, d);  // (az bz ap bp), (cz dz cp dp)
+    x = _mm_movelh_ps(ab_lo, cd_lo);
+    y = _mm_movehl_ps(cd_lo, ab_lo);
+    z = _mm_movelh_ps(ab_hi, cd_hi);
+}
+
+/// `Box::half_area(s)` of boxes [0, n) of `rows` (padded to a multiple of 4) into out[0, n):
+/// four boxes at once, each lane computing the products and sums of `Box::half_area` in its order
+/// (d = (hi - lo) * s per axis, then (xy + yz) + zx; 0 where !(hi.x >= lo.x)), so the same bits.
+template <int N>
+[[gnu::always_inline]] inline void half_areas(const BoxRows<N>& rows, int n, float s, float* out) {
+    const Row scale(s);
+    for (int k = 0; k < n; k += 4) {
+        Row lx, ly, lz, hx, hy, hz;
+        transpose(rows.lo + k, lx, ly, lz);
+        transpose(rows.hi + k, hx, hy, hz);
+        const Row dx = (hx - lx) * scale, dy = (hy - ly) * scale, dz = (hz - lz) * scale;
+        const Row area = (dx * dy + dy * dz) + dz * dx;
+        simd::select(hx >= lx, area, Row(0.f)).store_aligned(out + k);
+    }
+}
+
 /// std::nextafter(x, +inf) and (x, -inf) on every lane, bit for bit (checked on every float),
 /// without the library call: a build pads millions of boxes.
 [[nodiscard]] inline Row next_up(const Row& x) {
@@ -415,25 +471,39 @@ struct Builder {
     Split binned(std::int32_t begin, std::int32_t end, const Bounds& b, const Binning& bins, LevelBins& level,
                  const Binning* (&child_bins)[2], bool parallel) {
         const float s = area_scale(b.box);
-        float right_area[max_bins];
+        // Plane k (1 <= k < count) has bins [0, k) on its left, [k, count) on its right: the
+        // sides' boxes (prefix unions, grown in the order of a sweep) at k - 1 of two row sets,
+        // their half areas four at a time.
+        BoxRows<max_bins> left_rows, right_rows;
+        alignas(16) float left_area[max_bins], right_area[max_bins];
         std::int32_t right_n[max_bins];
-        Box acc;
-        std::int32_t n = 0;
-        for (int k = bins.count - 1; k > 0; --k) {
-            acc.grow(bins.box[k]);
-            n += bins.n[k];
-            right_area[k] = acc.half_area(s);
-            right_n[k] = n;
+        const int planes = bins.count - 1;
+        {
+            Box acc;
+            std::int32_t n = 0;
+            for (int k = bins.count - 1; k > 0; --k) {
+                acc.grow(bins.box[k]);
+                n += bins.n[k];
+                right_rows.set(k - 1, acc);
+                right_n[k] = n;
+            }
+            Box left;
+            for (int k = 1; k < bins.count; ++k) {
+                left.grow(bins.box[k - 1]);
+                left_rows.set(k - 1, left);
+            }
         }
+        left_rows.pad(planes);
+        right_rows.pad(planes);
+        half_areas(left_rows, planes, s, left_area);
+        half_areas(right_rows, planes, s, right_area);
         Split split;
-        Box left;
         std::int32_t nl = 0;
         int best = -1;
         for (int k = 1; k < bins.count; ++k) {
-            left.grow(bins.box[k - 1]);
             nl += bins.n[k - 1];
             if (nl == 0 || right_n[k] == 0) continue;
-            const float cost = left.half_area(s) * float(nl) + right_area[k] * float(right_n[k]);
+            const float cost = left_area[k - 1] * float(nl) + right_area[k - 1] * float(right_n[k]);
             if (cost < split.cost) {
                 split.cost = cost;
                 best = k;
@@ -528,28 +598,43 @@ struct Builder {
         Split split;
         if (r[0].centre(axis) == r[n - 1].centre(axis)) return n <= max_leaf ? split : halve(begin, end);
         const float s = area_scale(b.box);
-        float right_area[small_node];
-        Box acc;
-        for (std::int32_t k = n - 1; k > 0; --k) {
-            acc.grow(r[k].lo_row(), r[k].hi_row());
-            right_area[k] = acc.half_area(s);
+        // The plane before r[k] (1 <= k < n): the sides' boxes, prefix unions grown in the order
+        // of a sweep, at k - 1 of two row sets; their half areas four at a time.
+        BoxRows<small_node> left_rows, right_rows;
+        alignas(16) float left_area[small_node], right_area[small_node];
+        {
+            Row acc_lo(inf), acc_hi(-inf);
+            for (std::int32_t k = n - 1; k > 0; --k) {
+                acc_lo = grown_lo(acc_lo, r[k].lo_row());
+                acc_hi = grown_hi(acc_hi, r[k].hi_row());
+                right_rows.set(int(k - 1), acc_lo, acc_hi);
+            }
+            Row left_lo(inf), left_hi(-inf);
+            for (std::int32_t k = 1; k < n; ++k) {
+                left_lo = grown_lo(left_lo, r[k - 1].lo_row());
+                left_hi = grown_hi(left_hi, r[k - 1].hi_row());
+                left_rows.set(int(k - 1), left_lo, left_hi);
+            }
         }
-        Box left, best_left;
+        left_rows.pad(int(n - 1));
+        right_rows.pad(int(n - 1));
+        half_areas(left_rows, int(n - 1), s, left_area);
+        half_areas(right_rows, int(n - 1), s, right_area);
         std::int32_t best = 1;
+        bool found = false;
         for (std::int32_t k = 1; k < n; ++k) {
-            left.grow(r[k - 1].lo_row(), r[k - 1].hi_row());
-            const float cost = left.half_area(s) * float(k) + right_area[k] * float(n - k);
+            const float cost = left_area[k - 1] * float(k) + right_area[k - 1] * float(n - k);
             if (cost < split.cost) {
                 split.cost = cost;
                 best = k;
-                best_left = left;
+                found = true;
             }
         }
         split.cost = 1.f + split.cost / std::max(b.box.half_area(s), 1e-30f);
         split.mid = begin + best;
-        split.left.box = best_left;
-        // The right side's box grown again in the order of the first sweep (the same bits).
-        for (std::int32_t k = n - 1; k >= best; --k) split.right.box.grow(r[k].lo_row(), r[k].hi_row());
+        // No cost below inf (areas that overflow): the left box stays empty, as it always has.
+        if (found) split.left.box = left_rows.box(int(best - 1));
+        split.right.box = right_rows.box(int(best - 1));
         approximate_centres(split.left);
         approximate_centres(split.right);
         return split;
