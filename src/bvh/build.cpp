@@ -441,16 +441,19 @@ struct Builder {
             prefer_huge_pages(left.data(), left.capacity() * sizeof(BvhNode));
             left.resize(1);
             int depth_left = 0, depth_right = 0;
-            fork_join(
-                true,
-                [&] {
-                    Builder sub{refs};
-                    depth_left = sub.build(left, 0, begin, split.mid, split.left, child_bins[0], depth + 1, threads / 2);
-                },
-                [&] {
-                    depth_right = build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1,
-                                        threads - threads / 2);
-                });
+            const auto build_left = [&] {
+                Builder sub{refs};
+                depth_left = sub.build(left, 0, begin, split.mid, split.left, child_bins[0], depth + 1, threads / 2);
+            };
+            const auto build_right = [&] {
+                depth_right =
+                    build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, threads - threads / 2);
+            };
+            // The larger side on the other thread: this one appends the left side's nodes after the
+            // join. Either way each side is built by one Builder into its own nodes, so the tree
+            // does not depend on which thread builds which.
+            if (split.mid - begin >= end - split.mid) fork_join(true, build_left, build_right);
+            else fork_join(true, build_right, build_left);
             const auto base = std::int32_t(nodes.size() - 1);  // left[k] goes to base + k for k >= 1
             parallel_chunks(left.size(), 2, [&](int, std::size_t from, std::size_t to) {  // a half each
                 for (std::size_t k = from; k < to; ++k)
