@@ -179,3 +179,73 @@ TEST_CASE("BVH collapse of a tree over 65536 binary nodes is the same on 1 and 2
     CHECK(hash_of(rt::collapse_bvh(one, s.primitives(), 2)) == wide_one);
     CHECK(hash_of(rt::collapse_bvh(two, s.primitives(), 2)) == wide_one);
 }
+
+namespace {
+
+/// Primitives below binary node `k` (its leaves' counts summed).
+std::size_t prims_below(const rt::Bvh& bvh, std::size_t k) {
+    const rt::BvhNode& n = bvh.nodes[k];
+    if (n.count > 0) return std::size_t(n.count);
+    return prims_below(bvh, std::size_t(n.first)) + prims_below(bvh, std::size_t(n.first) + 1);
+}
+
+/// Whether subtrees `a` of `x` and `b` of `y` have the same nodes (boxes bit for bit, axis, leaf
+/// ranges of the same primitives), visited in tree order: the node arrays may differ in order.
+bool same_subtree(const rt::Bvh& x, std::size_t a, const rt::Bvh& y, std::size_t b) {
+    const rt::BvhNode &p = x.nodes[a], &q = y.nodes[b];
+    if (std::memcmp(p.lo, q.lo, sizeof p.lo) != 0 || std::memcmp(p.hi, q.hi, sizeof p.hi) != 0) return false;
+    if (p.count != q.count || p.axis != q.axis) return false;
+    if (p.count > 0) {
+        for (int k = 0; k < p.count; ++k)
+            if (x.prims[std::size_t(p.first + k)] != y.prims[std::size_t(q.first + k)]) return false;
+        return true;
+    }
+    return same_subtree(x, std::size_t(p.first), y, std::size_t(q.first)) &&
+           same_subtree(x, std::size_t(p.first) + 1, y, std::size_t(q.first) + 1);
+}
+
+/// Two clusters of small boxes on the x axis: `big` boxes in x in [0, 1], 50,000 in [3, 4]
+/// (`mirrored`: the big cluster at [3, 4]), so the root's split puts the clusters on its two
+/// sides, the larger one left or right.
+std::vector<rt::Box3> two_clusters(std::size_t big, bool mirrored) {
+    Lcg rng{99};
+    std::vector<rt::Box3> boxes;
+    const std::size_t small = 50000;
+    for (std::size_t i = 0; i < big + small; ++i) {
+        const bool in_big = i < big;
+        const float x0 = (in_big != mirrored) ? 0.f : 3.f;
+        const float c[3] = {x0 + rng.uniform(0.f, 1.f), rng.uniform(0.f, 1.f), rng.uniform(0.f, 1.f)};
+        rt::Box3 b;
+        for (int a = 0; a < 3; ++a) {
+            b.lo[a] = c[a] - 0.001f;
+            b.hi[a] = c[a] + 0.001f;
+        }
+        boxes.push_back(b);
+    }
+    return boxes;
+}
+
+}  // namespace
+
+TEST_CASE("BVH build on 2 threads gives the 1-thread nodes whichever side of the root is larger",
+          "[bvh][bvh_build]") {
+    // build.cpp builds the root's larger side on the other thread: both cases, left larger and
+    // right larger, must give the one-thread tree (the same nodes, the left subtree appended).
+    for (const bool mirrored : {false, true}) {
+        const std::vector<rt::Box3> boxes = two_clusters(100000, mirrored);
+        const rt::BoxSource source = [&](std::size_t begin, std::size_t end, rt::Box3* out) {
+            std::memcpy(out, boxes.data() + begin, (end - begin) * sizeof(rt::Box3));
+        };
+        const rt::Bvh one = rt::build_bvh(boxes.size(), source, 1);
+        const rt::Bvh two = rt::build_bvh(boxes.size(), source, 2);
+        INFO("mirrored " << mirrored);
+        REQUIRE(one.nodes[0].count == 0);
+        const auto left = std::size_t(one.nodes[0].first);
+        // The clusters split at the root: 100,000 on the big cluster's side, 50,000 on the other.
+        CHECK(prims_below(one, left) == (mirrored ? 50000u : 100000u));
+        CHECK(prims_below(one, left + 1) == (mirrored ? 100000u : 50000u));
+        CHECK(two.nodes.size() == one.nodes.size());
+        CHECK(two.prims == one.prims);
+        CHECK(same_subtree(one, 0, two, 0));
+    }
+}
