@@ -434,37 +434,45 @@ struct Builder {
         const std::size_t first = nodes.size();
         node.first = std::int32_t(first);
         nodes.resize(first + 2);
-        if (threads > 1 && count > parallel_node) {
-            // The left subtree into its own array on another thread, then appended after ours.
-            std::vector<BvhNode> left;
-            left.reserve(2 * std::size_t(split.mid - begin));
-            prefer_huge_pages(left.data(), left.capacity() * sizeof(BvhNode));
-            left.resize(1);
-            int depth_left = 0, depth_right = 0;
-            const auto build_left = [&] {
-                Builder sub{refs};
-                depth_left = sub.build(left, 0, begin, split.mid, split.left, child_bins[0], depth + 1, threads / 2);
-            };
-            const auto build_right = [&] {
-                depth_right =
-                    build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, threads - threads / 2);
-            };
-            // The larger side on the other thread: this one appends the left side's nodes after the
-            // join. Either way each side is built by one Builder into its own nodes, so the tree
-            // does not depend on which thread builds which.
-            if (split.mid - begin >= end - split.mid) fork_join(true, build_left, build_right);
-            else fork_join(true, build_right, build_left);
-            const auto base = std::int32_t(nodes.size() - 1);  // left[k] goes to base + k for k >= 1
-            parallel_chunks(left.size(), 2, [&](int, std::size_t from, std::size_t to) {  // a half each
-                for (std::size_t k = from; k < to; ++k)
-                    if (left[k].count == 0) left[k].first += base;
-            });
-            nodes[first] = left[0];
-            nodes.insert(nodes.end(), left.begin() + 1, left.end());
-            return 1 + std::max(depth_left, depth_right);
-        }
+        if (threads > 1 && count > parallel_node)
+            return build_forked(nodes, first, begin, end, split, child_bins, depth, threads);
         const int depth_left = build(nodes, first, begin, split.mid, split.left, child_bins[0], depth + 1, 1);
         const int depth_right = build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, 1);
+        return 1 + std::max(depth_left, depth_right);
+    }
+
+    /// `build`'s two subtrees of nodes[first] at once (`split`, `child_bins` from its split): the
+    /// left subtree into its own array, then appended after the right one's nodes. Not inlined, so
+    /// that the serial recursion keeps its frame and its inlined sweeps (inlined, this block made
+    /// GCC call `sweep` out of line: +42 M instructions on terrain1M).
+    [[gnu::noinline]] int build_forked(std::vector<BvhNode>& nodes, std::size_t first, std::int32_t begin,
+                                       std::int32_t end, const Split& split, const Binning* const (&child_bins)[2],
+                                       std::size_t depth, int threads) {
+        std::vector<BvhNode> left;
+        left.reserve(2 * std::size_t(split.mid - begin));
+        prefer_huge_pages(left.data(), left.capacity() * sizeof(BvhNode));
+        left.resize(1);
+        int depth_left = 0, depth_right = 0;
+        const auto build_left = [&] {
+            Builder sub{refs};
+            depth_left = sub.build(left, 0, begin, split.mid, split.left, child_bins[0], depth + 1, threads / 2);
+        };
+        const auto build_right = [&] {
+            depth_right =
+                build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, threads - threads / 2);
+        };
+        // The larger side on the other thread: this one appends the left side's nodes after the
+        // join. Either way each side is built by one Builder into its own nodes, so the tree
+        // does not depend on which thread builds which.
+        if (split.mid - begin >= end - split.mid) fork_join(true, build_left, build_right);
+        else fork_join(true, build_right, build_left);
+        const auto base = std::int32_t(nodes.size() - 1);  // left[k] goes to base + k for k >= 1
+        parallel_chunks(left.size(), 2, [&](int, std::size_t from, std::size_t to) {  // a half each
+            for (std::size_t k = from; k < to; ++k)
+                if (left[k].count == 0) left[k].first += base;
+        });
+        nodes[first] = left[0];
+        nodes.insert(nodes.end(), left.begin() + 1, left.end());
         return 1 + std::max(depth_left, depth_right);
     }
 
