@@ -1,6 +1,7 @@
 // The node test: which children of a wide node a ray, or a packet of rays, may reach (slab test).
 #pragma once
 
+#include <cstddef>
 #include <limits>
 
 #include "bvh/wide.h"
@@ -100,6 +101,55 @@ template <class Float>
                              simd::load_row<Float>(node.z + (wide_arity - n[2]) + c)};
         Float t_near;
         const simd::Mask<Float> m = slab_test(true, p0, p1, org, inv, Float(r.t_min), Float(t_far), t_near);
+        simd::store<Float>(near + c, t_near);
+        hits |= simd::bitmask(m) << c;
+    }
+    return hits & ((1u << wide_arity) - 1);
+}
+
+/// One ray prepared for the node tests of the one-ray walk at the width of `Float`: origin,
+/// reciprocal direction and t_min in every lane, and per axis the index of its near and far
+/// plane rows in a node (near_row and wide_arity - near_row of NodeRay). SIMD: made once per
+/// query and read from memory where the node test needs them, so a node does not broadcast the
+/// ray again or recompute the row offsets (docs/benchmarks.md, "One-ray walk, session 8").
+template <class Float>
+struct NodeLanes {
+    Float org[3], inv[3], t_min;
+    std::ptrdiff_t near[3], far[3];
+};
+
+template <class Float>
+[[nodiscard]] inline NodeLanes<Float> node_lanes(const NodeRay& r) {
+    NodeLanes<Float> l;
+    for (int a = 0; a < 3; ++a) {
+        l.org[a] = Float(r.org[a]);
+        l.inv[a] = Float(r.inv[a]);
+        l.near[a] = r.near_row[a];
+        l.far[a] = wide_arity - r.near_row[a];
+    }
+    l.t_min = Float(r.t_min);
+    return l;
+}
+
+/// hit_children for a ray prepared as NodeLanes: the same slab test on the same values, so the
+/// same children and entry distances.
+template <class Float>
+[[nodiscard]] RT_INLINE std::uint32_t hit_children(const WideNode& node, const NodeLanes<Float>& r, float t_far,
+                                                   float* near /* 16, aligned 64 */) {
+    constexpr int step = row_lanes<Float>;
+    const Vec3<Float> org{r.org[0], r.org[1], r.org[2]};
+    const Vec3<Float> inv{r.inv[0], r.inv[1], r.inv[2]};
+    int used = wide_arity;
+    if constexpr (step < wide_arity)
+        while (used > 1 && node.child[used - 1] == wide_empty) --used;
+    std::uint32_t hits = 0;
+    for (int c = 0; c < used; c += step) {
+        const Vec3<Float> p0{simd::load_row<Float>(node.x + r.near[0] + c), simd::load_row<Float>(node.y + r.near[1] + c),
+                             simd::load_row<Float>(node.z + r.near[2] + c)};
+        const Vec3<Float> p1{simd::load_row<Float>(node.x + r.far[0] + c), simd::load_row<Float>(node.y + r.far[1] + c),
+                             simd::load_row<Float>(node.z + r.far[2] + c)};
+        Float t_near;
+        const simd::Mask<Float> m = slab_test(true, p0, p1, org, inv, r.t_min, Float(t_far), t_near);
         simd::store<Float>(near + c, t_near);
         hits |= simd::bitmask(m) << c;
     }

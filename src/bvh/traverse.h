@@ -28,7 +28,7 @@ RT_ISA_BEGIN
 /// into registers held across the whole walk, which spilled and restored a dozen values around
 /// every leaf visited (docs/benchmarks.md, "BVH traversal, session 5").
 template <class Float, bool any_hit, class Counters>
-[[gnu::noinline]] bool walk_one(const WideBvh& bvh, const NodeRay& node_ray, const Ray<float>& ray, OneRays& rays,
+[[gnu::noinline]] bool walk_one(const WideBvh& bvh, const NodeLanes<Float>& node_ray, const Ray<float>& ray, OneRays& rays,
                                 float& t, std::int32_t& id) {
     const auto far = [&]() RT_INLINE_LAMBDA { return t; };
     bool blocked = false;
@@ -44,7 +44,7 @@ template <class Float, bool any_hit, class Counters>
 /// false. Any hit: returns true if something blocks (t_min, t).
 template <class Float, bool any_hit, class Counters = NoCounters>
 RT_INLINE bool query_one(const WideBvh& bvh, const Ray<float>& ray, float& t, std::int32_t& id) {
-    const NodeRay node_ray = prepare_node_ray(ray);
+    const NodeLanes<Float> node_ray = node_lanes<Float>(prepare_node_ray(ray));
     OneRays rays = one_rays(PrimitiveKinds{});
     return walk_one<Float, any_hit, Counters>(bvh, node_ray, ray, rays, t, id);
 }

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "bvh/node_test.h"
@@ -73,30 +74,44 @@ struct StackEntry {
 /// reach before far(); calls
 /// leaf(LeafGroups), which returns true to stop (an any-hit query found one).
 /// Counters::node() counts each node whose children are tested.
+/// The order of Embree's one-ray traverser (Fuetterling et al. 2017, "Accelerated Single Ray
+/// Tracing for Wide Vector Units"): of the children hit, the nearest is taken at once; with
+/// two hit, one compare decides which is pushed; with three or more, all are pushed sorted far to
+/// near and the nearest popped. A popped entry is culled against the current far(). The order
+/// decides only how many nodes are visited, never the hit: a leaf's candidates go through the tie
+/// rule (`beats`, core/ray.h), which does not depend on the order they are met in.
 template <class Float, class Counters = NoCounters, class Far, class Leaf>
-RT_INLINE void traverse_single(const WideBvh& bvh, const NodeRay& r, Far&& far, Leaf&& leaf) {
+RT_INLINE void traverse_single(const WideBvh& bvh, const NodeLanes<Float>& r, Far&& far, Leaf&& leaf) {
     TraversalStack<StackEntry> storage(bvh.stack_size);
     StackEntry* stack = storage.data();
     int top = 0;
-    stack[top++] = {{0, {}}, r.t_min};
     alignas(64) float near[2 * wide_arity];
-    while (top > 0) {
-        StackEntry e = stack[--top];
-        if (!(e.near <= far() * slab_widening)) continue;  // a nearer hit was found since the push
-        while (e.child.ref >= 0) {
-            const WideNode& node = bvh.nodes[std::size_t(e.child.ref)];
+    ChildRef cur{0, {}};
+    for (;;) {
+        while (cur.ref >= 0) {
+            const WideNode& node = bvh.nodes[std::size_t(cur.ref)];
             if constexpr (counting<Counters>) Counters::node();
             std::uint32_t hits = hit_children<Float>(node, r, far(), near);
-            if (hits == 0) goto next;
+            if (hits == 0) goto pop;
             int k = __builtin_ctz(hits);
             hits &= hits - 1;
             if (hits == 0) {  // one child: no sort, no push (the common case near the leaves)
-                e = {ChildRef::of(node, k), near[k]};
+                cur = ChildRef::of(node, k);
                 continue;
             }
-            // Two or more: push them sorted far to near, continue with the nearest.
+            int j = __builtin_ctz(hits);
+            hits &= hits - 1;
+            if (hits == 0) {  // two: push the farther, go on with the nearer
+                if (near[j] < near[k]) std::swap(j, k);
+                stack[top++] = {ChildRef::of(node, j), near[j]};
+                cur = ChildRef::of(node, k);
+                continue;
+            }
+            // Three or more: push them sorted far to near, go on with the nearest.
             const int base = top;
-            stack[top++] = {ChildRef::of(node, k), near[k]};
+            const bool j_first = near[j] < near[k];  // the two found so far, far one deepest
+            stack[top++] = {ChildRef::of(node, j_first ? k : j), near[j_first ? k : j]};
+            stack[top++] = {ChildRef::of(node, j_first ? j : k), near[j_first ? j : k]};
             for (; hits != 0; hits &= hits - 1) {
                 k = __builtin_ctz(hits);
                 const StackEntry n{ChildRef::of(node, k), near[k]};
@@ -105,10 +120,18 @@ RT_INLINE void traverse_single(const WideBvh& bvh, const NodeRay& r, Far&& far, 
                 stack[i] = n;
             }
             RT_ASSERT(top <= bvh.stack_size);
-            e = stack[--top];
+            cur = stack[--top].child;
         }
-        if (leaf(e.child.leaf())) return;
-    next:;
+        if (leaf(cur.leaf())) return;
+    pop:
+        for (;;) {  // the nearest entry not culled by a hit found since its push
+            if (top == 0) return;
+            const StackEntry& e = stack[--top];
+            if (e.near <= far() * slab_widening) {
+                cur = e.child;
+                break;
+            }
+        }
     }
 }
 
