@@ -80,3 +80,40 @@ TEST_CASE("Traversal: nodes with 1 to 8 children equal brute force at every widt
         CHECK(hits > 0);
     }
 }
+
+TEST_CASE("Traversal: rays through shared vertices of a grid find the lowest id from any side at every width", "[trav]") {
+    // A 40 x 40 grid of unit cells at z = 0, two triangles per cell (ids 2 (40 j + i) and one
+    // more, diagonal from (i, j) to (i + 1, j + 1)): enough for several levels of 8-wide nodes.
+    // A ray through a vertex hits every triangle around it at the same t, in different leaves and
+    // children; whichever child the walk takes first, the tie goes to the lowest id.
+    constexpr int n = 40;
+    rt::Scene scene = empty_scene("40 x 40 grid");
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const float x = float(i), y = float(j);
+            add_triangle(scene, V(x, y, 0), V(x + 1, y, 0), V(x + 1, y + 1, 0));
+            add_triangle(scene, V(x, y, 0), V(x + 1, y + 1, 0), V(x, y + 1, 0));
+        }
+    const rt::SceneData data = rt::make_scene_data(scene);
+    // Straight down onto vertex (3, 3) from z = 4: t = 4; cells (2, 2), (3, 2), (2, 3), (3, 3)
+    // meet there, the lowest id is cell (2, 2)'s first triangle, 2 (40 * 2 + 2) = 164.
+    rt::Ray<float> down;
+    down.org = V(3, 3, 4);
+    down.dir = V(0, 0, -1);
+    const rt::Hit<float> want = rt::brute_force_closest<float>(data, down, true);
+    CHECK(want.t == 4.f);
+    CHECK(want.prim == 164);
+    Rng rng(9301);
+    Rays rays(4000);
+    rays.set(0, down.org, down.dir);
+    for (std::size_t i = 1; i < rays.count; ++i) {
+        // From above or below, at a vertex (a tie of up to six triangles) or a point of an edge.
+        const V target = i % 2 == 0 ? V(float(rng.integer(0, n)), float(rng.integer(0, n)), 0)
+                                    : V(float(rng.integer(0, n - 1)) + 0.5f, float(rng.integer(0, n)), 0);
+        V o = target + rng.in_box(20.f);
+        if (std::fabs(o.z) < 1.f) o.z = 1.f;
+        rays.set(i, o, rt::normalize(target - o));
+    }
+    const std::size_t hits = rt::test::check_against_brute_force(data, rays, rng, scene.path);
+    CHECK(hits > rays.count / 2);
+}
