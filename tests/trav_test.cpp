@@ -1,4 +1,4 @@
-// BVH traversal: queries whose rays reach the leaves of only some kinds (each kind's ray is prepared on first use), and nodes with 1 to 8 children (narrow widths stop at the unused slots), equal brute force bit for bit at every width.
+// BVH traversal: queries whose rays reach the leaves of only some kinds (each kind's ray is prepared on first use), nodes with 1 to 8 children (narrow widths stop at the unused slots), and ties between primitives in different children, equal brute force bit for bit at every width.
 #include <catch2/catch.hpp>
 
 #include <cmath>
