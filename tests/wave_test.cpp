@@ -11,6 +11,7 @@
 #include "render/bin.h"
 #include "render/queue.h"
 #include "render/renderer.h"
+#include "render/wavefront.h"
 #include "scene/load.h"
 #include "simd/isa.h"
 
@@ -235,6 +236,56 @@ TEST_CASE("full packets of spawned rays are traced at once, and every ray they q
             CHECK(first.lanes_issued == first.rays);      // all in full packets
             CHECK(first.seconds_compact == 0);            // never queued, so never binned
             CHECK(wf.counters.bounces[2].rays > 0u);
+        }
+    }
+}
+
+TEST_CASE("the queues below the camera take the stream traversal only over trees of 64 wide nodes or more", "[wave][stream]") {
+    // stream_queues: more triangles than spheres (stream_scene) and at least stream_min_nodes = 64
+    // nodes in the 8-wide tree. The tree is sized by hand here; only its node count is read.
+    rt::Spheres spheres;
+    rt::Triangles triangles;
+    spheres.radius.assign(4, 1.f);
+    triangles.material.assign(72, 0);
+    rt::SceneData data;
+    data.spheres = &spheres;
+    data.triangles = &triangles;
+    CHECK(rt::stream_min_nodes == 64u);
+    data.wide.nodes.resize(5);  // 07_dielectric's tree: 4 spheres, 72 triangles, 5 nodes
+    CHECK_FALSE(rt::stream_queues(data));
+    data.wide.nodes.resize(63);
+    CHECK_FALSE(rt::stream_queues(data));
+    data.wide.nodes.resize(64);
+    CHECK(rt::stream_queues(data));
+    data.wide.nodes.resize(192);  // bunny_glass's tree
+    CHECK(rt::stream_queues(data));
+    spheres.radius.assign(72, 1.f);  // as many spheres as triangles: packets, whatever the tree
+    CHECK_FALSE(rt::stream_queues(data));
+    data.triangles = nullptr;
+    CHECK_FALSE(rt::stream_queues(data));
+}
+
+TEST_CASE("07_dielectric's wavefront traces its deeper queues as packets and renders packet mode's bits", "[wave][stream]") {
+    // 72 triangles and 4 spheres collapse into 5 wide nodes (raylanes info): below stream_min_nodes.
+    const rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/assignment/07_dielectric.json");
+    const rt::SceneData data = rt::make_scene_data(scene, 1);
+    CHECK(data.wide.nodes.size() == 5u);
+    CHECK(rt::stream_scene(data));
+    CHECK_FALSE(rt::stream_queues(data));
+    rt::Scene small = scene;
+    small.camera.width = 40;
+    small.camera.height = 30;
+    for (rt::simd::Isa isa : rt::simd::built_isas()) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        INFO("isa " << rt::simd::isa_name(isa));
+        const rt::RenderResult p = render(small, rt::Mode::packet, isa);
+        const rt::RenderResult wf = render(small, rt::Mode::wavefront, isa);
+        CHECK(first_difference(p.image, wf.image) == -1);
+        REQUIRE(wf.counters.bounces.size() == p.counters.bounces.size());
+        for (std::size_t d = 0; d < p.counters.bounces.size(); ++d) {
+            INFO("depth " << d);
+            CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);
+            CHECK(wf.counters.bounces[d].shadow_rays == p.counters.bounces[d].shadow_rays);
         }
     }
 }

@@ -22,6 +22,23 @@ RT_ISA_BEGIN
 /// is flushed once it holds more than one chunk never exceeds 3 chunks (see `flush`).
 inline constexpr int wavefront_chunk = 512;
 
+/// The fewest 8-wide nodes over which the wavefront traces its queues at depth >= 1 by the stream
+/// traversal (bvh/stream.h). The stream shares node tests between the rays of a set; over a tree
+/// of a few nodes a packet's walk is a few node tests already, and the stream's per-node ray lists
+/// cost more than they share, and its full packets can no longer be traced at once (trace_full):
+/// 07_dielectric (72 triangles, 4 spheres: 5 nodes) ran 5% more instructions than without it and
+/// 10% more CPU time (docs/benchmarks.md, "Wavefront, session 8"). Not swept: no scene in scenes/
+/// lies between 5 and 192 nodes with more triangles than spheres; 64 is packet_bounds_min_nodes's
+/// value (bvh/packet_plan.h), the size from which packet bounds pay.
+inline constexpr std::size_t stream_min_nodes = 64;
+
+/// Whether the wavefront traces `scene`'s queues at depth >= 1 by the stream traversal: a scene
+/// where it pays by kind (stream_scene, render/intersect.h) over a tree of at least
+/// stream_min_nodes nodes.
+[[nodiscard]] inline bool stream_queues(const SceneData& scene) {
+    return stream_scene(scene) && scene.wide.nodes.size() >= stream_min_nodes;
+}
+
 /// Queues of one thread, reused from tile to tile (sized to stay in L2).
 struct WavefrontQueues {
     std::vector<std::unique_ptr<RayQueue>> depth;  ///< ray queue per bounce, made on first use
@@ -84,7 +101,7 @@ class Wavefront {
 public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
         : scene_(scene), film_(film), counters_(counters), q_(q),
-          stream_queues_(!simd::is_scalar<Float> && !counting<Counters> && stream_scene(scene)),
+          stream_queues_(!simd::is_scalar<Float> && !counting<Counters> && stream_queues(scene)),
           bin_camera_(scene.materials.type.size() > 1) {}
 
     /// Generate, intersect and, for full one-material packets, shade: the camera rays of every
@@ -227,7 +244,7 @@ private:
 
     /// Intersect: closest hits of rays [start, start + count) of `q` into hits[0 .. count).
     RT_INLINE void intersect_chunk(const RayQueue& q, int start, int count, int depth, HitQueue& hits) const {
-        // SIMD: in a scene where the stream pays (stream_scene, render/intersect.h), a chunk of
+        // SIMD: in a scene where the stream pays (stream_queues above), a chunk of
         // at least stream_chunk_min rays goes through the stream traversal (bvh/stream.h) as one
         // set: its rays share the node tests their packets would repeat (docs/vectorization.md).
         // Smaller chunks, other scenes, AOV renders (whose counters count the one-ray walk) and
