@@ -1,6 +1,7 @@
-// Packet traversal of meshes: the packet bounds' node test (bvh/node_test.h) never culls a child some lane reaches, and coherent mesh packets (camera tiles, shadow rays) equal brute force at every width.
+// Packet traversal of meshes: the packet bounds' node test (bvh/node_test.h) and leaf cull (bvh/leaf.h) never cull a child or primitive some lane reaches, and coherent mesh packets (camera tiles, shadow rays) equal brute force at every width.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -210,4 +211,158 @@ TEST_CASE("Packet leaves: packets of few live lanes over a terrain equal brute f
         CHECK(rt::test::check_against_brute_force(data, primary, rng, "primary, sparse", every) > primary.count / 2);
         CHECK(rt::test::check_against_brute_force(data, shadow, rng, "shadow, sparse", every) > 0);
     }
+}
+
+namespace {
+
+/// Rays in lanes (origins, directions, t_min) from per-lane values.
+rt::Ray<Float> packet_of(const float (&ox)[lanes], const float (&oy)[lanes], const float (&oz)[lanes],
+                         const float (&dx)[lanes], const float (&dy)[lanes], const float (&dz)[lanes],
+                         const float (&tmin)[lanes]) {
+    rt::Ray<Float> ray;
+    ray.org = {lanes_of(ox), lanes_of(oy), lanes_of(oz)};
+    ray.dir = {lanes_of(dx), lanes_of(dy), lanes_of(dz)};
+    ray.t_min = lanes_of(tmin);
+    return ray;
+}
+
+/// A triangle group from up to 8 triangles (a, b, c each), padded as the collapse pads it.
+rt::TriangleGroup triangle_group(const std::vector<std::array<V, 3>>& tris) {
+    rt::TriangleGroup g{};
+    for (const auto& t : tris) {
+        for (int v = 0; v < 3; ++v) {
+            g.v[3 * v + 0][g.count] = t[std::size_t(v)].x;
+            g.v[3 * v + 1][g.count] = t[std::size_t(v)].y;
+            g.v[3 * v + 2][g.count] = t[std::size_t(v)].z;
+        }
+        g.id[g.count] = g.count;
+        ++g.count;
+    }
+    rt::pad_group(g);
+    return g;
+}
+
+}  // namespace
+
+TEST_CASE("Leaf cull: a triangle group's primitives outside the packet's bounds are culled, the padded ones kept", "[trav]") {
+    // Four rays straight down -z from the corners of [0, 1]^2 at z = 5, t_min 0.
+    const float ox[lanes] = {0, 1, 0, 1}, oy[lanes] = {0, 0, 1, 1}, oz[lanes] = {5, 5, 5, 5};
+    const float dx[lanes] = {0, 0, 0, 0}, dy[lanes] = {0, 0, 0, 0}, dz[lanes] = {-1, -1, -1, -1};
+    const float tmin[lanes] = {0, 0, 0, 0};
+    const rt::Ray<Float> ray = packet_of(ox, oy, oz, dx, dy, dz, tmin);
+    const rt::Vec3<Float> inv = rt::safe_inverse(ray.dir);
+    const rt::simd::Mask<Float> live(true);
+    int near_row[3] = {0, 0, 0};
+    const rt::WideBvh empty_tree;
+    REQUIRE(rt::plan_packet(empty_tree, ray, inv, live, near_row) == rt::PacketPlan::ordered);
+    rt::PacketBounds bounds{};
+    REQUIRE(rt::bound_packet(ray, inv, live, near_row, bounds));
+    const rt::TriangleGroup g = triangle_group({
+        {V(0.2f, 0.2f, 0.f), V(0.8f, 0.2f, 0.f), V(0.5f, 0.8f, 0.f)},     // 0: under the packet, kept
+        {V(3.f, 3.f, 0.f), V(4.f, 3.f, 0.f), V(3.f, 4.f, 0.f)},           // 1: beside it, culled
+        {V(1.00001f, 0.2f, 0.f), V(2.f, 0.2f, 0.f), V(2.f, 0.8f, 0.f)},   // 2: 1e-5 beyond x = 1, inside the margin (2e-4 of the extent 1), kept
+        {V(1.01f, 0.2f, 0.f), V(2.f, 0.2f, 0.f), V(2.f, 0.8f, 0.f)},      // 3: 0.01 beyond, outside the margin, culled
+        {V(0.2f, 0.2f, 6.f), V(0.8f, 0.2f, 6.f), V(0.5f, 0.8f, 6.f)},     // 4: behind the origins, culled
+        {V(0.2f, 0.2f, -10.f), V(0.8f, 0.2f, -10.f), V(0.5f, 0.8f, -10.f)},  // 5: at t = 15
+    });
+    // Far distance 8: triangle 5 (t = 15) is beyond every lane's segment; at infinity it is kept.
+    CHECK(rt::reached_primitives<Float>(g, bounds, 8.f) == 0b000101u);
+    CHECK(rt::reached_primitives<Float>(g, bounds, inf) == 0b100101u);
+}
+
+TEST_CASE("Leaf cull: the margin is twice the build's, 2e-4 of the largest extent plus 8e-7 of the largest coordinate", "[trav]") {
+    // A box [1, 2] x [-4, 0] x [0, 0]: extent 4, so the base margin is 8e-4; the axes add
+    // 8e-7 times 2, 4 and 0.
+    rt::Vec3<float> lo(1.f, -4.f, 0.f), hi(2.f, 0.f, 0.f);
+    rt::pad_for_cull(lo, hi);
+    CHECK(lo.x == Approx(1.f - (8e-4f + 1.6e-6f)).epsilon(1e-6));
+    CHECK(hi.x == Approx(2.f + (8e-4f + 1.6e-6f)).epsilon(1e-6));
+    CHECK(lo.y == Approx(-4.f - (8e-4f + 3.2e-6f)).epsilon(1e-6));
+    CHECK(hi.y == Approx(0.f + (8e-4f + 3.2e-6f)).epsilon(1e-6));
+    CHECK(lo.z == Approx(-8e-4f).epsilon(1e-6));
+    CHECK(hi.z == Approx(8e-4f).epsilon(1e-6));
+}
+
+TEST_CASE("Leaf cull: never culls a triangle that some lane of an ordered packet hits", "[trav]") {
+    using K = rt::TriangleKind;
+    Rng rng(6404);
+    long lane_hits = 0, culled = 0, missed = 0, wrong = 0;
+    std::ostringstream first;
+    for (int trial = 0; trial < 4000; ++trial) {
+        // A packet in one octant, as in the node test above.
+        const V centre = rng.in_box(4.f);
+        const float spread = rng.chance(0.5) ? 0.05f : 1.f;
+        const V main = rng.unit();
+        const float sx = main.x < 0 ? -1.f : 1.f, sy = main.y < 0 ? -1.f : 1.f, sz = main.z < 0 ? -1.f : 1.f;
+        float ox[lanes], oy[lanes], oz[lanes], dx[lanes], dy[lanes], dz[lanes], tmin[lanes], tfar[lanes];
+        const float dir_spread = rng.chance(0.5) ? 0.02f : 0.5f;
+        for (int l = 0; l < lanes; ++l) {
+            const V o = centre + rng.in_box(spread);
+            ox[l] = o.x, oy[l] = o.y, oz[l] = o.z;
+            const auto comp = [&](float m, float s) {
+                if (s > 0.f && rng.chance(0.05)) return 0.f;
+                return s * std::fabs(m + rng.uniform(-dir_spread, dir_spread));
+            };
+            dx[l] = comp(main.x, sx), dy[l] = comp(main.y, sy), dz[l] = comp(main.z, sz);
+            tmin[l] = rng.chance(0.7) ? 0.f : rng.uniform(0.f, 2.f);
+            tfar[l] = rng.chance(0.3) ? inf : tmin[l] + rng.uniform(0.f, 8.f);
+        }
+        const rt::Ray<Float> ray = packet_of(ox, oy, oz, dx, dy, dz, tmin);
+        const Float t_far = lanes_of(tfar);
+        const rt::Vec3<Float> inv = rt::safe_inverse(ray.dir);
+        const std::uint32_t live_bits = rng.chance(0.3) ? std::uint32_t(rng.integer(1, (1 << lanes) - 1)) : (1u << lanes) - 1;
+        const rt::simd::Mask<Float> live = rt::simd::from_bitmask<Float>(live_bits);
+        const rt::WideBvh empty_tree;
+        int near_row[3] = {0, 0, 0};
+        REQUIRE(rt::plan_packet(empty_tree, ray, inv, live, near_row) == rt::PacketPlan::ordered);
+        rt::PacketBounds bounds{};
+        REQUIRE(rt::bound_packet(ray, inv, live, near_row, bounds));
+        // Triangles near a point on some lane's ray, at t around its segment's ends: grazing
+        // hits (a vertex on the ray) and near misses.
+        rt::LeafGroup<K> g{};
+        const int count = rng.integer(1, rt::group_lanes);
+        for (int k = 0; k < count; ++k) {
+            const int l = rng.integer(0, lanes - 1);
+            const float t_end = std::isinf(tfar[l]) ? tmin[l] + 10.f : tfar[l];
+            const float t = rng.chance(0.3) ? (rng.chance(0.5) ? t_end : tmin[l]) * (1.f + rng.uniform(-1e-3f, 1e-3f))
+                                            : rng.uniform(tmin[l] - 1.f, t_end + 1.f);
+            const V p = V(ox[l], oy[l], oz[l]) + V(dx[l], dy[l], dz[l]) * t;
+            const float size = rng.chance(0.5) ? 0.01f : 0.5f;
+            V v[3] = {p + rng.in_box(size), p + rng.in_box(size), p + rng.in_box(size)};
+            if (rng.chance(0.3)) v[rng.integer(0, 2)] = p;  // a vertex on the ray
+            for (int vi = 0; vi < 3; ++vi) {
+                g.v[3 * vi + 0][k] = v[vi].x, g.v[3 * vi + 1][k] = v[vi].y, g.v[3 * vi + 2][k] = v[vi].z;
+            }
+            g.id[k] = k;
+        }
+        g.count = count;
+        rt::pad_group(g);
+        const std::uint32_t kept = rt::reached_primitives<Float>(g, bounds, rt::lane_max<Float>(t_far, live));
+        if (kept >> count) ++wrong, first << "trial " << trial << ": a bit past the group's count\n";
+        const auto packet = rt::KindTests<K>::packet(ray);
+        // Hits within (t_min, t_far]: occludes' segment ends just past t_far.
+        float tmax[lanes];
+        for (int l = 0; l < lanes; ++l) tmax[l] = std::nextafter(tfar[l], inf);
+        for (int k = 0; k < count; ++k) {
+            const std::uint32_t hit =
+                rt::simd::bitmask(rt::occludes(rt::KindTests<K>::in_group(g, k), packet, lanes_of(tmax), live));
+            lane_hits += hit != 0;
+            if (hit == 0) ++missed;
+            if (hit == 0 && !((kept >> k) & 1u)) ++culled;
+            if (hit != 0 && !((kept >> k) & 1u) && wrong++ < 4)
+                first << "trial " << trial << ": primitive " << k << " culled, lanes " << hit << " hit it\n";
+        }
+    }
+    INFO(lane_hits << " triangles hit by some lane, " << missed << " by none, " << culled << " of those culled; first problems:\n"
+                   << first.str());
+    CHECK(wrong == 0);
+    CHECK(lane_hits > 1000);  // the cases do hit
+    CHECK(culled > missed / 4);  // and the cull does cull
+}
+
+TEST_CASE("Leaf cull: the terrain of the traversal cases is deep enough for the packet bounds", "[trav]") {
+    // So those cases run the bounded walk and its leaf cull (bvh/packet_plan.h).
+    rt::Scene scene = terrain(48);
+    const rt::SceneData data = rt::make_scene_data(scene);
+    CHECK(data.wide.nodes.size() >= rt::packet_bounds_min_nodes);
 }

@@ -6,9 +6,11 @@
 #include <algorithm>
 #include <new>
 #include <tuple>
+#include <utility>
 
 #include "bvh/walk.h"
 #include "geometry/all_kinds.h"
+#include "geometry/group_boxes.h"
 
 namespace rt {
 RT_ISA_BEGIN
@@ -207,24 +209,91 @@ RT_INLINE std::uint32_t group_by_lanes(const LeafGroup<K>& g, PacketLanes<Float>
     return found;
 }
 
+/// The margin a primitive's box is padded by before a packet's bounds cull it: twice the
+/// build's (bvh/build.cpp, `padded`: 1e-4 of the box's largest extent plus 4e-7 of the axis's
+/// largest coordinate, then one ulp outward), so that the padded box contains the build's
+/// padded box of the primitive, which holds every point a primitive test can report as a hit
+/// (Ize 2013, with the build's margins). Doubling the margin covers the build's one ulp, since
+/// that margin is at least 3 ulps of the coordinate.
+template <class Float>
+RT_INLINE void pad_for_cull(Vec3<Float>& lo, Vec3<Float>& hi) {
+    using simd::fast_max;
+    const Float extent = fast_max(fast_max(hi.x - lo.x, hi.y - lo.y), hi.z - lo.z);
+    const Float base = Float(2e-4f) * extent;
+    const auto pad = [&](Float& l, Float& h) RT_INLINE_LAMBDA {
+        // max(|l|, |h|) as max(l, -l, h, -h): negation is exact
+        const Float m = base + Float(8e-7f) * fast_max(fast_max(l, -l), fast_max(h, -h));
+        l = l - m;
+        h = h + m;
+    };
+    pad(lo.x, hi.x);
+    pad(lo.y, hi.y);
+    pad(lo.z, hi.z);
+}
+
+/// A kind whose leaf groups have boxes (geometry/group_boxes.h), so a packet's bounds can cull
+/// their primitives (the triangles).
+template <class Float, class K>
+inline constexpr bool has_group_box = requires(const LeafGroup<K>& g, Vec3<Float>& v) { group_box<Float>(g, 0, v, v); };
+
+/// Bit k set for each primitive k of `g` that some lane of the packet bounded by `b` may hit
+/// before `t_far` (at least every lane's far distance): each primitive's box (group_box),
+/// padded (pad_for_cull), against the bounds (packet_reaches). A superset of the primitives
+/// some lane's own test hits. SIMD: primitives in lanes, a chunk (row_lanes) at a time: one
+/// chunk at AVX2 and AVX-512.
+template <class Float, class K>
+[[nodiscard]] RT_INLINE std::uint32_t reached_primitives(const LeafGroup<K>& g, const PacketBounds& b, float t_far) {
+    constexpr int step = row_lanes<Float>;
+    std::uint32_t reached = 0;
+    for (int c = 0; c < group_lanes; c += step) {
+        if (c >= g.count) break;
+        Vec3<Float> lo, hi;
+        group_box<Float>(g, c, lo, hi);
+        pad_for_cull(lo, hi);
+        // The packet enters each box by its low plane where its direction is positive.
+        if (b.near_row[0] != 0) std::swap(lo.x, hi.x);
+        if (b.near_row[1] != 0) std::swap(lo.y, hi.y);
+        if (b.near_row[2] != 0) std::swap(lo.z, hi.z);
+        reached |= (simd::bitmask(packet_reaches<Float>(b, lo, hi, t_far)) & ((1u << step) - 1)) << c;
+    }
+    return reached & ((1u << g.count) - 1);
+}
+
 /// A packet against the groups of a leaf, the last kind first. SIMD: each primitive broadcast
 /// to the lanes of `reach`, or, for a group that few lanes reach (by_lanes), each of those
 /// lanes against the group's primitives in lanes (`lanes`); either way the same hits (the kinds'
-/// two forms give the same bits, and ties go by `beats`). Closest hit: `hit` updated. Any hit:
-/// lanes blocked within (t_min, hit.t) added to `blocked`.
+/// two forms give the same bits, and ties go by `beats`). Closest hit with the packet's bounds
+/// (`bounds` not null, `bounds_far` at least every live lane's far distance): a group's
+/// primitives that no lane may reach (reached_primitives) are not tested. Closest hit: `hit`
+/// updated. Any hit: lanes blocked within (t_min, hit.t) added to `blocked`.
 template <class Float, bool any_hit, class Rays>
 RT_INLINE void packet_leaf(const WideBvh& bvh, const LeafGroups& leaf, const Rays& rays, PacketLanes<Float>& lanes,
-                           Hit<Float>& hit, simd::Mask<Float>& blocked, const simd::Mask<Float>& reach) {
+                           Hit<Float>& hit, simd::Mask<Float>& blocked, const PacketBounds* bounds, float bounds_far,
+                           const simd::Mask<Float>& reach) {
     // A group holds at most wide_arity primitives, so a packet of more live lanes than this
     // broadcasts every group: one test per leaf, not one per kind (full packets pay no more).
     const bool few = by_lanes_factor * simd::popcount(reach) <= wide_arity;
+    bool done = false;  // an any-hit packet whose lanes here are all blocked
     for_each_kind_reversed([&](auto kind) RT_INLINE_LAMBDA {
         using K = decltype(kind);
         const LeafGroup<K>& g = bvh.groups_of<K>()[std::size_t(leaf[kind_ordinal<K>])];
-        if (few && g.count > 0) {
+        if (g.count == 0 || done) return;
+        std::uint32_t todo_prims = (1u << g.count) - 1;
+        // Closest hit only: on shadow packets the cull paid on one terrain and cost as much on
+        // the other (docs/benchmarks.md, "BVH traversal, session 8").
+        if constexpr (!any_hit && has_group_box<Float, K>) {
+            if (bounds != nullptr) {
+                todo_prims = reached_primitives<Float>(g, *bounds, bounds_far);
+                if (todo_prims == 0) return;
+            }
+        }
+        if (few) {
             const simd::Mask<Float> todo = any_hit ? reach && !blocked : reach;
             const int n = simd::popcount(todo);
-            if (n == 0) return;  // an any-hit packet whose lanes here are all blocked
+            if (n == 0) {
+                done = true;
+                return;
+            }
             if (by_lanes<Float>(g.count, n)) {
                 const std::uint32_t found = group_by_lanes<Float, any_hit>(g, lanes, hit, todo);
                 if constexpr (any_hit) blocked = blocked || simd::from_bitmask<Float>(found);
@@ -232,13 +301,22 @@ RT_INLINE void packet_leaf(const WideBvh& bvh, const LeafGroups& leaf, const Ray
             }
         }
         const auto& ray = slot<K>(rays);
-        for (int k = 0; k < g.count; ++k) {
-            if constexpr (any_hit)
+        for (; todo_prims != 0; todo_prims &= todo_prims - 1) {
+            const int k = __builtin_ctz(todo_prims);
+            if constexpr (any_hit) {
                 blocked = blocked || occludes(KindTests<K>::in_group(g, k), ray, hit.t, reach && !blocked);
-            else
+            } else {
                 (void)intersect(KindTests<K>::in_group(g, k), g.id[k], ray, hit, reach);
+            }
         }
     });
+}
+
+/// packet_leaf without the packet's bounds (every primitive of a group tested).
+template <class Float, bool any_hit, class Rays>
+RT_INLINE void packet_leaf(const WideBvh& bvh, const LeafGroups& leaf, const Rays& rays, PacketLanes<Float>& lanes,
+                           Hit<Float>& hit, simd::Mask<Float>& blocked, const simd::Mask<Float>& reach) {
+    packet_leaf<Float, any_hit>(bvh, leaf, rays, lanes, hit, blocked, nullptr, 0.f, reach);
 }
 
 RT_ISA_END

@@ -177,32 +177,50 @@ template <class Float>
     return finite & (b.t_min == b.t_min);
 }
 
+/// SIMD: boxes in lanes (the children of a node, or the primitives of a leaf group): the lanes
+/// whose box some lane of the packet bounded by `b` may reach before `t_far` (at least every
+/// lane's far distance). `near_plane` and `far_plane` hold per axis the boxes' planes the
+/// packet enters and leaves by (the low plane where its direction is positive). Each bound is
+/// the per-lane float expression of slab_test with an interval's end in place of the lane's
+/// value; subtraction and multiplication round monotonically, so the bounds hold for the
+/// rounded per-lane distances too.
+template <class Float>
+[[nodiscard]] RT_INLINE simd::Mask<Float> packet_reaches(const PacketBounds& b, const Vec3<Float>& near_plane,
+                                                         const Vec3<Float>& far_plane, float t_far) {
+    using simd::fast_max, simd::fast_min;
+    Float entry(b.t_min), exit(t_far);
+    const auto axis = [&](int a, const Float& near, const Float& far) RT_INLINE_LAMBDA {
+        const Float lo(b.inv_lo[a]), hi(b.inv_hi[a]);
+        const Float dn = near - Float(b.o_near[a]);
+        const Float df = far - Float(b.o_far[a]);
+        entry = fast_max(entry, fast_min(dn * lo, dn * hi));
+        exit = fast_min(exit, fast_max(df * lo, df * hi));
+    };
+    axis(0, near_plane.x, far_plane.x);
+    axis(1, near_plane.y, far_plane.y);
+    axis(2, near_plane.z, far_plane.z);
+    return entry <= exit * Float(slab_widening);
+}
+
 /// Bit k set for each child k of `node` that some lane of the packet bounded by `b` may reach
 /// before `t_far` (at least every lane's far distance): a superset of the children whose
-/// per-lane test (child_hits, ordered) passes for some lane. SIMD: children in lanes, as
-/// hit_children. Each bound is the per-lane float expression with an interval's end in place
-/// of the lane's value; subtraction and multiplication round monotonically, so the bounds hold
-/// for the rounded per-lane distances too.
+/// per-lane test (child_hits, ordered) passes for some lane (packet_reaches). SIMD: children in
+/// lanes, as hit_children.
 template <class Float>
 [[nodiscard]] RT_INLINE std::uint32_t packet_children(const WideNode& node, const PacketBounds& b, float t_far) {
-    using simd::fast_max, simd::fast_min;
     constexpr int step = row_lanes<Float>;
     const int n[3] = {b.near_row[0], b.near_row[1], b.near_row[2]};
-    const float* rows[3] = {node.x, node.y, node.z};
     int used = wide_arity;
     if constexpr (step < wide_arity)
         while (used > 1 && node.child[used - 1] == wide_empty) --used;
     std::uint32_t hits = 0;
     for (int c = 0; c < used; c += step) {
-        Float entry(b.t_min), exit(t_far);
-        for (int a = 0; a < 3; ++a) {
-            const Float lo(b.inv_lo[a]), hi(b.inv_hi[a]);
-            const Float dn = simd::load_row<Float>(rows[a] + n[a] + c) - Float(b.o_near[a]);
-            const Float df = simd::load_row<Float>(rows[a] + (wide_arity - n[a]) + c) - Float(b.o_far[a]);
-            entry = fast_max(entry, fast_min(dn * lo, dn * hi));
-            exit = fast_min(exit, fast_max(df * lo, df * hi));
-        }
-        hits |= simd::bitmask(entry <= exit * Float(slab_widening)) << c;
+        const Vec3<Float> near_plane{simd::load_row<Float>(node.x + n[0] + c), simd::load_row<Float>(node.y + n[1] + c),
+                                     simd::load_row<Float>(node.z + n[2] + c)};
+        const Vec3<Float> far_plane{simd::load_row<Float>(node.x + (wide_arity - n[0]) + c),
+                                    simd::load_row<Float>(node.y + (wide_arity - n[1]) + c),
+                                    simd::load_row<Float>(node.z + (wide_arity - n[2]) + c)};
+        hits |= simd::bitmask(packet_reaches<Float>(b, near_plane, far_plane, t_far)) << c;
     }
     return hits & ((1u << wide_arity) - 1);
 }

@@ -101,8 +101,9 @@ RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray,
             else return active;
         };
         const auto far = [&]() RT_INLINE_LAMBDA { return hit.t; };
-        const auto leaf = [&](const LeafGroups& groups, const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
-            packet_leaf<Float, any_hit>(bvh, groups, rays, lanes, hit, blocked, reach);
+        const auto leaf = [&](const LeafGroups& groups, const PacketBounds* cull, float cull_far,
+                              const simd::Mask<Float>& reach) RT_INLINE_LAMBDA {
+            packet_leaf<Float, any_hit>(bvh, groups, rays, lanes, hit, blocked, cull, cull_far, reach);
         };
         if (plan == PacketPlan::mixed) traverse_packet<Float, false>(bvh, ray, inv, false, near_row, bound, live, far, leaf);
         else if (bvh.nodes.size() >= packet_bounds_min_nodes)

@@ -120,8 +120,9 @@ struct PacketEntry {
 
 /// A packet (SIMD: rays in lanes, one child box at a time against all of them): visits the
 /// subtrees some lane of live() reaches before far(), calling
-/// leaf(LeafGroups, reach) for leaves, `reach` the lanes that reach it (Wald, Slusallek,
-/// Benthin 2001). If `ordered`, every lane's direction has the same sign on each axis
+/// leaf(LeafGroups, bounds, far_bound, reach) for leaves, `reach` the lanes that reach it (Wald,
+/// Slusallek, Benthin 2001), `bounds` the packet's bounds or nullptr, `far_bound` at least every
+/// live lane's far(). If `ordered`, every lane's direction has the same sign on each axis
 /// (`near_row` holds the offsets of the near plane rows), so each slab's entry and exit planes
 /// are the same for all lanes (see slab_test). If `cull` (an ordered packet), `bound()` gives the
 /// packet's bounds (bound_packet) or nullptr, made once at the root; each node first
@@ -150,7 +151,8 @@ RT_INLINE void traverse_packet(const WideBvh& bvh, const Ray<Float>& ray, const 
         const simd::Mask<Float> reach = live() && e.near <= far() * Float(slab_widening);
         if (simd::none(reach)) continue;
         if (e.child.ref < 0) {
-            leaf(e.child.leaf(), reach);
+            if constexpr (cull) leaf(e.child.leaf(), bounds, far_bound, reach);
+            else leaf(e.child.leaf(), nullptr, 0.f, reach);
             if (simd::none(live())) return;  // an any-hit packet whose every lane is blocked
             if (cull && bounds != nullptr) far_bound = lane_max<Float>(far(), live());
             continue;
