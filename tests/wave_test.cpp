@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -287,5 +288,59 @@ TEST_CASE("07_dielectric's wavefront traces its deeper queues as packets and ren
             CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);
             CHECK(wf.counters.bounces[d].shadow_rays == p.counters.bounces[d].shadow_rays);
         }
+    }
+}
+
+TEST_CASE("camera packets are binned with more than one material, and at 16 lanes only with more than one material type", "[wave][camera]") {
+    // bin_camera_packets: one material never bins; a scene of one material type (all phong)
+    // bins at 4 and 8 lanes and shades in place at 16; two types bin at every width.
+    const auto phong = std::int32_t(rt::MaterialType::phong);
+    const auto mirror = std::int32_t(rt::MaterialType::mirror);
+    const auto glass = std::int32_t(rt::MaterialType::dielectric);
+    rt::SceneData data;
+    CHECK(rt::in_place_camera_lanes == 16);
+    for (const int lanes : {1, 4, 8, 16}) CHECK_FALSE(rt::bin_camera_packets(data, lanes));  // no material
+    data.materials.type = {phong};
+    for (const int lanes : {1, 4, 8, 16}) CHECK_FALSE(rt::bin_camera_packets(data, lanes));
+    data.materials.type = {phong, phong, phong};  // 09_no_supersampling's three materials
+    CHECK(rt::bin_camera_packets(data, 4));
+    CHECK(rt::bin_camera_packets(data, 8));
+    CHECK_FALSE(rt::bin_camera_packets(data, 16));
+    data.materials.type = {mirror, mirror};
+    CHECK_FALSE(rt::bin_camera_packets(data, 16));
+    data.materials.type = {phong, phong, mirror};  // the odd type last
+    CHECK(rt::bin_camera_packets(data, 16));
+    data.materials.type = {glass, phong};
+    CHECK(rt::bin_camera_packets(data, 16));
+    CHECK(rt::bin_camera_packets(data, 8));
+}
+
+TEST_CASE("09_no_supersampling's wavefront renders packet mode's bits with its camera packets in place or binned", "[wave][camera]") {
+    // Three phong materials (white wedges, red and blue spheres) on a black background: at 40x30
+    // many camera packets mix a material with escaped rays or two materials. At 16 lanes they
+    // are shaded in place (bounce 0 never runs the binning stage: its time stays exactly 0);
+    // below, they are queued and binned. Either way the image, the rays and the shadow rays are
+    // packet mode's.
+    const rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/assignment/09_no_supersampling.json");
+    const rt::SceneData data = rt::make_scene_data(scene, 1);
+    REQUIRE(data.materials.type.size() == 3u);
+    rt::Scene small = scene;
+    small.camera.width = 40;
+    small.camera.height = 30;
+    for (rt::simd::Isa isa : rt::simd::built_isas()) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        INFO("isa " << rt::simd::isa_name(isa));
+        const rt::RenderResult p = render(small, rt::Mode::packet, isa);
+        const rt::RenderResult wf = render(small, rt::Mode::wavefront, isa);
+        CHECK(first_difference(p.image, wf.image) == -1);
+        REQUIRE(wf.counters.bounces.size() == p.counters.bounces.size());
+        for (std::size_t d = 0; d < p.counters.bounces.size(); ++d) {
+            INFO("depth " << d);
+            CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);
+            CHECK(wf.counters.bounces[d].shadow_rays == p.counters.bounces[d].shadow_rays);
+        }
+        CHECK(wf.counters.bounces[0].rays == 40u * 30u);
+        if (rt::simd::isa_lanes(isa) >= 16) CHECK(wf.counters.bounces[0].seconds_compact == 0);
+        if (rt::simd::isa_lanes(isa) == 8) CHECK(wf.counters.bounces[0].seconds_compact > 0);
     }
 }

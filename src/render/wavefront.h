@@ -39,6 +39,25 @@ inline constexpr std::size_t stream_min_nodes = 64;
     return stream_scene(scene) && scene.wide.nodes.size() >= stream_min_nodes;
 }
 
+/// The fewest lanes at which the wavefront shades every camera packet of a scene of one material
+/// type in place (bin_camera_packets).
+inline constexpr int in_place_camera_lanes = 16;
+
+/// Whether the wavefront bins `scene`'s mixed camera packets (queues them, sorts them by
+/// material) at `lanes` lanes, rather than shading every camera packet where it is traced, as
+/// packet mode does. One material: nothing to bin. At 16 lanes (AVX-512), a scene whose
+/// materials are all of one type: shade() runs the same branch for every lane of such a packet
+/// (render/path.h), so binning saves only its parameter gathers and costs its own (a queued ray
+/// is 15 compress-stores, 15 gathers and its key): 09_no_supersampling's wavefront 4.8 % less
+/// CPU, 10_supersampling's 5.1 % (docs/benchmarks.md, "Wavefront, session 8, round 2"). At
+/// 8 lanes and below the binned packets run fewer instructions: they bin as before.
+[[nodiscard]] inline bool bin_camera_packets(const SceneData& scene, int lanes) {
+    const std::vector<std::int32_t>& type = scene.materials.type;
+    if (type.size() <= 1) return false;
+    if (lanes < in_place_camera_lanes) return true;
+    return std::any_of(type.begin(), type.end(), [&](std::int32_t t) { return t != type.front(); });
+}
+
 /// Queues of one thread, reused from tile to tile (sized to stay in L2).
 struct WavefrontQueues {
     std::vector<std::unique_ptr<RayQueue>> depth;  ///< ray queue per bounce, made on first use
@@ -102,7 +121,7 @@ public:
     Wavefront(const SceneData& scene, FilmTile& film, RenderCounters& counters, WavefrontQueues& q)
         : scene_(scene), film_(film), counters_(counters), q_(q),
           stream_queues_(!simd::is_scalar<Float> && !counting<Counters> && stream_queues(scene)),
-          bin_camera_(scene.materials.type.size() > 1) {}
+          bin_camera_(bin_camera_packets(scene, simd::lanes<Float>)) {}
 
     /// Generate, intersect and, for full one-material packets, shade: the camera rays of every
     /// sample of every pixel of the tile go straight from the camera into the closest-hit query,
@@ -110,8 +129,9 @@ public:
     /// leave it as it is); the other packets (a tile's edges, mixed materials) are queued with
     /// their hits, and each full chunk of them runs the rest of its bounce.
     void render_tile() {
-        // In a scene of one material no camera ray is queued, and at max_depth 0 none is
-        // spawned: those queues stay unmade (`unused`, never pushed to, holds nothing).
+        // In a scene of one material (or, at 16 lanes, of one material type: bin_camera_packets)
+        // no camera ray is queued, and at max_depth 0 none is spawned: those queues stay unmade
+        // (`unused`, never pushed to, holds nothing).
         RayQueue unused;
         if (bin_camera_) q_.prepare_camera();
         else if (scene_.render.max_depth > 0) q_.prepare_binning();  // for flush
@@ -143,8 +163,9 @@ public:
             if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, inside, 0);
             const Hit<Float> h = intersect_closest<Float, Counters>(scene_, rays.ray, inside);
             // In a scene of one material nothing is binned (a packet holds that material and
-            // escaped rays, which shade() takes under masks): every packet, a tile's edges
-            // included, is shaded in place, as packet mode does, and no per-packet test is run.
+            // escaped rays, which shade() takes under masks), nor, at 16 lanes, in a scene of one
+            // material type (bin_camera_packets): every packet, a tile's edges included, is
+            // shaded in place, as packet mode does, and no per-packet test is run.
             if (!bin_camera_ || (live == w && one_material_full(h.prim))) {
                 // A full packet of one material is already what binning would make: shaded
                 // straight from registers, never stored (its time counts as intersect).
@@ -487,7 +508,7 @@ private:
     RenderCounters& counters_;
     WavefrontQueues& q_;
     const bool stream_queues_;  ///< the queues at depth >= 1 go through the stream traversal
-    const bool bin_camera_;     ///< the scene has more than one material: camera packets may need binning
+    const bool bin_camera_;     ///< mixed camera packets are binned (bin_camera_packets)
     StageClock clock_;
 };
 
