@@ -14,6 +14,7 @@
 #include "render/renderer.h"
 #include "render/wavefront.h"
 #include "scene/load.h"
+#include "scene/shading_normals.h"
 #include "simd/isa.h"
 
 namespace {
@@ -291,9 +292,10 @@ TEST_CASE("07_dielectric's wavefront traces its deeper queues as packets and ren
     }
 }
 
-TEST_CASE("camera packets are binned with more than one material, and at 16 lanes only with more than one material type", "[wave][camera]") {
+TEST_CASE("camera packets are binned with more than one material, and at 16 lanes only with more than one material type or shading normals", "[wave][camera]") {
     // bin_camera_packets: one material never bins; a scene of one material type (all phong)
-    // bins at 4 and 8 lanes and shades in place at 16; two types bin at every width.
+    // bins at 4 and 8 lanes and shades in place at 16 (unless its triangles carry shading
+    // normals); two types bin at every width.
     const auto phong = std::int32_t(rt::MaterialType::phong);
     const auto mirror = std::int32_t(rt::MaterialType::mirror);
     const auto glass = std::int32_t(rt::MaterialType::dielectric);
@@ -311,6 +313,15 @@ TEST_CASE("camera packets are binned with more than one material, and at 16 lane
     data.materials.type = {phong, phong, mirror};  // the odd type last
     CHECK(rt::bin_camera_packets(data, 16));
     data.materials.type = {glass, phong};
+    CHECK(rt::bin_camera_packets(data, 16));
+    CHECK(rt::bin_camera_packets(data, 8));
+    // One type, but triangles with shading normals (smooth_normals.json): binned at 16 lanes too.
+    data.materials.type = {phong, phong};
+    CHECK_FALSE(rt::bin_camera_packets(data, 16));
+    rt::TriangleShadingNormals normals;
+    data.shading_normals = &normals;  // none stored: as without
+    CHECK_FALSE(rt::bin_camera_packets(data, 16));
+    normals.smooth.assign(3, 0);
     CHECK(rt::bin_camera_packets(data, 16));
     CHECK(rt::bin_camera_packets(data, 8));
 }
