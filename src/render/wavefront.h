@@ -47,11 +47,11 @@ inline constexpr int in_place_camera_lanes = 16;
 /// material) at `lanes` lanes, rather than shading every camera packet where it is traced, as
 /// packet mode does. One material: nothing to bin. At 16 lanes (AVX-512), a scene whose
 /// materials are all of one type: shade() runs the same branch for every lane of such a packet
-/// (render/path.h), so binning saves only its parameter gathers and costs its own (a queued ray
-/// is 15 compress-stores, 15 gathers and its key): 09_no_supersampling's wavefront 4-5 % less
-/// CPU, 10_supersampling's 3.4 % (docs/benchmarks.md, "Wavefront, session 8, round 2"). Not
+/// (render/path.h), so binning saves only its parameter gathers and costs its own (a queued packet
+/// is 15 compress-stores, 15 gathers and its keys): 09_no_supersampling's wavefront 4.5-5 % less
+/// CPU, 10_supersampling's 3.2-3.3 % (docs/benchmarks.md, "Wavefront, session 8, round 2"). Not
 /// where triangles carry shading normals: there shade() gathers 18 columns more per packet, and
-/// binning, which packs the mixed rays into fewer packets, paid (smooth_normals 2 % less CPU
+/// binning, which packs the mixed rays into fewer packets, paid (smooth_normals 2-3 % less CPU
 /// binned). At 8 lanes and below the binned packets run fewer instructions: they bin as before.
 [[nodiscard]] inline bool bin_camera_packets(const SceneData& scene, int lanes) {
     const std::vector<std::int32_t>& type = scene.materials.type;
