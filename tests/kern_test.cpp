@@ -250,6 +250,61 @@ TEST_CASE("the watertight first stage by reference gives the struct form's bits,
     CHECK(valid > 300);
 }
 
+TEST_CASE("the list scan's vertices relative to the origin as v + (-o) have the bits of v - o, signed zeros included",
+          "[kern][stages]") {
+    // IEEE 754 defines v - o as v + (-o): the same rounding, and the same zero (v == o gives +0
+    // either way; -0 - +0 = -0 + -0 = -0, -0 - -0 = -0 + +0 = +0).
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float values[] = {0.f, -0.f, 1.f, -1.f, 1e-45f, -1e-45f, 3.5f, 1e30f, -1e30f, 3.4e38f, -3.4e38f, inf, -inf};
+    for (float v : values)
+        for (float o : values) {
+            if (std::isnan(v - o)) continue;  // inf - inf: NaN either way, which no t_min test keeps
+            CAPTURE(v, o);
+            CHECK(rt::test::bits(v + -o) == rt::test::bits(v - o));
+        }
+    CHECK(rt::test::bits(0.f + -0.f) == rt::test::bits(0.f));    // v == o: +0
+    CHECK(rt::test::bits(-0.f + -0.f) == rt::test::bits(-0.f));  // -0 - +0 = -0
+    CHECK(std::isnan(nan + -1.f));
+    CHECK(std::isnan(inf + -inf));
+    // A triangle with vertices on the origin's coordinates (+0 and -0 against an origin of +0 and
+    // -0): the uniform packet's first stage (AxesRay, origin negated once) gives the bits of the
+    // per-lane form. Ray along -z from (0, -0, 0): kz = z, swapped (d.z < 0), kx = y, ky = x.
+    using T = rt::KindTests<rt::TriangleKind>;
+    rt::Ray<float> ray;
+    ray.org = V(0.f, -0.f, 0.f);
+    ray.dir = V(0.f, 0.f, -1.f);
+    ray.t_min = 0.f;
+    const rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
+    REQUIRE(r.uniform);
+    CHECK(r.kz == 2);
+    const rt::TriangleData tris[] = {
+        {{-0.f, 0.f, -2.f}, {1.f, -0.f, -2.f}, {0.f, 1.f, -2.f}},   // a vertex on the ray: a corner hit, t = 2
+        {{0.f, -0.f, -0.f}, {1.f, 0.f, 0.f}, {-0.f, 1.f, -0.f}},    // in the origin's plane: t = 0
+        {{-1.f, -1.f, -3.f}, {1.f, -1.f, -3.f}, {-0.f, 1.f, -3.f}}, // around the ray: t = 3
+    };
+    int seen = 0;
+    for (const rt::TriangleData& tri : tris) {
+        float t_scaled = 0.f, det = 0.f;
+        const bool v = T::first_values<float>(tri, r, true, t_scaled, det);
+        T::scan(r, [&](const auto& p) {
+            if constexpr (!std::is_same_v<std::decay_t<decltype(p)>, rt::TriangleRay<float>>) {
+                float ta = 0.f, da = 0.f;
+                CHECK(T::first_values<float>(tri, p, true, ta, da) == v);
+                CHECK(rt::test::bits(ta) == rt::test::bits(t_scaled));
+                CHECK(rt::test::bits(da) == rt::test::bits(det));
+                ++seen;
+            }
+        });
+    }
+    CHECK(seen == 3);
+    // The corner hit and the enclosing triangle by hand (t = t_scaled / det):
+    float t_scaled = 0.f, det = 0.f;
+    REQUIRE(T::first_values<float>(tris[0], r, true, t_scaled, det));
+    CHECK(t_scaled / det == 2.f);
+    REQUIRE(T::first_values<float>(tris[2], r, true, t_scaled, det));
+    CHECK(t_scaled / det == 3.f);
+}
+
 TEST_CASE("the triangle's kept stages give the lanes and t of its two stages", "[kern][stages]") {
     using T = rt::KindTests<rt::TriangleKind>;
     Rng rng(7101);

@@ -257,23 +257,41 @@ RT_INLINE decltype(auto) with_axes(const TriangleRay<Float>& r, F&& f) {
     }
 }
 
+/// A packet whose lanes share the permutation `A` (TriangleRay::uniform), `A` known at compile
+/// time: a list scan chooses it once per list (KindTests<TriangleKind>::scan), not per triangle.
+/// `neg_org` is -org_k, negated once per list.
+template <class A, class Float>
+struct AxesRay {
+    const TriangleRay<Float>& ray;
+    Vec3<Float> neg_org;
+};
+
+template <class A, class Float>
+[[nodiscard]] RT_INLINE AxesRay<A, Float> axes_ray(const TriangleRay<Float>& r) {
+    return {r, Vec3<Float>{-r.org_k.x, -r.org_k.y, -r.org_k.z}};
+}
+
 /// The first stage of the watertight test of `tri` against a packet whose lanes share the
 /// permutation `A` (r.uniform): `tri`'s coordinates chosen at compile time, the same values as
-/// the selects of `permute` give.
+/// the selects of `permute` give. SIMD: v - org computed as v + (-org), which IEEE 754 defines
+/// it to be (the same bits, signed zeros included), so that the broadcast vertex coordinate is
+/// the second operand of a commutative add: at AVX-512 one `vaddps` with an embedded broadcast
+/// from memory ({1to16}) instead of a `vbroadcastss` and a `vsubps`, nine instructions fewer per
+/// triangle (docs/benchmarks.md, "Primitive kernels, session 8, round 2").
 template <class A, class Float>
-[[nodiscard]] RT_INLINE simd::Mask<Float> watertight_stage_axes(const TriangleData& tri, const TriangleRay<Float>& r,
+[[nodiscard]] RT_INLINE simd::Mask<Float> watertight_stage_axes(const TriangleData& tri, const AxesRay<A, Float>& r,
                                                              const simd::Mask<Float>& live, Float& t_scaled,
                                                              Float& det) {
     const auto rel = [&](const Float3& v) RT_INLINE_LAMBDA {
-        return Vec3<Float>{Float(coord<A::kx>(v)) - r.org_k.x, Float(coord<A::ky>(v)) - r.org_k.y,
-                           Float(coord<A::kz>(v)) - r.org_k.z};
+        return Vec3<Float>{r.neg_org.x + Float(coord<A::kx>(v)), r.neg_org.y + Float(coord<A::ky>(v)),
+                           r.neg_org.z + Float(coord<A::kz>(v))};
     };
-    return watertight_stage(rel(tri.a), rel(tri.b), rel(tri.c), r.sx, r.sy, r.sz, live, t_scaled, det);
+    return watertight_stage(rel(tri.a), rel(tri.b), rel(tri.c), r.ray.sx, r.ray.sy, r.ray.sz, live, t_scaled, det);
 }
 
 template <class A, class Float>
 [[nodiscard]] RT_INLINE WatertightStage<Float> watertight_stage_axes(const TriangleData& tri,
-                                                                  const TriangleRay<Float>& r,
+                                                                  const AxesRay<A, Float>& r,
                                                                   const simd::Mask<Float>& live) {
     WatertightStage<Float> s;
     s.valid = watertight_stage_axes<A>(tri, r, live, s.t_scaled, s.det);
@@ -315,13 +333,6 @@ template <class Float>
     s.valid = solve_watertight_stage(tri, r, live, s.t_scaled, s.det);
     return s;
 }
-
-/// A packet whose lanes share the permutation `A` (TriangleRay::uniform), `A` known at compile
-/// time: a list scan chooses it once per list (KindTests<TriangleKind>::scan), not per triangle.
-template <class A, class Float>
-struct AxesRay {
-    const TriangleRay<Float>& ray;
-};
 
 template <class Float>
 [[nodiscard]] RT_INLINE Watertight<Float> solve_watertight(const TriangleData& tri, const TriangleRay<Float>& r,
@@ -426,7 +437,7 @@ struct KindTests<TriangleKind> {
     template <class Float, class A>
     [[nodiscard]] RT_INLINE static Stage<Float> first(const TriangleData& tri, const AxesRay<A, Float>& r,
                                                       const simd::Mask<Float>& live) {
-        return watertight_stage_axes<A>(tri, r.ray, live);
+        return watertight_stage_axes<A>(tri, r, live);
     }
     template <class Float, class A>
     [[nodiscard]] RT_INLINE static simd::Mask<Float> second(const Stage<Float>& s, const AxesRay<A, Float>& r,
@@ -458,7 +469,7 @@ struct KindTests<TriangleKind> {
     [[nodiscard]] RT_INLINE static simd::Mask<Float> first_values(const TriangleData& tri, const AxesRay<A, Float>& r,
                                                                   const simd::Mask<Float>& live, Float& t_scaled,
                                                                   Float& det) {
-        return watertight_stage_axes<A>(tri, r.ray, live, t_scaled, det);
+        return watertight_stage_axes<A>(tri, r, live, t_scaled, det);
     }
     template <class Float, class P>
     [[nodiscard]] RT_INLINE static simd::Mask<Float> second_kept(const float* row, const P& ray, Float& t) {
@@ -473,7 +484,7 @@ struct KindTests<TriangleKind> {
     /// share one permutation (six copies of the scan, one branch per list), else `r` itself.
     template <class Float, class F>
     RT_INLINE static void scan(const TriangleRay<Float>& r, F&& f) {
-        if (r.uniform) with_axes(r, [&](auto axes) RT_INLINE_LAMBDA { f(AxesRay<decltype(axes), Float>{r}); });
+        if (r.uniform) with_axes(r, [&](auto axes) RT_INLINE_LAMBDA { f(axes_ray<decltype(axes)>(r)); });
         else f(r);
     }
     [[nodiscard]] RT_INLINE static TriangleData in_group(const TriangleGroup& g, int k) {
