@@ -250,7 +250,7 @@ TEST_CASE("the watertight first stage by reference gives the struct form's bits,
     CHECK(valid > 300);
 }
 
-TEST_CASE("the list scan's vertices relative to the origin as v + (-o) have the bits of v - o, signed zeros included",
+TEST_CASE("the list scan's vertices relative to the origin as v + (-o) have the bits of v - o with signed zeros",
           "[kern][stages]") {
     // IEEE 754 defines v - o as v + (-o): the same rounding, and the same zero (v == o gives +0
     // either way; -0 - +0 = -0 + -0 = -0, -0 - -0 = -0 + +0 = +0).

@@ -44,25 +44,20 @@ RT_INLINE void closest_in_list_filtered(const typename K::Arrays& arrays, std::i
     Hit<Float> odd = even;
     constexpr std::size_t row = std::size_t(T::stage_rows) * std::size_t(simd::lanes<Float>);
     alignas(64) float stage[filter_block * row];
-    // SIMD: the kept primitives' indices in `arrays`, their ids first_id + index formed in the
-    // second loop: the first loop, run for every primitive, stores its counter as it is (no
-    // reload of first_id and add per primitive; docs/benchmarks.md, "Primitive kernels, session 8,
-    // round 2").
-    std::int32_t index[filter_block];
+    std::int32_t id[filter_block];
     const auto finish = [&](std::size_t k, Hit<Float>& h) RT_INLINE_LAMBDA {
         Float t;
-        const std::int32_t id = first_id + index[k];
         const simd::Mask<Float> found =
-            T::template second_kept<Float>(stage + k * row, ray, t) && closer<Float, IdOrder::rising>(h, t, id);
+            T::template second_kept<Float>(stage + k * row, ray, t) && closer<Float, IdOrder::rising>(h, t, id[k]);
         h.t = simd::select(found, t, h.t);
-        h.prim = simd::select(found, simd::Int<Float>(id), h.prim);
+        h.prim = simd::select(found, simd::Int<Float>(id[k]), h.prim);
     };
     for (std::size_t start = 0; start < n; start += filter_block) {
         const std::size_t end = n - start < filter_block ? n : start + filter_block;
         std::size_t kept = 0;
         for (std::size_t i = start; i < end; ++i) {
             const bool keep = simd::any(T::template first_kept<Float>(T::at(arrays, i), ray, active, stage + kept * row) && active);
-            index[kept] = std::int32_t(i);
+            id[kept] = first_id + std::int32_t(i);
             kept += std::size_t(keep);
         }
         std::size_t k = 0;

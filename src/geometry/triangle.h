@@ -260,22 +260,28 @@ RT_INLINE decltype(auto) with_axes(const TriangleRay<Float>& r, F&& f) {
 /// A packet whose lanes share the permutation `A` (TriangleRay::uniform), `A` known at compile
 /// time: a list scan chooses it once per list (KindTests<TriangleKind>::scan), not per triangle.
 /// `neg_org` is -org_k, negated once per list.
-template <class A, class Float>
+/// (Only at 16 lanes: at AVX2 the member alone, unused, cost 2 instructions per triangle in the scan.)
+template <class A, class Float, bool negated = (simd::lanes<Float> == 16)>
 struct AxesRay {
     const TriangleRay<Float>& ray;
     Vec3<Float> neg_org;
 };
+template <class A, class Float>
+struct AxesRay<A, Float, false> {
+    const TriangleRay<Float>& ray;
+};
 
 template <class A, class Float>
 [[nodiscard]] RT_INLINE AxesRay<A, Float> axes_ray(const TriangleRay<Float>& r) {
-    return {r, Vec3<Float>{-r.org_k.x, -r.org_k.y, -r.org_k.z}};
+    if constexpr (simd::lanes<Float> == 16) return {r, Vec3<Float>{-r.org_k.x, -r.org_k.y, -r.org_k.z}};
+    else return {r};
 }
 
 /// The first stage of the watertight test of `tri` against a packet whose lanes share the
 /// permutation `A` (r.uniform): `tri`'s coordinates chosen at compile time, the same values as
-/// the selects of `permute` give. SIMD: v - org computed as v + (-org), which IEEE 754 defines
-/// it to be (the same bits, signed zeros included), so that the broadcast vertex coordinate is
-/// the second operand of a commutative add: at AVX-512 one `vaddps` with an embedded broadcast
+/// the selects of `permute` give. SIMD: at AVX-512, v - org computed as v + (-org), which IEEE
+/// 754 defines it to be (the same bits, signed zeros included), so that the broadcast vertex
+/// coordinate is the second operand of a commutative add: one `vaddps` with an embedded broadcast
 /// from memory ({1to16}) instead of a `vbroadcastss` and a `vsubps`, nine instructions fewer per
 /// triangle (docs/benchmarks.md, "Primitive kernels, session 8, round 2").
 template <class A, class Float>
@@ -283,8 +289,12 @@ template <class A, class Float>
                                                              const simd::Mask<Float>& live, Float& t_scaled,
                                                              Float& det) {
     const auto rel = [&](const Float3& v) RT_INLINE_LAMBDA {
-        return Vec3<Float>{r.neg_org.x + Float(coord<A::kx>(v)), r.neg_org.y + Float(coord<A::ky>(v)),
-                           r.neg_org.z + Float(coord<A::kz>(v))};
+        if constexpr (simd::lanes<Float> == 16)
+            return Vec3<Float>{r.neg_org.x + Float(coord<A::kx>(v)), r.neg_org.y + Float(coord<A::ky>(v)),
+                               r.neg_org.z + Float(coord<A::kz>(v))};
+        else  // no embedded broadcast: three more live vectors only cost registers (AVX2 spilled them)
+            return Vec3<Float>{Float(coord<A::kx>(v)) - r.ray.org_k.x, Float(coord<A::ky>(v)) - r.ray.org_k.y,
+                               Float(coord<A::kz>(v)) - r.ray.org_k.z};
     };
     return watertight_stage(rel(tri.a), rel(tri.b), rel(tri.c), r.ray.sx, r.ray.sy, r.ray.sz, live, t_scaled, det);
 }
