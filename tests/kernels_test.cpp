@@ -235,6 +235,52 @@ TEST_CASE("triangle_list_hits gives the whole tie rule's hit in any order, at ev
     }
 }
 
+TEST_CASE("triangle_list_hits on packets of one permutation from origins of signed zeros gives the reference at every width",
+          "[kernels][list]") {
+    // Every ray along -z within 22 degrees (kz = z, swapped: one permutation in every packet, the
+    // AxesRay scan, which at 16 lanes forms v + (-o)), from origins whose coordinates are +0 or
+    // -0, against triangles with vertices on those coordinates: the bits of the one-at-a-time
+    // reference (v - o), signed zeros of the differences included.
+    rt::Triangles tr;
+    const auto add = [&](V a, V b, V c) {
+        tr.ax.push_back(a.x), tr.ay.push_back(a.y), tr.az.push_back(a.z);
+        tr.bx.push_back(b.x), tr.by.push_back(b.y), tr.bz.push_back(b.z);
+        tr.cx.push_back(c.x), tr.cy.push_back(c.y), tr.cz.push_back(c.z);
+        tr.nx.push_back(0), tr.ny.push_back(0), tr.nz.push_back(1), tr.material.push_back(0);
+    };
+    add(V(-0.f, 0.f, -2.f), V(1.f, -0.f, -2.f), V(0.f, 1.f, -2.f));      // a corner on the axis
+    add(V(-1.f, -1.f, -3.f), V(1.f, -1.f, -3.f), V(-0.f, 1.f, -3.f));    // around the axis
+    add(V(0.f, -0.f, -0.f), V(-1.f, 0.f, -0.f), V(-0.f, -1.f, -0.f));    // in the origins' plane
+    add(V(-0.f, 0.f, -2.f), V(0.f, -1.f, -2.f), V(-1.f, -0.f, -2.f));    // the corner's neighbour
+    add(V(-1.f, -1.f, -3.f), V(1.f, -1.f, -3.f), V(-0.f, 1.f, -3.f));    // a copy: exact ties
+    const int count = int(tr.ax.size());
+    Rng rng(9317);
+    ListRays rays;
+    for (int i = 0; i < 1001; ++i) {
+        rt::Ray<float> ray;
+        const auto zero = [&] { return rng.chance(0.5) ? 0.f : -0.f; };
+        ray.org = V(zero(), zero(), zero());
+        ray.dir = rng.chance(0.2) ? V(zero(), zero(), -1.f)
+                                  : rt::normalize(V(rng.uniform(-0.4f, 0.4f), rng.uniform(-0.4f, 0.4f), -1.f));
+        ray.t_min = 0.f;
+        rays.rays.push_back(ray);
+        rays.t0.push_back(inf);
+        rays.id0.push_back(rt::no_hit);
+        rays.active.push_back(1);
+    }
+    const std::uint32_t seed = 9317u;
+    const auto want = reference(rays, count, seed, [&](std::size_t k, const rt::Ray<float>& ray, rt::Hit<float>& h) {
+        (void)rt::intersect(rt::triangle_at(tr, k), std::int32_t(k), ray, h, true);
+    });
+    int hits = 0;
+    for (const auto& h : want) hits += h.prim >= 0;
+    CHECK(hits > 500);  // the triangle around the axis at z = -3 takes every ray within 18 degrees
+    for (Isa isa : every_isa())
+        check_same("triangle_list_hits", isa, want, run_probe(rays, [&](auto rs, auto act, auto out) {
+                       rt::probe_kernels(isa).triangle_list_hits(tr, rs, act, out);
+                   }));
+}
+
 TEST_CASE("planes scanned in id order after the tree: coincident planes go to the lower id", "[kernels][list]") {
     rt::Scene scene = rt::test::grey_scene("<kernels_test>", rt::CameraSpec{{0, 1, 8}, {0, 0, 0}, {0, 1, 0}, 45.f, 8, 8});
     const auto add_plane = [&](V p, V n) {
