@@ -67,6 +67,29 @@ rt::RenderResult render(const rt::Scene& scene, rt::Mode mode, rt::simd::Isa isa
     return rt::render(scene, o);
 }
 
+/// `scene` at 40x30 in packet and wavefront mode at every ISA this CPU runs: the same image bits,
+/// and per depth the same rays and shadow rays; `more(isa, wavefront)` adds checks of its own.
+template <class More>
+void check_small_frame_matches_packet(const rt::Scene& scene, More more) {
+    rt::Scene small = scene;
+    small.camera.width = 40;
+    small.camera.height = 30;
+    for (rt::simd::Isa isa : rt::simd::built_isas()) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        INFO("isa " << rt::simd::isa_name(isa));
+        const rt::RenderResult p = render(small, rt::Mode::packet, isa);
+        const rt::RenderResult wf = render(small, rt::Mode::wavefront, isa);
+        CHECK(first_difference(p.image, wf.image) == -1);
+        REQUIRE(wf.counters.bounces.size() == p.counters.bounces.size());
+        for (std::size_t d = 0; d < p.counters.bounces.size(); ++d) {
+            INFO("depth " << d);
+            CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);
+            CHECK(wf.counters.bounces[d].shadow_rays == p.counters.bounces[d].shadow_rays);
+        }
+        more(isa, wf);
+    }
+}
+
 }  // namespace
 
 TEST_CASE("binning a subset of a chunk is a stable permutation of that subset", "[wave][bin]") {
@@ -274,22 +297,7 @@ TEST_CASE("07_dielectric's wavefront traces its deeper queues as packets and ren
     CHECK(data.wide.nodes.size() == 5u);
     CHECK(rt::stream_scene(data));
     CHECK_FALSE(rt::stream_queues(data));
-    rt::Scene small = scene;
-    small.camera.width = 40;
-    small.camera.height = 30;
-    for (rt::simd::Isa isa : rt::simd::built_isas()) {
-        if (!rt::simd::cpu_supports(isa)) continue;
-        INFO("isa " << rt::simd::isa_name(isa));
-        const rt::RenderResult p = render(small, rt::Mode::packet, isa);
-        const rt::RenderResult wf = render(small, rt::Mode::wavefront, isa);
-        CHECK(first_difference(p.image, wf.image) == -1);
-        REQUIRE(wf.counters.bounces.size() == p.counters.bounces.size());
-        for (std::size_t d = 0; d < p.counters.bounces.size(); ++d) {
-            INFO("depth " << d);
-            CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);
-            CHECK(wf.counters.bounces[d].shadow_rays == p.counters.bounces[d].shadow_rays);
-        }
-    }
+    check_small_frame_matches_packet(scene, [](rt::simd::Isa, const rt::RenderResult&) {});
 }
 
 TEST_CASE("camera packets are binned with more than one material, and at 16 lanes only with more than one material type or shading normals", "[wave][camera]") {
@@ -335,23 +343,9 @@ TEST_CASE("09_no_supersampling's wavefront renders packet mode's bits with its c
     const rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/assignment/09_no_supersampling.json");
     const rt::SceneData data = rt::make_scene_data(scene, 1);
     REQUIRE(data.materials.type.size() == 3u);
-    rt::Scene small = scene;
-    small.camera.width = 40;
-    small.camera.height = 30;
-    for (rt::simd::Isa isa : rt::simd::built_isas()) {
-        if (!rt::simd::cpu_supports(isa)) continue;
-        INFO("isa " << rt::simd::isa_name(isa));
-        const rt::RenderResult p = render(small, rt::Mode::packet, isa);
-        const rt::RenderResult wf = render(small, rt::Mode::wavefront, isa);
-        CHECK(first_difference(p.image, wf.image) == -1);
-        REQUIRE(wf.counters.bounces.size() == p.counters.bounces.size());
-        for (std::size_t d = 0; d < p.counters.bounces.size(); ++d) {
-            INFO("depth " << d);
-            CHECK(wf.counters.bounces[d].rays == p.counters.bounces[d].rays);
-            CHECK(wf.counters.bounces[d].shadow_rays == p.counters.bounces[d].shadow_rays);
-        }
+    check_small_frame_matches_packet(scene, [](rt::simd::Isa isa, const rt::RenderResult& wf) {
         CHECK(wf.counters.bounces[0].rays == 40u * 30u);
         if (rt::simd::isa_lanes(isa) >= 16) CHECK(wf.counters.bounces[0].seconds_compact == 0);
         if (rt::simd::isa_lanes(isa) == 8) CHECK(wf.counters.bounces[0].seconds_compact > 0);
-    }
+    });
 }
