@@ -287,11 +287,39 @@ RT_ISA_END
 namespace rt::simd {
 RT_ISA_BEGIN
 
-/// base[idx] per lane: the hardware gather where the ISA has one (AVX2, AVX-512: one
-/// instruction per packet), else a lane loop (xsimd 8.1's own gather is scalar inserts). Every
-/// lane's index must be in range, live or not. Used for material and primitive fields in shading
-/// (render/path.h), for reading queued rays through a permutation (render/queue.h) and a ray
-/// stream's rays by id (bvh/stream.h).
+/// base[idx] per lane. xsimd 8.1's gather is scalar inserts anyway; the lane loop says so.
+/// Used for material and primitive fields in shading, never in the intersection loops.
+/// RT_INLINE: left to GCC, whether shade() inlines it depends on what else its translation unit
+/// holds (docs/benchmarks.md, "Wavefront, session 6").
+template <class Float>
+[[nodiscard]] RT_INLINE Float gather(const float* base, const Int<Float>& idx) {
+    if constexpr (is_scalar<Float>) {
+        return base[idx];
+    } else {
+        constexpr int w = lanes<Float>;
+        alignas(64) std::int32_t i[w];
+        alignas(64) float v[w];
+        idx.store_aligned(i);
+        for (int k = 0; k < w; ++k) v[k] = base[i[k]];
+        return Float::load_aligned(v);
+    }
+}
+template <class Float>
+[[nodiscard]] RT_INLINE Int<Float> gather(const std::int32_t* base, const Int<Float>& idx) {
+    if constexpr (is_scalar<Float>) {
+        return base[idx];
+    } else {
+        constexpr int w = lanes<Float>;
+        alignas(64) std::int32_t i[w];
+        idx.store_aligned(i);
+        for (int k = 0; k < w; ++k) i[k] = base[i[k]];
+        return Int<Float>::load_aligned(i);
+    }
+}
+
+/// base[idx] per lane: the hardware gather where the ISA has one (AVX2, AVX-512: one instruction
+/// per packet), else gather's lane loop. For reading queued rays through a permutation
+/// (render/queue.h) and a ray stream's rays by id (bvh/stream.h).
 template <class Float, class T>
 [[nodiscard]] RT_INLINE auto gather_lanes(const T* base, const Int<Float>& idx) {
     static_assert(sizeof(T) == 4);
@@ -299,7 +327,6 @@ template <class Float, class T>
         return base[idx];
     } else {
         using Arch = typename Float::arch_type;
-        using V = std::conditional_t<std::is_same_v<T, float>, Float, Int<Float>>;
         if constexpr (std::is_base_of_v<xsimd::avx512f, Arch>) {
             if constexpr (std::is_same_v<T, float>) return Float(_mm512_i32gather_ps(idx, base, 4));
             else return Int<Float>(_mm512_i32gather_epi32(idx, base, 4));
@@ -307,25 +334,9 @@ template <class Float, class T>
             if constexpr (std::is_same_v<T, float>) return Float(_mm256_i32gather_ps(base, idx, 4));
             else return Int<Float>(_mm256_i32gather_epi32(reinterpret_cast<const int*>(base), idx, 4));
         } else {
-            constexpr int w = lanes<Float>;
-            alignas(64) std::int32_t i[w];
-            alignas(64) T v[w];
-            idx.store_aligned(i);
-            for (int k = 0; k < w; ++k) v[k] = base[i[k]];
-            return V::load_aligned(v);
+            return gather<Float>(base, idx);
         }
     }
-}
-
-/// base[idx] per lane (gather_lanes). RT_INLINE: left to GCC, whether shade() inlines it depends
-/// on what else its translation unit holds (docs/benchmarks.md, "Wavefront, session 6").
-template <class Float>
-[[nodiscard]] RT_INLINE Float gather(const float* base, const Int<Float>& idx) {
-    return gather_lanes<Float>(base, idx);
-}
-template <class Float>
-[[nodiscard]] RT_INLINE Int<Float> gather(const std::int32_t* base, const Int<Float>& idx) {
-    return gather_lanes<Float>(base, idx);
 }
 
 /// Calls f(lane) for every lane set in `m`, lowest first (scatters to scalar sinks).

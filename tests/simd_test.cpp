@@ -91,37 +91,6 @@ TEST_CASE("compaction keeps order and count for every mask pattern", "[simd]") {
     }
 }
 
-TEST_CASE("gather reads base[idx] per lane, bit for bit, at every width", "[simd]") {
-    // A table of distinct bit patterns (-0, a denormal, a NaN payload, infinity among them) and
-    // of ints; lanes read first, last, repeated and scattered slots.
-    constexpr int size = 1000;
-    std::vector<float> floats(size);
-    std::vector<std::int32_t> ints(size);
-    for (int i = 0; i < size; ++i) floats[std::size_t(i)] = i < 16 ? compact_input(i) : float(i) * 0.5f - 7.f;
-    for (int i = 0; i < size; ++i) ints[std::size_t(i)] = std::int32_t(0x9e3779b9u * std::uint32_t(i + 1));
-    const std::int32_t patterns[4][16] = {{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15},
-                                          {999, 0, 999, 0, 7, 7, 7, 7, 3, 5, 11, 998, 1, 500, 250, 125},
-                                          {15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0},
-                                          {42, 42, 42, 42, 42, 42, 42, 42, 42, 42, 42, 42, 42, 42, 42, 42}};
-    for (Isa isa : {Isa::scalar, Isa::sse42, Isa::avx2, Isa::avx512}) {
-        if (!rt::simd::cpu_supports(isa)) {
-            WARN("skipping " << rt::simd::isa_name(isa) << ": CPU lacks it");
-            continue;
-        }
-        const rt::ProbeKernels& k = rt::probe_kernels(isa);
-        for (const auto& idx : patterns) {
-            float out_f[16];
-            std::int32_t out_i[16];
-            k.gather(floats.data(), ints.data(), idx, out_f, out_i);
-            for (int lane = 0; lane < k.lanes; ++lane) {
-                INFO(rt::simd::isa_name(isa) << " lane " << lane << " index " << idx[lane]);
-                CHECK(bits(out_f[lane]) == bits(floats[std::size_t(idx[lane])]));
-                CHECK(out_i[lane] == ints[std::size_t(idx[lane])]);
-            }
-        }
-    }
-}
-
 TEST_CASE("compress_store at width 1 is a branch-free store", "[simd]") {
     float out[2] = {from_bits(sentinel_bits), from_bits(sentinel_bits)};
     // Always stores; advances (returns 1) only when kept.

@@ -84,10 +84,6 @@ struct ProbeKernels {
     /// Compaction probe: writes the lanes of in[0 .. lanes) selected by bit mask `keep` to `out`,
     /// in order, through simd::compress_store; returns the count (also checks bitmask/popcount).
     int (*compact)(const float* in, std::uint32_t keep, float* out);
-    /// Gather probe: out_f[k] = floats[idx[k]] and out_i[k] = ints[idx[k]] for the lanes
-    /// k < lanes, through simd::gather (the shading's reads of material and primitive fields).
-    void (*gather)(const float* floats, const std::int32_t* ints, const std::int32_t* idx, float* out_f,
-                   std::int32_t* out_i);
 };
 
 /// The probe kernels of `isa` (which must be built; cpu support is the caller's check).

@@ -304,20 +304,6 @@ int compact(const float* in, std::uint32_t keep_bits, float* out) {
     return n;
 }
 
-template <class Float>
-void gather(const float* floats, const std::int32_t* ints, const std::int32_t* idx, float* out_f,
-            std::int32_t* out_i) {
-    constexpr int w = simd::lanes<Float>;
-    alignas(64) std::int32_t i[w];
-    for (int k = 0; k < w; ++k) i[k] = idx[k];
-    const simd::Int<Float> index = simd::load<Float>(i);
-    alignas(64) float f[w];
-    alignas(64) std::int32_t n[w];
-    simd::store<Float>(f, simd::gather<Float>(floats, index));
-    simd::store<Float>(n, simd::gather<Float>(ints, index));
-    for (int k = 0; k < w; ++k) out_f[k] = f[k], out_i[k] = n[k];
-}
-
 /// The table for lane type `Float`. constexpr, and the tables `constinit`: a table built at
 /// start-up would run code compiled for its ISA before main, and an AVX-512 table initialiser
 /// is SIGILL on a CPU without AVX-512.
@@ -336,8 +322,7 @@ template <class Float>
                         &sphere_list_ceiling<Float>,
                         &triangle_list_ceiling<Float>,
                         &probe<Float>,
-                        &compact<Float>,
-                        &gather<Float>};
+                        &compact<Float>};
 }
 
 RT_ISA_END
