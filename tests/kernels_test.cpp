@@ -27,6 +27,14 @@ using rt::simd::Isa;
 using rt::test::Rng;
 using V = rt::Vec3<float>;
 
+/// Appends triangle (a, b, c) to `tr` with normal +z and material 0.
+void push_triangle(rt::Triangles& tr, V a, V b, V c) {
+    tr.ax.push_back(a.x), tr.ay.push_back(a.y), tr.az.push_back(a.z);
+    tr.bx.push_back(b.x), tr.by.push_back(b.y), tr.bz.push_back(b.z);
+    tr.cx.push_back(c.x), tr.cy.push_back(c.y), tr.cz.push_back(c.z);
+    tr.nx.push_back(0), tr.ny.push_back(0), tr.nz.push_back(1), tr.material.push_back(0);
+}
+
 constexpr float inf = std::numeric_limits<float>::infinity();
 
 /// Distances where a one-compare rule could go wrong: ties, signed zeros, the smallest
@@ -195,12 +203,7 @@ TEST_CASE("triangle_list_hits gives the whole tie rule's hit in any order, at ev
         CAPTURE(count, seed);
         Rng rng(seed);
         rt::Triangles tr;
-        const auto add = [&](V a, V b, V c) {
-            tr.ax.push_back(a.x), tr.ay.push_back(a.y), tr.az.push_back(a.z);
-            tr.bx.push_back(b.x), tr.by.push_back(b.y), tr.bz.push_back(b.z);
-            tr.cx.push_back(c.x), tr.cy.push_back(c.y), tr.cz.push_back(c.z);
-            tr.nx.push_back(0), tr.ny.push_back(0), tr.nz.push_back(1), tr.material.push_back(0);
-        };
+        const auto add = [&](V a, V b, V c) { push_triangle(tr, a, b, c); };
         const auto vertex = [&](std::size_t k, int v) {
             return v == 0 ? V(tr.ax[k], tr.ay[k], tr.az[k]) : v == 1 ? V(tr.bx[k], tr.by[k], tr.bz[k])
                                                              : V(tr.cx[k], tr.cy[k], tr.cz[k]);
@@ -242,12 +245,7 @@ TEST_CASE("triangle_list_hits on packets of one permutation from origins of sign
     // -0, against triangles with vertices on those coordinates: the bits of the one-at-a-time
     // reference (v - o), signed zeros of the differences included.
     rt::Triangles tr;
-    const auto add = [&](V a, V b, V c) {
-        tr.ax.push_back(a.x), tr.ay.push_back(a.y), tr.az.push_back(a.z);
-        tr.bx.push_back(b.x), tr.by.push_back(b.y), tr.bz.push_back(b.z);
-        tr.cx.push_back(c.x), tr.cy.push_back(c.y), tr.cz.push_back(c.z);
-        tr.nx.push_back(0), tr.ny.push_back(0), tr.nz.push_back(1), tr.material.push_back(0);
-    };
+    const auto add = [&](V a, V b, V c) { push_triangle(tr, a, b, c); };
     add(V(-0.f, 0.f, -2.f), V(1.f, -0.f, -2.f), V(0.f, 1.f, -2.f));      // a corner on the axis
     add(V(-1.f, -1.f, -3.f), V(1.f, -1.f, -3.f), V(-0.f, 1.f, -3.f));    // around the axis
     add(V(0.f, -0.f, -0.f), V(-1.f, 0.f, -0.f), V(-0.f, -1.f, -0.f));    // in the origins' plane
