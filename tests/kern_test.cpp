@@ -38,6 +38,15 @@ rt::TriangleData random_triangle(Rng& rng, const V& p) {
     return {{a.x, a.y, a.z}, {b.x, b.y, b.z}, {c.x, c.y, c.z}};
 }
 
+/// A ray from the box of half-size 4 in a random direction (t_min 0), and a random triangle
+/// near a point 0.5-4 along it (drawn in that order).
+rt::TriangleData random_ray_and_triangle(Rng& rng, rt::Ray<float>& ray) {
+    ray.org = rng.in_box(4.f);
+    ray.dir = rng.unit();
+    ray.t_min = 0.f;
+    return random_triangle(rng, ray.org + ray.dir * rng.uniform(0.5f, 4.f));
+}
+
 TEST_CASE("with_axes picks the packet's own permutation, one case for each of the six", "[kern][axes]") {
     Rng rng(6101);
     int seen = 0;  // one bit per (kz, kx)
@@ -123,10 +132,7 @@ TEST_CASE("the triangle test's two stages give solve_watertight's lanes after t_
     int valid = 0;
     for (int k = 0; k < 2000; ++k) {
         rt::Ray<float> ray;
-        ray.org = rng.in_box(4.f);
-        ray.dir = rng.unit();
-        ray.t_min = 0.f;
-        const rt::TriangleData tri = random_triangle(rng, ray.org + ray.dir * rng.uniform(0.5f, 4.f));
+        const rt::TriangleData tri = random_ray_and_triangle(rng, ray);
         rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
         const rt::Watertight<float> whole = rt::solve_watertight(tri, r);
         ray.t_min = rng.chance(0.2) ? rng.uniform(0.f, 3.f) : 0.f;
@@ -225,10 +231,7 @@ TEST_CASE("the watertight first stage by reference gives the struct form's bits,
     int valid = 0;
     for (int k = 0; k < 2000; ++k) {
         rt::Ray<float> ray;
-        ray.org = rng.in_box(4.f);
-        ray.dir = rng.unit();
-        ray.t_min = 0.f;
-        const rt::TriangleData tri = random_triangle(rng, ray.org + ray.dir * rng.uniform(0.5f, 4.f));
+        const rt::TriangleData tri = random_ray_and_triangle(rng, ray);
         const rt::TriangleRay<float> r = rt::prepare_triangle_ray(ray);
         const T::Stage<float> s = T::first<float>(tri, r, true);
         float t_scaled = 0.f, det = 0.f;
