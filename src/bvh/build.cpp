@@ -6,6 +6,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -121,11 +122,13 @@ template <int N>
 
 /// std::nextafter(x, +inf) and (x, -inf) on every lane, bit for bit (checked on every float),
 /// without the library call: a build pads millions of boxes.
+/// The step is +1 on the bits of y >= 0 and -1 below 0: 1 | (sign bit spread by an arithmetic
+/// shift), as y is never -0 (NaN lanes, where the sign means nothing, keep x).
 [[nodiscard]] inline Row next_up(const Row& x) {
-    using Int = simd::Int<Row>;
     const Row y = x + Row(0.f);  // -0 becomes +0, whose successor is the least denormal
-    const Int step = simd::select(y >= Row(0.f), Int(1), Int(-1));
-    return simd::select(x < Row(inf), simd::as_float(simd::as_int(y) + step), x);  // NaN, +inf stay
+    const __m128i bits = _mm_castps_si128(y);
+    const __m128i step = _mm_or_si128(_mm_srai_epi32(bits, 31), _mm_set1_epi32(1));
+    return simd::select(x < Row(inf), Row(_mm_castsi128_ps(_mm_add_epi32(bits, step))), x);  // NaN, +inf stay
 }
 [[nodiscard]] inline Row next_down(const Row& x) { return -next_up(-x); }
 
@@ -136,16 +139,13 @@ template <int N>
 
 /// Pads a primitive box outward: a relative margin for the rounding of the primitive tests
 /// (grazing hits, points on edges) plus a few ulps of the coordinates. SIMD: the three axes at
-/// once, each lane computing what the scalar formula does.
-Box padded(Box b) {
-    float extent = 0;
-    for (int a = 0; a < 3; ++a) extent = std::max(extent, b.hi[a] - b.lo[a]);
-    const Row lo = Row::load_aligned(b.lo), hi = Row::load_aligned(b.hi);
+/// once in the rows `lo` and `hi` (pad lanes meaningless), each lane computing what the scalar
+/// formula does; `extent` is the largest of the box's three extents.
+[[gnu::always_inline]] inline void pad_rows(Row& lo, Row& hi, float extent) {
     // fast_max(|hi|, |lo|) is std::max(|lo|, |hi|) bit for bit.
     const Row m = Row(1e-4f * extent) + Row(4e-7f) * simd::fast_max(magnitude(hi), magnitude(lo));
-    next_down(lo - m).store_aligned(b.lo);
-    next_up(hi + m).store_aligned(b.hi);
-    return b;
+    lo = next_down(lo - m);
+    hi = next_up(hi + m);
 }
 
 /// Added to a primitive id and to a bin to give the bits of `Ref::key` and `Ref::bin`: the bits of
@@ -175,12 +175,6 @@ struct alignas(16) Ref {
         return *this;
     }
 
-    void set_box(const Box& b) {
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = b.lo[a];
-            hi[a] = b.hi[a];
-        }
-    }
     [[nodiscard]] std::int32_t id() const { return std::int32_t(key - key_bias); }
     [[nodiscard]] Row lo_row() const { return Row::load_aligned(lo); }
     [[nodiscard]] Row hi_row() const { return Row::load_aligned(hi); }
@@ -674,26 +668,36 @@ struct Builder {
 
 /// Fills refs[0, n) with the padded boxes of all primitives; returns their bounds. The boxes come
 /// from `boxes` a block at a time, so they are padded while still in cache.
+/// SIMD: a `Box3` (lo x, y, z, then hi x, y, z: 24 bytes) is read as two overlapping rows, its
+/// bytes [0, 16) (lo and hi.x in the pad lane) and [8, 24) (lo.z, then hi) turned into
+/// (hi x, y, z, hi z); the padded rows are stored whole, then the id and the bin over their pad
+/// lanes.
 Bounds make_refs(const BoxSource& boxes, Ref* refs, std::size_t n, int threads) {
+    static_assert(sizeof(Box3) == 24 && offsetof(Box3, hi) == 12);
     std::vector<Bounds> part(std::size_t(threads), Bounds{});
     parallel_chunks(n, threads, [&](int t, std::size_t begin, std::size_t end) {
         constexpr std::size_t block = 256;
         std::vector<Box3> in(block);
+        Ref* const out = refs;  // a local: the stores below cannot alias it, so it stays in a register
         Bounds b;
         for (std::size_t i0 = begin; i0 < end; i0 += block) {
             const std::size_t i1 = std::min(end, i0 + block);
             boxes(i0, i1, in.data());
             for (std::size_t i = i0; i < i1; ++i) {
-                Box box;
-                for (int a = 0; a < 3; ++a) {
-                    box.lo[a] = in[i - i0].lo[a];
-                    box.hi[a] = in[i - i0].hi[a];
-                }
-                box = padded(box);
-                refs[i].set_box(box);
-                refs[i].key = std::uint32_t(i) + key_bias;
-                refs[i].bin = key_bias;
-                b.grow(xyz(Row::load_aligned(box.lo)), xyz(Row::load_aligned(box.hi)));
+                const auto* bytes = reinterpret_cast<const unsigned char*>(&in[i - i0]);
+                Row lo = _mm_loadu_ps(reinterpret_cast<const float*>(bytes));
+                const __m128 tail = _mm_loadu_ps(reinterpret_cast<const float*>(bytes + 8));
+                Row hi = _mm_shuffle_ps(tail, tail, _MM_SHUFFLE(3, 3, 2, 1));
+                // The largest extent, folded x, y, z from 0 as std::max(extent, hi - lo) does.
+                alignas(16) float d[4];
+                (hi - lo).store_aligned(d);
+                const float extent = std::max(std::max(std::max(0.f, d[0]), d[1]), d[2]);
+                pad_rows(lo, hi, extent);
+                lo.store_aligned(out[i].lo);  // its pad lane is `key`, set next
+                hi.store_aligned(out[i].hi);  // its pad lane is `bin`
+                out[i].key = std::uint32_t(i) + key_bias;
+                out[i].bin = key_bias;
+                b.grow(xyz(lo), xyz(hi));
             }
         }
         part[std::size_t(t)] = b;
