@@ -122,11 +122,13 @@ rt::Scene mixed_scene() {
 }
 
 // The reference hashes were computed with the build of main at commit 6572317 (before the
-// build speed work); a faster build must give the same trees, bit for bit. The binary tree's
-// nodes are the same on 1 and 2 threads but not in the same order (on two, the left subtree of
-// a large node is appended after the right one), hence one hash per thread count.
-constexpr std::uint64_t box_field_hash[2] = {0x689c561a4ad82e9dull, 0x90f4bc080afa5781ull};
-constexpr std::uint64_t mixed_binary_hash[2] = {0x0336f319dd657f36ull, 0xe182161e5fabc06aull};
+// build speed work); a faster build must give the same trees, bit for bit. Since session 9 the
+// two-thread build lays its nodes out in the one-thread order too (depth first, the subtrees
+// built on the two threads appended in that order), so one hash holds for 1 and 2 threads;
+// until then the left subtree of the root was appended after the right one, and the two-thread
+// arrays hashed to 0x90f4bc080afa5781 (box field) and 0xe182161e5fabc06a (mixed scene).
+constexpr std::uint64_t box_field_hash = 0x689c561a4ad82e9dull;
+constexpr std::uint64_t mixed_binary_hash = 0x0336f319dd657f36ull;
 constexpr std::uint64_t mixed_wide_hash = 0x7b3e19f40ce4e5fdull;
 
 }  // namespace
@@ -140,7 +142,7 @@ TEST_CASE("BVH build over a fixed box field gives the reference tree on 1 and 2 
         const rt::Bvh bvh = rt::build_bvh(boxes.size(), source, threads);
         INFO("threads " << threads << ", nodes " << bvh.nodes.size() << ", hash " << hash_of(bvh));
         CHECK(bvh.prims.size() == boxes.size());
-        CHECK(hash_of(bvh) == box_field_hash[threads - 1]);
+        CHECK(hash_of(bvh) == box_field_hash);
     }
 }
 
@@ -151,7 +153,7 @@ TEST_CASE("BVH build and collapse of a fixed mixed scene give the reference tree
         const rt::Bvh bvh = rt::build_bvh(s.primitives(), threads);
         const rt::WideBvh wide = rt::collapse_bvh(bvh, s.primitives(), threads);
         INFO("threads " << threads << ", binary hash " << hash_of(bvh) << ", wide hash " << hash_of(wide));
-        CHECK(hash_of(bvh) == mixed_binary_hash[threads - 1]);
+        CHECK(hash_of(bvh) == mixed_binary_hash);
         CHECK(hash_of(wide) == mixed_wide_hash);
     }
 }
@@ -173,8 +175,9 @@ TEST_CASE("BVH collapse of a tree over 65536 binary nodes is the same on 1 and 2
     REQUIRE(one.nodes.size() > 65536);
     CHECK(two.nodes.size() == one.nodes.size());
     CHECK(two.prims == one.prims);
-    // The same nodes in another order (the left subtree appended): the SAH sum rounds apart.
-    CHECK(two.stats.sah_cost == Approx(one.stats.sah_cost).epsilon(1e-12));
+    CHECK(hash_of(two) == hash_of(one));
+    // The same nodes in the same order, so the same SAH sum.
+    CHECK(two.stats.sah_cost == one.stats.sah_cost);
     const std::uint64_t wide_one = hash_of(rt::collapse_bvh(one, s.primitives(), 1));
     CHECK(hash_of(rt::collapse_bvh(one, s.primitives(), 2)) == wide_one);
     CHECK(hash_of(rt::collapse_bvh(two, s.primitives(), 2)) == wide_one);
@@ -247,5 +250,40 @@ TEST_CASE("BVH build on 2 threads gives the 1-thread nodes whichever side of the
         CHECK(two.nodes.size() == one.nodes.size());
         CHECK(two.prims == one.prims);
         CHECK(same_subtree(one, 0, two, 0));
+        CHECK(hash_of(two) == hash_of(one));
+    }
+}
+
+TEST_CASE("BVH build on 2 threads gives the 1-thread node array when a side of the root is a leaf",
+          "[bvh][bvh_build]") {
+    // A cluster of 80,000 boxes and one box far away on x: the root's split puts the far box
+    // alone on one side (a leaf, nothing to build on its thread) and the cluster on the other,
+    // whose two children are then the two threads' subtrees. Far on +x the leaf is the root's
+    // right child; mirrored (far on -x), its left, and the first subtree built in place is the
+    // right side's.
+    for (const bool mirrored : {false, true}) {
+        std::vector<rt::Box3> boxes = two_clusters(80000, false);
+        boxes.resize(80000);  // the big cluster only, x in [0, 1]
+        rt::Box3 far;
+        for (int a = 0; a < 3; ++a) {
+            far.lo[a] = 0.5f - 0.001f;
+            far.hi[a] = 0.5f + 0.001f;
+        }
+        far.lo[0] = (mirrored ? -1000.f : 1000.f) - 0.001f;
+        far.hi[0] = (mirrored ? -1000.f : 1000.f) + 0.001f;
+        boxes.insert(boxes.begin() + 40000, far);
+        const rt::BoxSource source = [&](std::size_t begin, std::size_t end, rt::Box3* out) {
+            std::memcpy(out, boxes.data() + begin, (end - begin) * sizeof(rt::Box3));
+        };
+        const rt::Bvh one = rt::build_bvh(boxes.size(), source, 1);
+        const rt::Bvh two = rt::build_bvh(boxes.size(), source, 2);
+        INFO("mirrored " << mirrored);
+        REQUIRE(one.nodes[0].count == 0);
+        const rt::BvhNode& leaf = one.nodes[std::size_t(one.nodes[0].first) + (mirrored ? 0u : 1u)];
+        CHECK(leaf.count == 1);
+        CHECK(one.prims[std::size_t(leaf.first)] == 40000);
+        CHECK(two.prims == one.prims);
+        CHECK(hash_of(two) == hash_of(one));
+        CHECK(two.stats.depth == one.stats.depth);
     }
 }

@@ -387,30 +387,31 @@ struct Builder {
     Ref* refs;
     std::deque<LevelBins> levels = {};  ///< levels[d]: for the node being split at depth d
 
-    /// Builds the subtree of refs[begin, end) (bounds `b`, at `depth`, the root 0) into `nodes`,
-    /// its root at nodes[slot]; returns its depth (a leaf: 1). `bins`: the node's bins if the
-    /// parent filled them (else null). `threads` > 1 builds the two subtrees of large nodes at once.
-    int build(std::vector<BvhNode>& nodes, std::size_t slot, std::int32_t begin, std::int32_t end, const Bounds& b,
-              const Binning* bins, std::size_t depth, int threads) {
-        BvhNode& node = nodes[slot];
+    /// `node` as a leaf of refs[begin, end), box `b.box`: what every node starts as.
+    static void set_leaf(BvhNode& node, std::int32_t begin, std::int32_t end, const Bounds& b) {
         // memcpy: the node never overlaps `b`, so no run-time check of the two for aliasing.
         std::memcpy(node.lo, b.box.lo, sizeof node.lo);
         std::memcpy(node.hi, b.box.hi, sizeof node.hi);
-        const std::int32_t count = end - begin;
         node.first = begin;
-        node.count = std::int16_t(count);
-        if (count <= 2) return 1;
+        node.count = std::int16_t(end - begin);
+    }
+
+    /// The first half of `build`, for a node of more than 2 primitives (refs[begin, end), bounds
+    /// `b`, at `depth`): -1 if it stays a leaf; else chooses its split (`split`, and the
+    /// children's bins in `child_bins`, null where the partition did not fill them) and returns
+    /// its axis. `on_two`: the node's partition on two threads.
+    [[gnu::always_inline]] int open(std::int32_t begin, std::int32_t end, const Bounds& b, const Binning* bins,
+                                    std::size_t depth, bool on_two, Split& split, const Binning* (&child_bins)[2]) {
+        const std::int32_t count = end - begin;
         const int axis = longest_axis(b.centres);
-        Split split;
-        const Binning* child_bins[2] = {};
         if (!(b.centres.hi[axis] - b.centres.lo[axis] > 0)) {
-            if (count <= max_leaf) return 1;
+            if (count <= max_leaf) return -1;
             split = halve(begin, end);
         } else if (count <= small_node) {
             split = sweep(begin, end, b, axis);
             // A leaf when splitting costs more than testing everything (one traversal step
             // costs about one primitive test).
-            if (count <= max_leaf && split.cost >= float(count)) return 1;
+            if (count <= max_leaf && split.cost >= float(count)) return -1;
         } else {
             if (levels.size() <= depth) levels.resize(depth + 1);
             LevelBins& level = levels[depth];
@@ -419,55 +420,164 @@ struct Builder {
                 if (level.own.usable()) level.own.add(refs, std::size_t(begin), std::size_t(end));
                 bins = &level.own;
             }
-            const bool on_two = threads > 1 && count > parallel_node;  // where the subtrees fork
             split = bins->usable() ? binned(begin, end, b, *bins, level, child_bins, on_two) : median(begin, end, axis);
         }
+        return axis;
+    }
 
+    /// Builds the subtree of refs[begin, end) (bounds `b`, at `depth`, the root 0) into `nodes`,
+    /// its root at nodes[slot]; returns its depth (a leaf: 1). `bins`: the node's bins if the
+    /// parent filled them (else null). `threads` > 1 builds the subtrees of large nodes at once.
+    /// Nodes are laid out depth first, a node's two children side by side: the same array
+    /// whatever `threads` is.
+    int build(std::vector<BvhNode>& nodes, std::size_t slot, std::int32_t begin, std::int32_t end, const Bounds& b,
+              const Binning* bins, std::size_t depth, int threads) {
+        BvhNode& node = nodes[slot];
+        set_leaf(node, begin, end, b);
+        if (end - begin <= 2) return 1;
+        const bool fork = threads > 1 && end - begin > parallel_node;  // where the subtrees fork
+        Split split;
+        const Binning* child_bins[2] = {};
+        const int axis = open(begin, end, b, bins, depth, fork, split, child_bins);
+        if (axis < 0) return 1;
         node.count = 0;
         node.axis = std::int16_t(axis);
         const std::size_t first = nodes.size();
         node.first = std::int32_t(first);
         nodes.resize(first + 2);
-        if (threads > 1 && count > parallel_node)
-            return build_forked(nodes, first, begin, end, split, child_bins, depth, threads);
+        if (fork) return build_forked(nodes, first, begin, end, split, child_bins, depth, threads);
         const int depth_left = build(nodes, first, begin, split.mid, split.left, child_bins[0], depth + 1, 1);
         const int depth_right = build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, 1);
         return 1 + std::max(depth_left, depth_right);
     }
 
-    /// `build`'s two subtrees of nodes[first] at once (`split`, `child_bins` from its split): the
-    /// left subtree into its own array, then appended after the right one's nodes. Not inlined, so
-    /// that the serial recursion keeps its frame and its inlined sweeps (inlined, this block made
-    /// GCC call `sweep` out of line: +42 M instructions on terrain1M).
+    /// `build`'s two subtrees of nodes[first] (children of a node at `depth`, split by `split`,
+    /// `child_bins`) on two threads, in the array `build` gives on one. Each thread first opens one
+    /// side (the two sides' partitions at once); the sides' children (up to four subtrees) are then
+    /// shared out, largest first, to the thread with fewer primitives so far (the two sides are
+    /// often unequal, their halves even out). Each subtree is built by a Builder of its own: the
+    /// first (in the array's order) in place, the others into arrays of their own, appended in
+    /// order after the join. Not inlined, so that the serial recursion keeps its frame and its
+    /// inlined sweeps (inlined, a fork block made GCC call `sweep` out of line: +42 M
+    /// instructions on terrain1M).
     [[gnu::noinline]] int build_forked(std::vector<BvhNode>& nodes, std::size_t first, std::int32_t begin,
                                        std::int32_t end, const Split& split, const Binning* const (&child_bins)[2],
                                        std::size_t depth, int threads) {
-        std::vector<BvhNode> left;
-        left.reserve(2 * std::size_t(split.mid - begin));
-        prefer_huge_pages(left.data(), left.capacity() * sizeof(BvhNode));
-        left.resize(1);
-        int depth_left = 0, depth_right = 0;
-        const auto build_left = [&] {
-            Builder sub{refs};
-            depth_left = sub.build(left, 0, begin, split.mid, split.left, child_bins[0], depth + 1, threads / 2);
+        struct Side {
+            std::int32_t begin, end;
+            const Bounds* bounds;
+            const Binning* bins;
+            Builder builder;  // its levels hold the bins its partition fills for its children
+            BvhNode node = {};
+            int axis = -1;    // >= 0: split (`s`, `child_bins`); else a leaf
+            Split s = {};
+            const Binning* child_bins[2] = {};
         };
-        const auto build_right = [&] {
-            depth_right =
-                build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, threads - threads / 2);
+        Side side[2] = {{begin, split.mid, &split.left, child_bins[0], Builder{refs}},
+                        {split.mid, end, &split.right, child_bins[1], Builder{refs}}};
+        const auto open_side = [&](Side& x) {
+            set_leaf(x.node, x.begin, x.end, *x.bounds);
+            if (x.end - x.begin > 2)
+                x.axis = x.builder.open(x.begin, x.end, *x.bounds, x.bins, depth + 1, false, x.s, x.child_bins);
         };
-        // The larger side on the other thread: this one appends the left side's nodes after the
-        // join. Either way each side is built by one Builder into its own nodes, so the tree
-        // does not depend on which thread builds which.
-        if (split.mid - begin >= end - split.mid) fork_join(true, build_left, build_right);
-        else fork_join(true, build_right, build_left);
-        const auto base = std::int32_t(nodes.size() - 1);  // left[k] goes to base + k for k >= 1
-        parallel_chunks(left.size(), 2, [&](int, std::size_t from, std::size_t to) {  // a half each
-            for (std::size_t k = from; k < to; ++k)
-                if (left[k].count == 0) left[k].first += base;
-        });
-        nodes[first] = left[0];
-        nodes.insert(nodes.end(), left.begin() + 1, left.end());
-        return 1 + std::max(depth_left, depth_right);
+        fork_join(true, [&] { open_side(side[1]); }, [&] { open_side(side[0]); });
+
+        struct Task {
+            int side, child;
+            std::int32_t begin, end;
+            const Bounds* bounds;
+            const Binning* bins;
+            std::vector<BvhNode> nodes = {};  // its subtree, its root first (unused by the first task)
+            int depth = 0;
+        };
+        std::vector<Task> tasks;  // in the array's order
+        tasks.reserve(4);
+        for (int k = 0; k < 2; ++k)
+            if (side[k].axis >= 0) {
+                const Split& x = side[k].s;
+                tasks.push_back(Task{k, 0, side[k].begin, x.mid, &x.left, side[k].child_bins[0]});
+                tasks.push_back(Task{k, 1, x.mid, side[k].end, &x.right, side[k].child_bins[1]});
+            }
+        // The first task's side's children go next in the array, then its subtree, in place.
+        const std::size_t first_pair = nodes.size();
+        if (!tasks.empty()) nodes.resize(first_pair + 2);
+        // Largest first to the thread with fewer primitives so far (ties: thread 0). Which thread
+        // builds which task changes nothing in the array.
+        std::vector<int> order(tasks.size()), on(tasks.size());
+        for (std::size_t t = 0; t < tasks.size(); ++t) order[t] = int(t);
+        const auto size = [&](int t) { return tasks[std::size_t(t)].end - tasks[std::size_t(t)].begin; };
+        std::stable_sort(order.begin(), order.end(), [&](int p, int q) { return size(p) > size(q); });
+        std::int64_t load[2] = {0, 0};
+        for (const int t : order) {
+            const int to = load[1] < load[0] ? 1 : 0;
+            on[std::size_t(t)] = to;
+            load[to] += size(t);
+        }
+        const auto run = [&](int thread) {
+            const int sub_threads = thread == 0 ? threads / 2 : threads - threads / 2;
+            for (std::size_t t = 0; t < tasks.size(); ++t) {
+                if (on[t] != thread) continue;
+                Task& task = tasks[t];
+                Builder sub{refs};
+                if (t == 0) {
+                    task.depth = sub.build(nodes, first_pair + std::size_t(task.child), task.begin, task.end,
+                                           *task.bounds, task.bins, depth + 2, sub_threads);
+                    continue;
+                }
+                task.nodes.reserve(2 * std::size_t(task.end - task.begin));
+                prefer_huge_pages(task.nodes.data(), task.nodes.capacity() * sizeof(BvhNode));
+                task.nodes.resize(1);
+                task.depth = sub.build(task.nodes, 0, task.begin, task.end, *task.bounds, task.bins, depth + 2,
+                                       sub_threads);
+            }
+        };
+        fork_join(true, [&] { run(1); }, [&] { run(0); });
+
+        // Where each later task's nodes after its root go (`base`: its nodes[1]), and each split
+        // side's pair of children; then the tasks renumbered, each thread its own, and appended.
+        std::vector<std::size_t> base(tasks.size(), 0);
+        std::size_t pair_at[2] = {0, 0};
+        {
+            std::size_t at = nodes.size();  // after the first side's pair and the first task's subtree
+            for (std::size_t t = 0; t < tasks.size(); ++t) {
+                if (t == 0) {
+                    pair_at[tasks[t].side] = first_pair;
+                    continue;
+                }
+                if (tasks[t].child == 0) {  // the second side: its pair first
+                    pair_at[tasks[t].side] = at;
+                    at += 2;
+                }
+                base[t] = at;
+                at += tasks[t].nodes.size() - 1;
+            }
+        }
+        const auto renumber = [&](int thread) {
+            for (std::size_t t = 1; t < tasks.size(); ++t) {
+                if (on[t] != thread) continue;
+                const auto shift = std::int32_t(base[t] - 1);  // nodes[k] goes to base + k - 1 for k >= 1
+                for (BvhNode& n : tasks[t].nodes)
+                    if (n.count == 0) n.first += shift;
+            }
+        };
+        fork_join(true, [&] { renumber(1); }, [&] { renumber(0); });
+        for (std::size_t t = 1; t < tasks.size(); ++t) {
+            if (tasks[t].child == 0) nodes.resize(nodes.size() + 2);  // the second side's pair
+            nodes[pair_at[tasks[t].side] + std::size_t(tasks[t].child)] = tasks[t].nodes[0];
+            nodes.insert(nodes.end(), tasks[t].nodes.begin() + 1, tasks[t].nodes.end());
+            std::vector<BvhNode>().swap(tasks[t].nodes);
+        }
+        int side_depth[2] = {1, 1};
+        for (int k = 0; k < 2; ++k) {
+            if (side[k].axis >= 0) {
+                side[k].node.count = 0;
+                side[k].node.axis = std::int16_t(side[k].axis);
+                side[k].node.first = std::int32_t(pair_at[k]);
+            }
+            nodes[first + std::size_t(k)] = side[k].node;
+        }
+        for (const Task& task : tasks) side_depth[task.side] = std::max(side_depth[task.side], 1 + task.depth);
+        return 1 + std::max(side_depth[0], side_depth[1]);
     }
 
     /// Binned SAH (Wald 2007): sweep the planes between `bins`, partition in place. The sides'
@@ -589,7 +699,7 @@ struct Builder {
 
     /// Exact SAH over the sorted centroids of a small node: every plane between neighbours. The
     /// sides' boxes come from the sweeps.
-    Split sweep(std::int32_t begin, std::int32_t end, const Bounds& b, int axis) {
+    [[gnu::always_inline]] Split sweep(std::int32_t begin, std::int32_t end, const Bounds& b, int axis) {
         const std::int32_t n = end - begin;
         Ref* r = refs + begin;
         // Insertion sort in place: linear when a parent already sorted them on this axis.
