@@ -399,9 +399,9 @@ struct Builder {
     /// The first half of `build`, for a node of more than 2 primitives (refs[begin, end), bounds
     /// `b`, at `depth`): -1 if it stays a leaf; else chooses its split (`split`, and the
     /// children's bins in `child_bins`, null where the partition did not fill them) and returns
-    /// its axis. `on_two`: the node's partition on two threads.
+    /// its axis. `threads` > 1: a large node's partition on two threads.
     [[gnu::always_inline]] int open(std::int32_t begin, std::int32_t end, const Bounds& b, const Binning* bins,
-                                    std::size_t depth, bool on_two, Split& split, const Binning* (&child_bins)[2]) {
+                                    std::size_t depth, int threads, Split& split, const Binning* (&child_bins)[2]) {
         const std::int32_t count = end - begin;
         const int axis = longest_axis(b.centres);
         if (!(b.centres.hi[axis] - b.centres.lo[axis] > 0)) {
@@ -420,6 +420,7 @@ struct Builder {
                 if (level.own.usable()) level.own.add(refs, std::size_t(begin), std::size_t(end));
                 bins = &level.own;
             }
+            const bool on_two = threads > 1 && count > parallel_node;  // where the subtrees fork
             split = bins->usable() ? binned(begin, end, b, *bins, level, child_bins, on_two) : median(begin, end, axis);
         }
         return axis;
@@ -435,17 +436,17 @@ struct Builder {
         BvhNode& node = nodes[slot];
         set_leaf(node, begin, end, b);
         if (end - begin <= 2) return 1;
-        const bool fork = threads > 1 && end - begin > parallel_node;  // where the subtrees fork
         Split split;
         const Binning* child_bins[2] = {};
-        const int axis = open(begin, end, b, bins, depth, fork, split, child_bins);
+        const int axis = open(begin, end, b, bins, depth, threads, split, child_bins);
         if (axis < 0) return 1;
         node.count = 0;
         node.axis = std::int16_t(axis);
         const std::size_t first = nodes.size();
         node.first = std::int32_t(first);
         nodes.resize(first + 2);
-        if (fork) return build_forked(nodes, first, begin, end, split, child_bins, depth, threads);
+        if (threads > 1 && end - begin > parallel_node)
+            return build_forked(nodes, first, begin, end, split, child_bins, depth, threads);
         const int depth_left = build(nodes, first, begin, split.mid, split.left, child_bins[0], depth + 1, 1);
         const int depth_right = build(nodes, first + 1, split.mid, end, split.right, child_bins[1], depth + 1, 1);
         return 1 + std::max(depth_left, depth_right);
@@ -478,7 +479,7 @@ struct Builder {
         const auto open_side = [&](Side& x) {
             set_leaf(x.node, x.begin, x.end, *x.bounds);
             if (x.end - x.begin > 2)
-                x.axis = x.builder.open(x.begin, x.end, *x.bounds, x.bins, depth + 1, false, x.s, x.child_bins);
+                x.axis = x.builder.open(x.begin, x.end, *x.bounds, x.bins, depth + 1, 1, x.s, x.child_bins);
         };
         fork_join(true, [&] { open_side(side[1]); }, [&] { open_side(side[0]); });
 
