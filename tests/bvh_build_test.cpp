@@ -133,12 +133,12 @@ constexpr std::uint64_t mixed_wide_hash = 0x7b3e19f40ce4e5fdull;
 
 }  // namespace
 
-TEST_CASE("BVH build over a fixed box field gives the reference tree on 1 and 2 threads", "[bvh][bvh_build]") {
+TEST_CASE("BVH build over a fixed box field gives the reference tree on 1, 2 and 4 threads", "[bvh][bvh_build]") {
     const std::vector<rt::Box3> boxes = box_field();
     const rt::BoxSource source = [&](std::size_t begin, std::size_t end, rt::Box3* out) {
         std::memcpy(out, boxes.data() + begin, (end - begin) * sizeof(rt::Box3));
     };
-    for (const int threads : {1, 2}) {
+    for (const int threads : {1, 2, 4}) {  // 4: each of the two threads passes 2 on
         const rt::Bvh bvh = rt::build_bvh(boxes.size(), source, threads);
         INFO("threads " << threads << ", nodes " << bvh.nodes.size() << ", hash " << hash_of(bvh));
         CHECK(bvh.prims.size() == boxes.size());
