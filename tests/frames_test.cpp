@@ -4,6 +4,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/frame_memory.h"
 #include "image/atomic_file.h"
 #include "image/image.h"
 #include "render/renderer.h"
@@ -88,6 +90,96 @@ TEST_CASE("the 8-bit image made while rendering is to_8bit of the film, in every
             }
         }
     }
+}
+
+TEST_CASE("without the float image a render makes the same 8-bit image and no float pixels", "[frames]") {
+    const rt::Scene scene = small_scene(75, 41, rt::Tonemap::srgb);
+    for (const rt::Mode mode : {rt::Mode::scalar, rt::Mode::packet, rt::Mode::wavefront}) {
+        for (const int threads : {1, 2}) {
+            INFO("mode " << rt::mode_name(mode) << ", threads " << threads);
+            rt::RenderOptions o = options_for(mode, threads);
+            o.rgb8 = rt::Tonemap::srgb;
+            const rt::RenderResult full = rt::render(scene, o);
+            REQUIRE(full.image.rgb.size() == std::size_t(75 * 41 * 3));
+            o.float_image = false;
+            const rt::RenderResult lean = rt::render(scene, o);
+            CHECK(lean.image.rgb.empty());
+            CHECK(lean.image.width == 75);
+            CHECK(lean.image.height == 41);
+            CHECK(bytes_of(lean.rgb8) == bytes_of(full.rgb8));
+        }
+    }
+    // Tiles handed out from outside (an MPI rank) make no 8-bit image: the float image is made.
+    rt::RenderOptions o = options_for(rt::Mode::wavefront, 1);
+    o.rgb8 = rt::Tonemap::srgb;
+    o.float_image = false;
+    int next = 0;
+    o.next_tile = [&](int) { return next++; };
+    const rt::RenderResult ranked = rt::render(scene, o);
+    CHECK(ranked.rgb8.empty());
+    CHECK(ranked.image.rgb == rt::render(scene, options_for(rt::Mode::wavefront, 1)).image.rgb);
+}
+
+TEST_CASE("render -o a.png writes without the float image the bytes encode_image writes from it", "[frames][cli]") {
+    const fs::path dir = scratch("lean_png");
+    const std::string file = std::string(RT_SOURCE_DIR) + "/scenes/assignment/07_dielectric.json";
+    for (const char* threads : {"1", "2"}) {
+        INFO("threads " << threads);
+        const Run r = raylanes("render '" + file + "' --width 75 --height 41 --samples 1 --threads " + threads + " -o a.png --quiet", dir);
+        INFO(r.err);
+        REQUIRE(r.exit_code == 0);
+        const rt::Scene scene = small_scene(75, 41, rt::load_scene_file(file).render.tonemap);
+        const std::vector<std::uint8_t> expected =
+            rt::encode_image("a.png", rt::render(scene, options_for(rt::Mode::wavefront, 1)).image, scene.render.tonemap);
+        CHECK(file_bytes(dir / "a.png") == std::string(expected.begin(), expected.end()));
+    }
+}
+
+TEST_CASE("frame memory: blocks from 256 KiB up are whole 2 MiB pages, and freed ones are kept for the next frame",
+          "[frames]") {
+    constexpr std::size_t kib = 1024, mib = 1024 * kib;
+    CHECK(rt::frame_block_size(1000) == 1000);
+    CHECK(rt::frame_block_size(256 * kib - 1) == 256 * kib - 1);
+    CHECK(rt::frame_block_size(256 * kib) == 2 * mib);
+    CHECK(rt::frame_block_size(2 * mib) == 2 * mib);
+    CHECK(rt::frame_block_size(2 * mib + 1) == 4 * mib);
+    CHECK(rt::frame_block_size(37 * mib) == 38 * mib);
+
+    // A freed block of a size no other test uses comes back for the next request of that size.
+    void* a = rt::frame_allocate(37 * mib);
+    CHECK(reinterpret_cast<std::uintptr_t>(a) % (2 * mib) == 0);
+    static_cast<char*>(a)[37 * mib - 1] = 1;  // all of it is there
+    rt::frame_release(a, 37 * mib);
+    void* again = rt::frame_allocate(37 * mib + 5);  // rounds to the same 38 MiB
+    CHECK(again == a);
+    rt::frame_release(again, 37 * mib + 5);
+
+    // Small blocks are not kept.
+    const int held = rt::frame_blocks_held();
+    rt::frame_release(rt::frame_allocate(1000), 1000);
+    CHECK(rt::frame_blocks_held() == held);
+
+    // At most frame_blocks_kept blocks: six freed, four kept, the last four.
+    std::vector<void*> six;
+    for (int i = 0; i < 6; ++i) six.push_back(rt::frame_allocate(41 * mib));
+    for (void* p : six) rt::frame_release(p, 41 * mib);
+    CHECK(rt::frame_blocks_held() == rt::frame_blocks_kept);
+    std::vector<void*> back;
+    for (int i = 0; i < 4; ++i) back.push_back(rt::frame_allocate(41 * mib));
+    for (int i = 0; i < 4; ++i) CHECK(std::find(back.begin(), back.end(), six[std::size_t(2 + i)]) != back.end());
+    for (void* p : back) rt::frame_release(p, 41 * mib);
+
+    // At most frame_bytes_kept (256 MiB): of two 200 MiB blocks the later is kept; 300 MiB never is.
+    void* big1 = rt::frame_allocate(200 * mib);
+    void* big2 = rt::frame_allocate(200 * mib);
+    rt::frame_release(big1, 200 * mib);
+    rt::frame_release(big2, 200 * mib);
+    CHECK(rt::frame_blocks_held() == 1);
+    void* big3 = rt::frame_allocate(200 * mib);
+    CHECK(big3 == big2);
+    rt::frame_release(big3, 200 * mib);
+    rt::frame_release(rt::frame_allocate(300 * mib), 300 * mib);
+    CHECK(rt::frame_blocks_held() == 1);
 }
 
 TEST_CASE("with a window, pixels outside it stay 0 in the film and the 8-bit image", "[frames]") {

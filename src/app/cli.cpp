@@ -283,10 +283,15 @@ int cmd_render(RenderArgs r) {
     options.threads = r.threads > 0 ? r.threads : int(std::max(1u, std::thread::hardware_concurrency()));
     const bool show = r.progress == "always" || (r.progress == "auto" && !r.quiet && isatty(STDERR_FILENO));
     ProgressBar bar(show);
-    options.progress = [&](double f) { bar.update(f); };
+    // No bar, no callback: the renderer then starts no thread to call it.
+    if (show) options.progress = [&](double f) { bar.update(f); };
     // PNG and PPM are written from 8-bit pixels: the rendering threads tonemap each tile as it
-    // finishes, so no single-threaded pass over the frame is left for after the render.
-    if (is_root() && !r.crop && is_8bit_format(r.output)) options.rgb8 = scene.render.tonemap;
+    // finishes, so no single-threaded pass over the frame is left for after the render. Unless a
+    // report needs the float image too, it is not made (RenderOptions::float_image).
+    if (is_root() && !r.crop && is_8bit_format(r.output)) {
+        options.rgb8 = scene.render.tonemap;
+        options.float_image = !r.report.empty();
+    }
 
     Frame frame = render_frame(scene, options);  // one process, or every rank of an MPI job
     bar.finish();

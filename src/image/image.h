@@ -8,17 +8,20 @@
 #include <utility>
 #include <vector>
 
+#include "core/frame_memory.h"
 #include "core/tonemap.h"
-#include "simd/aligned.h"
 
 namespace rt {
 
-/// simd::LargeAllocator whose value-initialisation does nothing: `resize(n)` and `vector(n)` leave
-/// the new elements unset (assign(n, v) and initializer lists still set them). Pixel buffers are
-/// written in full by whoever makes them, so a frame's buffer is first touched by the threads that
-/// fill it, in parallel, instead of being zeroed by one thread first (docs/benchmarks.md).
+/// The allocator of a frame's pixel buffers: memory from core/frame_memory.h (huge pages from
+/// 256 KiB up, freed blocks kept for the next frame), and a value-initialisation that does
+/// nothing: `resize(n)` and `vector(n)` leave the new elements unset (assign(n, v) and initializer
+/// lists still set them). Pixel buffers are written in full by whoever makes them, so a frame's
+/// buffer is first touched by the threads that fill it, in parallel, instead of being zeroed by
+/// one thread first (docs/benchmarks.md, "frames, session 5").
 template <class T>
-struct DefaultInitAllocator : simd::LargeAllocator<T> {
+struct DefaultInitAllocator {
+    using value_type = T;
     template <class U>
     struct rebind {
         using other = DefaultInitAllocator<U>;
@@ -26,6 +29,12 @@ struct DefaultInitAllocator : simd::LargeAllocator<T> {
     DefaultInitAllocator() = default;
     template <class U>
     DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+    [[nodiscard]] T* allocate(std::size_t n) {
+        if (n > std::size_t(-1) / sizeof(T)) throw std::bad_alloc();
+        static_assert(alignof(T) <= 64);
+        return static_cast<T*>(frame_allocate(n * sizeof(T)));
+    }
+    void deallocate(T* p, std::size_t n) noexcept { frame_release(p, n * sizeof(T)); }
     /// Default-initialises (a no-op for float and bytes) where std::allocator would zero.
     template <class U>
     void construct(U* p) noexcept {
@@ -39,8 +48,8 @@ struct DefaultInitAllocator : simd::LargeAllocator<T> {
     bool operator==(const DefaultInitAllocator<U>&) const noexcept { return true; }
 };
 
-/// Pixel storage: a vector on huge pages once it is large (simd/aligned.h, LargeAllocator), not
-/// zeroed by resize() (DefaultInitAllocator): every value must be written before it is read.
+/// Pixel storage: frame memory (core/frame_memory.h), not zeroed by resize()
+/// (DefaultInitAllocator): every value must be written before it is read.
 using PixelVector = std::vector<float, DefaultInitAllocator<float>>;
 
 /// Linear RGB, row-major, pixel (0,0) top-left, 3 floats per pixel.

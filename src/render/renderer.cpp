@@ -113,10 +113,13 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     // (image/image.h, PixelVector), so its pages are first touched by the rendering threads.
     const bool every_tile = !options.window && !options.next_tile;
     const std::optional<Tonemap> rgb8 = options.next_tile ? std::nullopt : options.rgb8;
+    const bool floats = options.float_image || !rgb8;
     const std::size_t values = std::size_t(3) * std::size_t(width) * std::size_t(height);
     try {
-        if (every_tile) result.image.rgb.resize(values);
-        else result.image.rgb.assign(values, 0.f);
+        if (floats) {
+            if (every_tile) result.image.rgb.resize(values);
+            else result.image.rgb.assign(values, 0.f);
+        }
         if (rgb8) {
             if (every_tile) result.rgb8.resize(values);
             else result.rgb8.assign(values, 0);
@@ -158,6 +161,8 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
         try {
             FilmTile film;
             film.progress = &samples_done;
+            // Without the float image, each row's floats go through this buffer to the 8 bits.
+            std::vector<float> row_floats(floats ? 0 : std::size_t(3) * std::size_t(ts));
             while (true) {
                 const int tile = options.next_tile ? options.next_tile(thread) : next_tile.fetch_add(1, std::memory_order_relaxed);
                 if (tile < 0 || tile >= tiles) break;
@@ -170,7 +175,7 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
                 for (int y = 0; y < film.height; ++y) {
                     const std::size_t first = std::size_t(3) * (std::size_t(y0 + y) * std::size_t(width) + std::size_t(x0));
                     const std::int64_t* s = film.sum.data() + std::size_t(3) * std::size_t(y * film.width);
-                    float* out = result.image.rgb.data() + first;
+                    float* out = floats ? result.image.rgb.data() + first : row_floats.data();
                     const std::size_t row = std::size_t(3) * std::size_t(film.width);
                     for (std::size_t c = 0; c < row; ++c) out[c] = film_value(s[c], inv_samples);
                     if (rgb8) to_8bit(out, row, *rgb8, result.rgb8.data() + first);

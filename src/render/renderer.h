@@ -41,6 +41,11 @@ struct RenderOptions {
     /// into RenderResult::rgb8 with this curve, so an 8-bit image is ready when the render ends
     /// instead of being made by one thread after it (docs/benchmarks.md, "frames, session 5").
     std::optional<Tonemap> rgb8;
+    /// With `rgb8` (and no `next_tile`), false makes only the 8-bit image: RenderResult::image
+    /// gets its size but no pixels, so a frame written as PNG or PPM never allocates nor touches
+    /// the float image (12 bytes a pixel; docs/benchmarks.md, "Small frames and two threads,
+    /// session 9"). Without `rgb8`, or with `next_tile`, the float image is always made.
+    bool float_image = true;
 };
 
 /// What one rendering thread did (`--stats` "per_thread"): tiles rendered, wall seconds spent
@@ -62,8 +67,8 @@ struct RenderResult {
     int lanes = 1;
     double seconds = 0;        ///< rendering, BVH build excluded
     double build_seconds = 0;  ///< BVH build
-    /// With RenderOptions::rgb8: to_8bit(image, *options.rgb8), the same bytes, row-major;
-    /// empty otherwise.
+    /// With RenderOptions::rgb8: to_8bit(image, *options.rgb8), the same bytes, row-major (also
+    /// when RenderOptions::float_image left `image.rgb` empty); empty otherwise.
     Rgb8Vector rgb8;
     std::vector<ThreadTime> thread_times;  ///< one per rendering thread, in thread order
 };
