@@ -16,6 +16,7 @@
 
 #include "core/error.h"
 #include "core/frame_memory.h"
+#include "core/worker_pool.h"
 #include "image/atomic_file.h"
 #include "image/image.h"
 #include "render/renderer.h"
@@ -180,6 +181,23 @@ TEST_CASE("frame memory: blocks from 256 KiB up are whole 2 MiB pages, and freed
     rt::frame_release(big3, 200 * mib);
     rt::frame_release(rt::frame_allocate(300 * mib), 300 * mib);
     CHECK(rt::frame_blocks_held() == 1);
+}
+
+TEST_CASE("prepare wakes the kept threads for the run that follows, and a busy pool ignores it", "[frames]") {
+    for (const int count : {2, 3, 2, 4}) {
+        INFO("count " << count);
+        rt::worker_pool().prepare(count);
+        std::vector<int> runs(std::size_t(count), 0);
+        rt::worker_pool().run(count, [&](int i) { ++runs[std::size_t(i)]; });
+        CHECK(runs == std::vector<int>(std::size_t(count), 1));
+    }
+    // From inside a job the pool is busy: prepare does nothing, the inner run starts its own threads.
+    std::vector<int> inner(3, 0);
+    rt::worker_pool().run(1, [&](int) {
+        rt::worker_pool().prepare(3);
+        rt::worker_pool().run(3, [&](int j) { ++inner[std::size_t(j)]; });
+    });
+    CHECK(inner == std::vector<int>{1, 1, 1});
 }
 
 TEST_CASE("with a window, pixels outside it stay 0 in the film and the 8-bit image", "[frames]") {

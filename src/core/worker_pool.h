@@ -1,6 +1,8 @@
 // Threads kept alive for the whole process, shared by the renderer and the PNG encoder: a frame or an encode does not pay for starting threads.
 #pragma once
 
+#include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -29,18 +31,36 @@ public:
     /// more), the jobs not started are skipped: callers share work through a counter.
     void run(int count, const std::function<void(int)>& job);
 
+    /// Says a run(count) is about to come: starts the threads it needs, if they are not there
+    /// yet, and wakes them to wait for it awake (for up to `spin`), so the wake-up overlaps the
+    /// caller's own set-up (a frame's BVH build) instead of delaying the first tiles. Does nothing
+    /// when another caller uses the pool.
+    void prepare(int count);
+
+    /// How long a kept thread waits awake for the next job after one (or after prepare()), and a
+    /// caller for the last of its helpers, before sleeping on the condition variable: waking a
+    /// sleeping thread costs tens of microseconds in a VM, a tenth of a 2 ms frame's share of two
+    /// threads (docs/benchmarks.md, "Small frames and two threads, session 9").
+    static constexpr std::chrono::microseconds spin{300};
+
 private:
     static void run_own_threads(int count, const std::function<void(int)>& job);
+    void start_threads(int count);
     void loop(int index, std::uint64_t seen);
+    /// Waits awake, for up to `spin`, until `done()`; returns done().
+    template <class Done>
+    static bool spin_until(const Done& done);
 
     std::mutex in_use_;  ///< held by the caller using the pool
-    std::mutex mutex_;   ///< guards everything below
+    std::mutex mutex_;   ///< guards everything below; the atomics are also read without it
     std::condition_variable wake_, done_;
     std::vector<std::thread> threads_;  ///< threads_[i] runs job index i + 1
     const std::function<void(int)>* job_ = nullptr;
-    std::uint64_t generation_ = 0;  ///< one more per run()
-    int wanted_ = 0, running_ = 0;
-    bool stopping_ = false;
+    std::atomic<std::uint64_t> generation_{0};  ///< one more per run()
+    std::uint64_t prepared_ = 0;                ///< one more per prepare()
+    int wanted_ = 0;
+    std::atomic<int> running_{0};
+    std::atomic<bool> stopping_{false};
 };
 
 /// The process's pool (made on first use, its threads on the first run() that needs them).

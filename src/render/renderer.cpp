@@ -89,6 +89,8 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     // Bounded work and memory (docs/security.md): refused before anything is built.
     check_work_bound(scene);
     check_memory(scene, work_bound(scene), options.mode, threads);
+    // The kept threads wake while this thread builds the BVH (core/worker_pool.h).
+    if (threads > 1) worker_pool().prepare(threads);
 
     SceneData built;
     if (options.prebuilt == nullptr) {
