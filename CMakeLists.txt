@@ -281,6 +281,15 @@ endif()
 add_executable(raylanes src/app/main.cpp)
 rt_use_layer_root(raylanes app)
 target_link_libraries(raylanes PRIVATE rt_app rt_warnings)
+# The C++ runtime linked in: the loader then binds none of libstdc++'s symbols at every start
+# (2.31 M -> 0.51 M instructions for `raylanes --version`; docs/benchmarks.md, "Small frames and
+# two threads, session 9"). The modules keep the shared one (OpenEXR needs it): the strings,
+# vectors and frames that cross between them are allocated and freed through the one malloc, and
+# exceptions unwind through both (tests/mpi_test.sh: a failing rank, a bad scene). Sanitizer
+# builds keep the shared runtime, which their interceptors expect.
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  target_link_options(raylanes PRIVATE -static-libstdc++ -static-libgcc)
+endif()
 foreach(module IN ITEMS raylanes_exr raylanes_mpi)
   if(TARGET ${module})
     add_dependencies(raylanes ${module})  # built with the executable it belongs beside

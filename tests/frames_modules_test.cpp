@@ -39,7 +39,7 @@ TEST_CASE("a render that writes no .exr and runs under no mpirun loads neither O
     const fs::path dir = rt::test::scratch_dir("frames_modules_lazy");
     const auto version = rt::test::run_raylanes("--version", dir, "LD_DEBUG=files");
     REQUIRE(version.exit_code == 0);
-    CHECK(loaded(version, "libstdc++"));  // the check sees the loader's lines at all
+    CHECK(loaded(version, "libc.so"));  // the check sees the loader's lines at all
     CHECK_FALSE(loaded(version, "libmpi"));
     CHECK_FALSE(loaded(version, "libOpenEXR"));
     const auto png = rt::test::run_raylanes("render '" + small_scene + "' --width 64 --height 48 -o a.png --quiet", dir,
