@@ -250,7 +250,17 @@ foreach(layer IN LISTS RT_LAYERS)
   rt_add_layer(${layer})
 endforeach()
 target_link_libraries(rt_core PRIVATE Threads::Threads ${CMAKE_DL_LIBS})
-target_link_libraries(rt_image PRIVATE PkgConfig::STB ZLIB::ZLIB)
+# stb and zlib from their static archives where Debian ships them (libstb-dev, zlib1g-dev): two
+# shared objects fewer for the loader to map and relocate at every start (docs/benchmarks.md,
+# "Small frames and two threads, session 9"); the shared ones otherwise.
+find_library(RT_STB_STATIC NAMES libstb.a)
+find_library(RT_Z_STATIC NAMES libz.a)
+if(RT_STB_STATIC AND RT_Z_STATIC AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  target_include_directories(rt_image SYSTEM PRIVATE ${STB_INCLUDE_DIRS} ${ZLIB_INCLUDE_DIRS})
+  target_link_libraries(rt_image PRIVATE ${RT_STB_STATIC} ${RT_Z_STATIC})
+else()
+  target_link_libraries(rt_image PRIVATE PkgConfig::STB ZLIB::ZLIB)
+endif()
 
 # ---- optional libraries as modules (docs/design-notes.md, "Optional libraries as modules") --------
 # OpenEXR and MPI are linked into shared modules next to the executable, not into it: a run opens
