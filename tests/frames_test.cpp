@@ -191,6 +191,13 @@ TEST_CASE("prepare wakes the kept threads for the run that follows, and a busy p
         rt::worker_pool().run(count, [&](int i) { ++runs[std::size_t(i)]; });
         CHECK(runs == std::vector<int>(std::size_t(count), 1));
     }
+    // One job: it runs on the caller.
+    std::vector<std::thread::id> ran;
+    rt::worker_pool().run(1, [&](int i) {
+        CHECK(i == 0);
+        ran.push_back(std::this_thread::get_id());
+    });
+    CHECK(ran == std::vector<std::thread::id>{std::this_thread::get_id()});
     // From inside a job the pool is busy: prepare does nothing, the inner run starts its own threads.
     std::vector<int> inner(3, 0);
     rt::worker_pool().run(1, [&](int) {

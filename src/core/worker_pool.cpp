@@ -75,6 +75,10 @@ void WorkerPool::prepare(int count) {
 }
 
 void WorkerPool::run(int count, const std::function<void(int)>& job) {
+    if (count <= 1) {  // no helper: the kept threads are neither needed nor woken
+        job(0);
+        return;
+    }
     std::unique_lock<std::mutex> use(in_use_, std::try_to_lock);
     if (!use.owns_lock()) return run_own_threads(count, job);
     int helpers = 0;
