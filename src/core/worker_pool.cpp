@@ -142,8 +142,10 @@ void WorkerPool::loop(int index, std::uint64_t seen) {
 }
 
 WorkerPool& worker_pool() {
-    static WorkerPool pool;
-    return pool;
+    // Never destroyed: at exit the kept threads are not woken and joined one by one (each would
+    // free its thread-local queues and stack first); exit_group ends them with the process.
+    static WorkerPool* pool = new WorkerPool;
+    return *pool;
 }
 
 }  // namespace rt

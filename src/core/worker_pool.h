@@ -63,7 +63,8 @@ private:
     std::atomic<bool> stopping_{false};
 };
 
-/// The process's pool (made on first use, its threads on the first run() that needs them).
+/// The process's pool (made on first use, its threads on the first run() that needs them), never
+/// destroyed: its threads end with the process.
 [[nodiscard]] WorkerPool& worker_pool();
 
 }  // namespace rt
