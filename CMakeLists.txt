@@ -250,7 +250,17 @@ foreach(layer IN LISTS RT_LAYERS)
   rt_add_layer(${layer})
 endforeach()
 target_link_libraries(rt_core PRIVATE Threads::Threads ${CMAKE_DL_LIBS})
-target_link_libraries(rt_image PRIVATE PkgConfig::STB ZLIB::ZLIB)
+# stb and zlib from their static archives where Debian ships them (libstb-dev, zlib1g-dev): two
+# shared objects fewer for the loader to map and relocate at every start (docs/benchmarks.md,
+# "Small frames and two threads, session 9"); the shared ones otherwise.
+find_library(RT_STB_STATIC NAMES libstb.a)
+find_library(RT_Z_STATIC NAMES libz.a)
+if(RT_STB_STATIC AND RT_Z_STATIC AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  target_include_directories(rt_image SYSTEM PRIVATE ${STB_INCLUDE_DIRS} ${ZLIB_INCLUDE_DIRS})
+  target_link_libraries(rt_image PRIVATE ${RT_STB_STATIC} ${RT_Z_STATIC})
+else()
+  target_link_libraries(rt_image PRIVATE PkgConfig::STB ZLIB::ZLIB)
+endif()
 
 # ---- optional libraries as modules (docs/design-notes.md, "Optional libraries as modules") --------
 # OpenEXR and MPI are linked into shared modules next to the executable, not into it: a run opens
@@ -281,6 +291,15 @@ endif()
 add_executable(raylanes src/app/main.cpp)
 rt_use_layer_root(raylanes app)
 target_link_libraries(raylanes PRIVATE rt_app rt_warnings)
+# The C++ runtime linked in: the loader then binds none of libstdc++'s symbols at every start
+# (2.31 M -> 0.51 M instructions for `raylanes --version`; docs/benchmarks.md, "Small frames and
+# two threads, session 9"). The modules keep the shared one (OpenEXR needs it): the strings,
+# vectors and frames that cross between them are allocated and freed through the one malloc, and
+# exceptions unwind through both (tests/mpi_test.sh: a failing rank, a bad scene). Sanitizer
+# builds keep the shared runtime, which their interceptors expect.
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  target_link_options(raylanes PRIVATE -static-libstdc++ -static-libgcc)
+endif()
 foreach(module IN ITEMS raylanes_exr raylanes_mpi)
   if(TARGET ${module})
     add_dependencies(raylanes ${module})  # built with the executable it belongs beside
