@@ -126,6 +126,77 @@ TEST_CASE("the sphere test's lanes after t_min from both roots side by side are 
     CHECK(met > 500);
 }
 
+TEST_CASE("the sphere's staged steps: h, disc and t of known hits and a miss", "[kern][staged]") {
+    using T = rt::KindTests<rt::SphereKind>;
+    static_assert(rt::StagedTest<rt::SphereKind>);
+    rt::Ray<float> ray;
+    ray.org = V(0.f, 0.f, 0.f);
+    ray.dir = V(0.f, 0.f, -1.f);
+    ray.t_min = 0.f;
+    const auto staged = T::staged_ray(ray);
+    rt::Hit<float> hit;  // t = inf, no_hit
+    // Unit sphere at (0, 0, -5): oc = (0, 0, -5), h = d.oc = 5, off-axis oc - d h = 0, disc = 1 - 0 = 1;
+    // root 1, near 5 - 1 = 4.
+    float h = 0.f, disc = 0.f;
+    REQUIRE(T::meet<float>(rt::SphereData{{0.f, 0.f, -5.f}, 1.f}, staged, true, h, disc));
+    CHECK(h == 5.f);
+    CHECK(disc == 1.f);
+    T::finish<float, rt::IdOrder::rising>(h, disc, 7, staged, hit, true);
+    CHECK(hit.t == 4.f);
+    CHECK(hit.prim == 7);
+    // Centre (0, 0.5, -5): h = 5, off-axis (0, 0.5, 0), disc = 1 - 0.25 = 0.75 (exact); t = 5 - sqrt(0.75)
+    // = 4.13..., not closer than 4: the record keeps id 7.
+    REQUIRE(T::meet<float>(rt::SphereData{{0.f, 0.5f, -5.f}, 1.f}, staged, true, h, disc));
+    CHECK(h == 5.f);
+    CHECK(disc == 0.75f);
+    T::finish<float, rt::IdOrder::rising>(h, disc, 8, staged, hit, true);
+    CHECK(hit.t == 4.f);
+    CHECK(hit.prim == 7);
+    rt::Hit<float> fresh;
+    T::finish<float, rt::IdOrder::rising>(h, disc, 8, staged, fresh, true);
+    CHECK(fresh.t == 5.f - std::sqrt(0.75f));
+    CHECK(fresh.prim == 8);
+    // Centre (0, 2, -5): off-axis (0, 2, 0), disc = 1 - 4 = -3: the line misses; not in `active`
+    // either, no lane meets.
+    CHECK_FALSE(T::meet<float>(rt::SphereData{{0.f, 2.f, -5.f}, 1.f}, staged, true, h, disc));
+    CHECK(disc == -3.f);
+    CHECK_FALSE(T::meet<float>(rt::SphereData{{0.f, 0.f, -5.f}, 1.f}, staged, false, h, disc));
+}
+
+TEST_CASE("the sphere's staged steps give intersect's hit bit for bit, origins and centres on signed zeros",
+          "[kern][staged]") {
+    // The staged first step forms oc as c + (-e); intersect as c - e: IEEE 754 gives both the same
+    // bits (see the triangle's v + (-o) case below), so h, disc and t agree.
+    using T = rt::KindTests<rt::SphereKind>;
+    Rng rng(6107);
+    const float zeros[] = {0.f, -0.f};
+    int hits = 0;
+    for (int k = 0; k < 4000; ++k) {
+        rt::Ray<float> ray;
+        const bool on_zeros = k % 4 == 0;
+        ray.org = on_zeros ? V(zeros[rng.integer(0, 1)], zeros[rng.integer(0, 1)], zeros[rng.integer(0, 1)])
+                           : rng.in_box(4.f);
+        V c = rng.in_box(4.f);
+        if (on_zeros) c.x = zeros[rng.integer(0, 1)], c.y = zeros[rng.integer(0, 1)];  // on the axis through e
+        const float radius = rng.uniform(0.1f, 2.f);
+        ray.dir = on_zeros && rng.chance(0.5) ? V(0.f, 0.f, c.z < 0.f ? -1.f : 1.f)
+                                              : rt::normalize(c + rng.unit() * (radius * rng.uniform(0.f, 1.3f)) - ray.org);
+        ray.t_min = rng.chance(0.3) ? rng.uniform(0.f, 8.f) : 0.f;
+        const rt::SphereData s{{c.x, c.y, c.z}, radius};
+        rt::Hit<float> want, got;
+        if (rng.chance(0.3)) want.t = got.t = rng.uniform(0.5f, 10.f), want.prim = got.prim = 3;
+        const bool found = rt::intersect<float, rt::IdOrder::rising>(s, 40, ray, want, true);
+        const auto staged = T::staged_ray(ray);
+        float h = 0.f, disc = 0.f;
+        if (T::meet<float>(s, staged, true, h, disc)) T::finish<float, rt::IdOrder::rising>(h, disc, 40, staged, got, true);
+        CAPTURE(k, ray.org.x, ray.org.y, ray.org.z, c.x, c.y, c.z, radius);
+        CHECK(rt::test::bits(got.t) == rt::test::bits(want.t));
+        CHECK(got.prim == want.prim);
+        hits += found;
+    }
+    CHECK(hits > 1000);
+}
+
 TEST_CASE("the triangle test's two stages give solve_watertight's lanes after t_min and their t", "[kern][stages]") {
     using T = rt::KindTests<rt::TriangleKind>;
     Rng rng(6104);

@@ -163,8 +163,10 @@ std::vector<Isa> every_isa() {
 }
 
 TEST_CASE("sphere_list_hits gives the whole tie rule's hit in any order, at every width", "[kernels][list]") {
-    // 0, 1, 2 and odd counts: the scan's two hit records and its odd last primitive.
-    for (const int count : {0, 1, 2, 7, 64}) {
+    // 0, 1, 2 and odd counts: the scan's two hit records and its odd last primitive; 3 to 13: the
+    // staged scan's pairs in flight (geometry/list_scan.h, closest_in_list_staged: at 16 lanes two
+    // pairs ahead, its loop three pairs at a time), each tail after the loop.
+    for (const int count : {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 64, 65}) {
         const std::uint32_t seed = 9100u + std::uint32_t(count);
         CAPTURE(count, seed);
         Rng rng(seed);

@@ -27,7 +27,9 @@ struct LaneHits {
 /// - `static Data in_group(const LeafGroup<K>&, int k)` and `static Data at(const K::Arrays&,
 ///   std::size_t i)`: one primitive, to broadcast to every lane.
 /// Both forms run the same operations on the same values, so a ray and a primitive give the
-/// same bits whichever is in the lanes.
+/// same bits whichever is in the lanes. A kind may also provide the two-step broadcast test
+/// the list scan stages ahead (`staged`, `staged_ray`, `meet`, `finish`: geometry/list_scan.h,
+/// StagedTest; the spheres) or scan filtered (`filtered`: FilteredTest; the triangles).
 template <class Kind>
 struct KindTests;
 

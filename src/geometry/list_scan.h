@@ -14,7 +14,8 @@ RT_ISA_BEGIN
 /// Kinds whose broadcast test comes in two stages and is scanned filtered
 /// (KindTests<K>::filtered): the triangles. (Spheres are not: scanned so, they ran no faster at
 /// AVX-512 and executed a quarter more instructions at AVX2; nor pipelined without their early
-/// exit: docs/benchmarks.md, "Primitive kernels, kern session 6" and "session 7".)
+/// exit: docs/benchmarks.md, "Primitive kernels, kern session 6" and "session 7". They are
+/// staged with it: StagedTest below.)
 /// `KindTests<K>::first_kept(prim, ray, live, row)` keeps the first stage's values in
 /// `stage_rows` rows of lanes at `row` and returns every lane the primitive can hit;
 /// `second_kept(row, ray, t)` finishes the test from them: the lanes hit after t_min, and t.
@@ -72,6 +73,108 @@ RT_INLINE void closest_in_list_filtered(const typename K::Arrays& arrays, std::i
     hit.prim = simd::select(odd_wins, odd.prim, even.prim);
 }
 
+/// Kinds whose broadcast test comes in two steps, the first giving the lanes that can hit
+/// (KindTests<K>::staged): the spheres. `KindTests<K>::staged_ray(ray)` prepares the rays once
+/// per list; `meet(prim, staged, active, a, b)` is the first step (two rows of lanes into `a`,
+/// `b`; returns the lanes of `active` that can hit), `finish<Float, order>(a, b, id, staged, hit,
+/// meets)` the second, for the lanes of `meets`.
+template <class K>
+concept StagedTest = requires { requires KindTests<K>::staged; };
+
+/// Pairs of primitives whose first steps the staged scan has computed ahead of the pair it
+/// finishes: two at 16 lanes (32 vector registers), one at 4 and 8 (16 registers; two pairs
+/// ahead ran slower at AVX2).
+template <class Float>
+inline constexpr std::size_t staged_pairs_ahead = simd::lanes<Float> >= 16 ? 2 : 1;
+
+/// closest_in_list for kinds with a two-step test (StagedTest), on two hit records (even and
+/// odd primitives) as the plain scan, with the second step skipped where no lane meets the
+/// primitive. SIMD: software-pipelined: the first steps of the pair i + 2 staged_pairs_ahead
+/// come before the branches on pair i. The branch on whether some lane meets a primitive goes
+/// either way about half the time on rays in random order. Computed in the same iteration, the
+/// first step that decides it is a chain of about 25 dependent cycles (loads, subtractions,
+/// products, sums, a compare), so the branch resolved late; when it was mispredicted, the first
+/// steps after it were thrown away and computed again from the start, each next branch waiting
+/// for its own chain. Staged ahead, the branch's input is ready when it issues, and the first
+/// steps issued before it survive a misprediction (docs/benchmarks.md, "Primitive kernels,
+/// session 9"). Same operations on the same values as intersect: the same bits.
+template <class K, class Float, class Prepared>
+RT_INLINE void closest_in_list_staged(const typename K::Arrays& arrays, std::int32_t first_id, const Prepared& ray,
+                                      Hit<Float>& hit, const simd::Mask<Float>& active) {
+    using T = KindTests<K>;
+    const std::size_t n = K::size(arrays);
+    const auto staged = T::staged_ray(ray);
+    const auto meet = [&](std::size_t k, Float& a, Float& b) RT_INLINE_LAMBDA {
+        return T::meet(T::at(arrays, k), staged, active, a, b);
+    };
+    struct Step {
+        Float a = Float(0.f), b = Float(0.f);
+        simd::Mask<Float> m = simd::Mask<Float>(false);
+    };
+    const auto finish = [&](std::size_t k, const Step& p, Hit<Float>& h) RT_INLINE_LAMBDA {
+        // SIMD: skips the second step only when every lane missed.
+        if (simd::any(p.m))
+            T::template finish<Float, IdOrder::rising>(p.a, p.b, first_id + std::int32_t(k), staged, h, p.m);
+    };
+    // SIMD: the records are locals, `hit` is written once at the end (see closest_in_list).
+    Hit<Float> even = hit;
+    std::size_t i = 0;
+    if (n >= 2) {
+        Hit<Float> odd = even;
+        // The first steps of the pair i in p0 (even primitive), p1 (odd) and, `ahead` = 2, of the
+        // pair i + 2 in p2, p3.
+        constexpr std::size_t ahead = staged_pairs_ahead<Float>;
+        static_assert(ahead == 1 || ahead == 2);
+        Step p0, p1, p2, p3, p4, p5;
+        p0.m = meet(0, p0.a, p0.b), p1.m = meet(1, p1.a, p1.b);
+        if constexpr (ahead == 2)
+            if (n >= 4) p2.m = meet(2, p2.a, p2.b), p3.m = meet(3, p3.a, p3.b);
+        // The first steps of the pair i + 2 ahead into (ne, no), then pair i's second steps from (fe, fo).
+        const auto advance = [&](std::size_t j, const Step& fe, const Step& fo, Step& ne, Step& no) RT_INLINE_LAMBDA {
+            ne.m = meet(j + 2 * ahead, ne.a, ne.b), no.m = meet(j + 2 * ahead + 1, no.a, no.b);
+            finish(j, fe, even);
+            finish(j + 1, fo, odd);
+        };
+        // SIMD: unrolled by the ahead + 1 pairs in flight, each filling the slots the one before
+        // it freed: no copies from slot to slot.
+        if constexpr (ahead == 2) {
+            for (; i + 9 < n; i += 6) {
+                advance(i, p0, p1, p4, p5);
+                advance(i + 2, p2, p3, p0, p1);
+                advance(i + 4, p4, p5, p2, p3);
+            }
+        } else {
+            for (; i + 5 < n; i += 4) {
+                advance(i, p0, p1, p2, p3);
+                advance(i + 2, p2, p3, p0, p1);
+            }
+        }
+        for (; i + 2 * ahead + 1 < n; i += 2) {
+            advance(i, p0, p1, p4, p5);
+            if constexpr (ahead == 2) p0 = p2, p1 = p3, p2 = p4, p3 = p5;
+            else p0 = p4, p1 = p5;
+        }
+        finish(i, p0, even);
+        finish(i + 1, p1, odd);
+        i += 2;
+        if constexpr (ahead == 2)
+            if (i + 1 < n) {
+                finish(i, p2, even);
+                finish(i + 1, p3, odd);
+                i += 2;
+            }
+        const simd::Mask<Float> odd_wins = beats(odd.t, odd.prim, even.t, even.prim);
+        even.t = simd::select(odd_wins, odd.t, even.t);
+        even.prim = simd::select(odd_wins, odd.prim, even.prim);
+    }
+    if (i < n) {
+        Step p;
+        p.m = meet(i, p.a, p.b);
+        finish(i, p, even);
+    }
+    hit = even;
+}
+
 /// Every primitive of kind `K` in `arrays` (ids first_id + i) against the rays of `active`,
 /// closest hit: `hit` updated by the tie rule. `ray` is the kind's preparation of the rays
 /// (KindTests<K>::packet). Every id already in `hit` must be below first_id (no_hit is), so the
@@ -90,6 +193,7 @@ RT_INLINE void closest_in_list(const typename K::Arrays& arrays, std::int32_t fi
             closest_in_list_filtered<K>(arrays, first_id, ray, hit, active);
         return;
     }
+    if constexpr (StagedTest<K>) return closest_in_list_staged<K>(arrays, first_id, ray, hit, active);
     std::size_t i = 0;
     // SIMD: the records are locals, `hit` is written once at the end: updated through the
     // reference, the record went to memory at every hit (a 64-byte store per hit at AVX-512).

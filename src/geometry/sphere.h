@@ -29,7 +29,17 @@ struct SphereMeet {
     simd::Mask<Float> meets;  ///< disc >= 0
 };
 
-/// h and disc of SphereMeet, into `h` and `disc`.
+/// h and disc of SphereMeet from oc = c - e, into `h` and `disc` (the staged list scan's form).
+template <class Float>
+RT_INLINE void sphere_h_disc_oc(const Vec3<Float>& oc, const Float& radius2, const Vec3<Float>& dir, Float& h,
+                                Float& disc) {
+    h = dot(dir, oc);
+    const Vec3<Float> off_axis = oc - dir * h;
+    disc = radius2 - dot(off_axis, off_axis);
+}
+
+/// h and disc of SphereMeet, into `h` and `disc`. (The body of sphere_h_disc_oc after oc, not a
+/// call of it: see sphere_closer.)
 template <class Float>
 RT_INLINE void sphere_h_disc(const Vec3<Float>& center, const Float& radius2, const Vec3<Float>& org,
                              const Vec3<Float>& dir, Float& h, Float& disc) {
@@ -88,6 +98,23 @@ RT_INLINE simd::Mask<Float> sphere_t(const Vec3<Float>& center, const Float& rad
 template <class Float>
 RT_INLINE simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray, Float& t) {
     return sphere_t(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir, ray.t_min, t);
+}
+
+/// intersect's steps after its early exit, from sphere_h_disc's h and disc, for the staged list
+/// scan (KindTests<SphereKind>::finish): the lanes of `meets` (disc >= 0) whose root after t_min
+/// is closer than `hit` (see `closer`) are updated; returns those lanes. (intersect keeps its own
+/// copy of these four lines: called from it, they changed GCC's code for the renderer's BVH
+/// leaves; tests/kern_test.cpp, "[staged]", checks that both give the same bits.)
+template <class Float, IdOrder order = IdOrder::any>
+[[nodiscard]] RT_INLINE simd::Mask<Float> sphere_closer(const Float& h, const Float& disc, std::int32_t prim,
+                                                     const Ray<Float>& ray, Hit<Float>& hit,
+                                                     simd::Mask<Float> meets) {
+    simd::Mask<Float> ahead;
+    const Float t = sphere_root(h, disc, ray.t_min, ahead);
+    meets = meets && ahead && closer<Float, order>(hit, t, prim);
+    hit.t = simd::select(meets, t, hit.t);
+    hit.prim = simd::select(meets, simd::Int<Float>(prim), hit.prim);
+    return meets;
 }
 
 /// Nearest hit of each ray with sphere `s` (id `prim`); `ray.dir` must be unit length.
@@ -160,6 +187,39 @@ struct KindTests<SphereKind> {
         return {{g.v[0][k], g.v[1][k], g.v[2][k]}, g.v[3][k]};
     }
     [[nodiscard]] static SphereData at(const Spheres& s, std::size_t i) { return sphere_at(s, i); }
+
+    /// The broadcast test in two steps for the staged list scan (geometry/list_scan.h,
+    /// StagedTest): `meet` is intersect's first step (h and disc into `h`, `disc`; returns the
+    /// lanes of `active` with disc >= 0), `finish` its second (sphere_closer). The same
+    /// operations on the same values as intersect, so the same bits.
+    static constexpr bool staged = true;
+    /// The rays of a staged scan: the packet, its origin negated once per list.
+    template <class Float>
+    struct StagedRay {
+        const Ray<Float>& ray;
+        Vec3<Float> neg_org;
+    };
+    template <class Float>
+    [[nodiscard]] RT_INLINE static StagedRay<Float> staged_ray(const Ray<Float>& ray) {
+        return {ray, -ray.org};
+    }
+    /// SIMD: oc = c + (-e), which IEEE 754 defines as c - e (the same bits, signed zeros
+    /// included; a NaN lane of e stays NaN, and disc >= 0 rejects it either way). The add
+    /// takes the broadcast centre coordinate as its memory operand ({1to16} at AVX-512): one
+    /// instruction for the broadcast and the subtraction, three per sphere.
+    template <class Float>
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> meet(const SphereData& s, const StagedRay<Float>& r,
+                                                          const simd::Mask<Float>& active, Float& h, Float& disc) {
+        const Vec3<Float> oc{Float(s.center.x) + r.neg_org.x, Float(s.center.y) + r.neg_org.y,
+                             Float(s.center.z) + r.neg_org.z};
+        sphere_h_disc_oc(oc, Float(s.radius * s.radius), r.ray.dir, h, disc);
+        return active && disc >= Float(0.f);
+    }
+    template <class Float, IdOrder order>
+    RT_INLINE static void finish(const Float& h, const Float& disc, std::int32_t prim, const StagedRay<Float>& r,
+                                 Hit<Float>& hit, const simd::Mask<Float>& meets) {
+        (void)sphere_closer<Float, order>(h, disc, prim, r.ray, hit, meets);
+    }
 };
 
 /// Outward unit normal at a point p on the sphere: normalize(p - center).
