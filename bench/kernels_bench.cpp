@@ -138,7 +138,10 @@ enum class ListRun { kernel, ceiling };
 /// 1024 rays against a list of 64 primitives per iteration (ProbeKernels::sphere_list_hits /
 /// triangle_list_hits: the brute-force scan of geometry/list_scan.h), or the kernel's ceiling on
 /// the same data, run in the same process so that the ratio of the two is a figure the
-/// machine's load cancels from. items = ray-primitive tests.
+/// machine's load cancels from. items = ray-primitive tests. For spheres the ceiling is the
+/// branch-free form (every packet-sphere takes the square root): the list kernel, which skips
+/// it where no lane meets the sphere, runs above it (docs/benchmarks.md, "Primitive kernels,
+/// session 9").
 // SIMD: the hit record stays in registers across the list.
 void BM_primitive_list(benchmark::State& state, Isa isa, bool triangle, ListRun run) {
     if (!rt::bench::isa_available(state, isa)) return;
