@@ -349,3 +349,61 @@ TEST_CASE("09_no_supersampling's wavefront renders packet mode's bits with its c
         if (rt::simd::isa_lanes(isa) == 8) CHECK(wf.counters.bounces[0].seconds_compact > 0);
     });
 }
+
+TEST_CASE("a thread's queues that its tiles never push to stay unmade from tile to tile", "[wave][queue]") {
+    // 02_triangle: one material, max_depth 0, no lights. No camera ray is queued, none is
+    // spawned and no shadow ray is cast, so three tiles in a row on one thread's queues make no
+    // ray queue, size nothing for binning, and the stand-in for the unused queues stays empty
+    // and unsized (it is made once per thread, not once per tile). Every stretch of each tile
+    // is booked to depth 0's intersect stage; no other stage runs.
+    const rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/assignment/02_triangle.json");
+    const rt::SceneData data = rt::make_scene_data(scene, 1);
+    REQUIRE(data.render.max_depth == 0);
+    REQUIRE(data.materials.type.size() == 1u);
+    rt::WavefrontQueues q;
+    q.prepare(int(data.lights.size()));
+    rt::RenderCounters counters;
+    rt::FilmTile film;
+    const int tiles[3][4] = {{0, 0, 16, 16}, {16, 0, 16, 16}, {32, 16, 8, 14}};
+    for (const auto& t : tiles) {
+        film.reset(t[0], t[1], t[2], t[3]);
+        rt::Wavefront<float>(data, film, counters, q).render_tile();
+        CHECK(q.depth.empty());
+        CHECK(q.unused.size == 0);
+        CHECK(q.unused.capacity == 0);
+        CHECK_FALSE(q.binning);
+        CHECK_FALSE(q.camera);
+        CHECK(q.shadow.size == 0);
+    }
+    REQUIRE(!counters.bounces.empty());
+    const rt::BounceStats& b = counters.bounces[0];
+    CHECK(b.rays == 16u * 16u + 16u * 16u + 8u * 14u);  // 624 camera rays, one sample each
+    CHECK(b.shadow_rays == 0u);
+    CHECK(b.seconds_intersect > 0);
+    CHECK(b.seconds_shade == 0);
+    CHECK(b.seconds_compact == 0);
+    CHECK(b.seconds_shadow == 0);
+}
+
+TEST_CASE("a wavefront tile's stage times add up to no more than the thread's time in its tiles", "[wave][stats]") {
+    // The stages are laps of one clock inside each tile: each stretch is booked to one stage,
+    // once, so their sum over every depth cannot exceed the wall time the renderer measured
+    // around the same tiles (ThreadTime::busy_seconds), and is > 0.
+    for (const char* file : {"/scenes/assignment/03_blinn_phong_sphere.json", "/scenes/showcase.json"}) {
+        rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + file);
+        scene.camera.width = 48;
+        scene.camera.height = 40;
+        scene.render.samples = 1;
+        for (rt::simd::Isa isa : rt::simd::built_isas()) {
+            if (!rt::simd::cpu_supports(isa)) continue;
+            INFO(file << " isa " << rt::simd::isa_name(isa));
+            const rt::RenderResult r = render(scene, rt::Mode::wavefront, isa);
+            double staged = 0;
+            for (const rt::BounceStats& b : r.counters.bounces)
+                staged += b.seconds_intersect + b.seconds_shade + b.seconds_compact + b.seconds_shadow;
+            REQUIRE(r.thread_times.size() == 1u);
+            CHECK(staged > 0);
+            CHECK(staged <= r.thread_times[0].busy_seconds);
+        }
+    }
+}

@@ -71,6 +71,9 @@ struct WavefrontQueues {
     simd::AlignedArray<std::int32_t> order;        ///< the mixed slots binned by key (render/bin.h)
     std::vector<int> offsets;
     ShadowQueue shadow;
+    /// Stands for the queues a tile never pushes to (never sized, always empty): made once per
+    /// thread, not once per tile.
+    RayQueue unused;
     int lights = -1;
     bool binning = false;  ///< hits, key, order and mixed are sized (prepare_binning)
     bool camera = false;   ///< primary_hits is sized (prepare_camera)
@@ -135,7 +138,7 @@ public:
         // In a scene of one material (or, at 16 lanes, of one material type: bin_camera_packets)
         // no camera ray is queued, and at max_depth 0 none is spawned: those queues stay unmade
         // (`unused`, never pushed to, holds nothing).
-        RayQueue unused;
+        RayQueue& unused = q_.unused;
         if (bin_camera_) q_.prepare_camera();
         else if (scene_.render.max_depth > 0) q_.prepare_binning();  // for flush
         RayQueue& primary = bin_camera_ ? q_.camera_queue() : unused;
@@ -184,8 +187,7 @@ public:
             if (primary.size + w > wavefront_chunk) drain(true, wavefront_chunk);
         };
         for_each_primary_packet<Float>(scene_, film_, packet);
-        drain(primary.size > 0, 0);
-        clock_.stop();
+        drain(primary.size > 0, 0);  // its lap ends the tile's last stage
         RT_ASSERT(!pending(0));  // every queue traced: no ray carries over into the next tile
     }
 
@@ -211,8 +213,6 @@ private:
         }
         /// The running stage's seconds (to come back to after a nested stage).
         [[nodiscard]] double& running() const { return *running_; }
-        /// Ends the running stage.
-        void stop() { lap(*running_); }
 
     private:
         double* running_ = nullptr;
