@@ -128,13 +128,19 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     out.refract_active = simd::Mask<Float>(false);
 
     const simd::Mask<Float> escaped = active && simd::float_mask<Float>(hit.prim == Int(no_hit));
-    // Beer's law over the ray's whole length: an escaped ray inside a medium is absorbed.
-    add_term<Observer>(film, Term::background, in.pixel,
-                       in.weight * beer(in.medium, Float(__builtin_inff())) * V(rs.background), escaped);
-    active = active && !escaped;
-    if (simd::none(active)) return out;
+    // SIMD: Beer's factor is 1 in every channel whose attenuation is not > 0 (shading/dielectric.h),
+    // and w * 1 is w, so a packet none of whose lanes travels through a medium (every camera
+    // packet, every ray reflected outside) skips the six exps: the same bits.
+    const bool in_medium = simd::any(active && (in.medium.x > zero || in.medium.y > zero || in.medium.z > zero));
+    if (simd::any(escaped)) {
+        // Beer's law over the ray's whole length: an escaped ray inside a medium is absorbed.
+        const V escaped_weight = in_medium ? in.weight * beer(in.medium, Float(__builtin_inff())) : in.weight;
+        add_term<Observer>(film, Term::background, in.pixel, escaped_weight * V(rs.background), escaped);
+        active = active && !escaped;
+        if (simd::none(active)) return out;
+    }
 
-    const V weight = in.weight * beer(in.medium, hit.t);
+    const V weight = in_medium ? in.weight * beer(in.medium, hit.t) : in.weight;
     const V& d = in.ray.dir;
     const V p = in.ray.org + d * hit.t;
 
