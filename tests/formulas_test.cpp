@@ -503,6 +503,28 @@ TEST_CASE("Beer's law for an escaped ray (t = inf): 0 where a > 0, 1 where a = 0
     CHECK(b.z == 1.f);  // 0 * inf would be NaN: the a = 0 channel must not compute it
 }
 
+TEST_CASE("Beer's factor in vacuum (a = 0) is exactly 1 at every distance, so a weight keeps its bits", "[formula]") {
+    // shade() (render/path.h) skips Beer's law for packets with no lane in a medium and keeps
+    // the weight as it is: that is only the same picture if exp is never reached at a = 0 and
+    // w * 1 == w bit for bit. Distances: 0, a denormal, one, a large hit, an escaped ray.
+    const float distances[] = {0.f, 1e-40f, 1.f, 3.0e38f, inf};
+    const V weights[] = {V(1.f, 1.f, 1.f), V(0.3f, 0.05f, 0.9f), V(1e-30f, 0.f, 6.5e-4f)};
+    for (const float t : distances) {
+        const V b = rt::beer<float>(V(0.f, 0.f, 0.f), t);
+        CHECK(bits(b.x) == bits(1.f));
+        CHECK(bits(b.y) == bits(1.f));
+        CHECK(bits(b.z) == bits(1.f));
+        for (const V& w : weights) {
+            const V wb = w * b;
+            CHECK(bits(wb.x) == bits(w.x));
+            CHECK(bits(wb.y) == bits(w.y));
+            CHECK(bits(wb.z) == bits(w.z));
+        }
+    }
+    // Negative zero is not > 0 either: it too gives exactly 1 (the skip tests a > 0, as beer does).
+    CHECK(bits(rt::beer<float>(V(-0.f, 0.f, 0.f), 2.f).x) == bits(1.f));
+}
+
 // ---- exp and pow (Cephes) ------------------------------------------------------------------
 
 TEST_CASE("rt::exp against std::exp: within 2 ulp over its range", "[formula]") {

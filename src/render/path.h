@@ -130,9 +130,13 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     const simd::Mask<Float> escaped = active && simd::float_mask<Float>(hit.prim == Int(no_hit));
     // SIMD: Beer's factor is 1 in every channel whose attenuation is not > 0 (shading/dielectric.h),
     // and w * 1 is w, so a packet none of whose lanes travels through a medium (every camera
-    // packet, every ray reflected outside) skips the six exps: the same bits.
-    const bool in_medium = simd::any(active && (in.medium.x > zero || in.medium.y > zero || in.medium.z > zero));
-    if (simd::any(escaped)) {
+    // packet, every ray reflected outside) skips the six exps, and one without an escaped lane
+    // the background term: the same bits. The scalar reference (width 1) evaluates both as
+    // written, every time.
+    constexpr bool reference = simd::is_scalar<Float>;
+    const bool in_medium =
+        reference || simd::any(active && (in.medium.x > zero || in.medium.y > zero || in.medium.z > zero));
+    if (reference || simd::any(escaped)) {
         // Beer's law over the ray's whole length: an escaped ray inside a medium is absorbed.
         const V escaped_weight = in_medium ? in.weight * beer(in.medium, Float(__builtin_inff())) : in.weight;
         add_term<Observer>(film, Term::background, in.pixel, escaped_weight * V(rs.background), escaped);
