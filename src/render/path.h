@@ -318,6 +318,11 @@ template <class Observer = NullObserver, class Float, class CastShadow>
         const Float tw = max_component(t.weight);
         out.refract_active = refracts && tw >= Float(rs.min_weight) && tw > zero;
     }
+    const Float rw = max_component(reflect_weight);
+    out.reflect_active = active && rw >= Float(rs.min_weight) && rw > zero;
+    // SIMD: most packets reflect nothing (matte hits: km = 0); their reflected ray is never read
+    // (callers test reflect_active first), so it is not built. The reference builds it always.
+    if (!reference && simd::none(out.reflect_active)) return out;
     PathRay<Float>& r = out.reflect;
     r.ray.org = above;
     r.ray.dir = reflect(d, n_sf);
@@ -327,8 +332,6 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     r.weight = reflect_weight;
     r.medium = in.medium;  // a reflected ray stays on the side it came from
     r.pixel = in.pixel;
-    const Float rw = max_component(reflect_weight);
-    out.reflect_active = active && rw >= Float(rs.min_weight) && rw > zero;
     return out;
 }
 
