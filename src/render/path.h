@@ -128,13 +128,23 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     out.refract_active = simd::Mask<Float>(false);
 
     const simd::Mask<Float> escaped = active && simd::float_mask<Float>(hit.prim == Int(no_hit));
-    // Beer's law over the ray's whole length: an escaped ray inside a medium is absorbed.
-    add_term<Observer>(film, Term::background, in.pixel,
-                       in.weight * beer(in.medium, Float(__builtin_inff())) * V(rs.background), escaped);
-    active = active && !escaped;
-    if (simd::none(active)) return out;
+    // SIMD: Beer's factor is 1 in every channel whose attenuation is not > 0 (shading/dielectric.h),
+    // and w * 1 is w, so a packet none of whose lanes travels through a medium (every camera
+    // packet, every ray reflected outside) skips the six exps, and one without an escaped lane
+    // the background term: the same bits. The scalar reference (width 1) evaluates both as
+    // written, every time.
+    constexpr bool reference = simd::is_scalar<Float>;
+    const bool in_medium =
+        reference || simd::any(active && (in.medium.x > zero || in.medium.y > zero || in.medium.z > zero));
+    if (reference || simd::any(escaped)) {
+        // Beer's law over the ray's whole length: an escaped ray inside a medium is absorbed.
+        const V escaped_weight = in_medium ? in.weight * beer(in.medium, Float(__builtin_inff())) : in.weight;
+        add_term<Observer>(film, Term::background, in.pixel, escaped_weight * V(rs.background), escaped);
+        active = active && !escaped;
+        if (simd::none(active)) return out;
+    }
 
-    const V weight = in.weight * beer(in.medium, hit.t);
+    const V weight = in_medium ? in.weight * beer(in.medium, hit.t) : in.weight;
     const V& d = in.ray.dir;
     const V p = in.ray.org + d * hit.t;
 
@@ -308,6 +318,11 @@ template <class Observer = NullObserver, class Float, class CastShadow>
         const Float tw = max_component(t.weight);
         out.refract_active = refracts && tw >= Float(rs.min_weight) && tw > zero;
     }
+    const Float rw = max_component(reflect_weight);
+    out.reflect_active = active && rw >= Float(rs.min_weight) && rw > zero;
+    // SIMD: most packets reflect nothing (matte hits: km = 0); their reflected ray is never read
+    // (callers test reflect_active first), so it is not built. The reference builds it always.
+    if (!reference && simd::none(out.reflect_active)) return out;
     PathRay<Float>& r = out.reflect;
     r.ray.org = above;
     r.ray.dir = reflect(d, n_sf);
@@ -317,8 +332,6 @@ template <class Observer = NullObserver, class Float, class CastShadow>
     r.weight = reflect_weight;
     r.medium = in.medium;  // a reflected ray stays on the side it came from
     r.pixel = in.pixel;
-    const Float rw = max_component(reflect_weight);
-    out.reflect_active = active && rw >= Float(rs.min_weight) && rw > zero;
     return out;
 }
 
