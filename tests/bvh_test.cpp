@@ -770,6 +770,9 @@ void check_wide(const rt::WideBvh& w, const TestScene& s) {
             const rt::TriangleGroup& t = triangles[tg];
             const rt::SphereGroup& b = spheres[sg];
             if (t.count + b.count == 0) p.add("empty leaf");
+            // The one-ray group test at AVX2 and AVX-512 reads a named group's rows, never its
+            // count (bvh/leaf.h, one_ray_group): a group a leaf names holds a primitive.
+            if ((tg > 0 && t.count == 0) || (sg > 0 && b.count == 0)) p.add("a leaf names an empty group");
             check_lanes(t.id, t.count, "triangle");
             check_lanes(b.id, b.count, "sphere");
             for (int l = 0; l < t.count; ++l) {

@@ -117,3 +117,39 @@ TEST_CASE("Traversal: rays through shared vertices of a grid find the lowest id 
     const std::size_t hits = rt::test::check_against_brute_force(data, rays, rng, scene.path);
     CHECK(hits > rays.count / 2);
 }
+
+TEST_CASE("Traversal: a leaf group of two triangles, its six padded lanes copies of the second, hits by id at every width", "[trav]") {
+    // Two triangles at z = 0 make one leaf: a group of 2, lanes 2 to 7 repeating the second
+    // (geometry/leaf_group.h, pad_group). The one-ray test at AVX2 and AVX-512 tests all 8
+    // lanes without reading the count (bvh/leaf.h): a ray through the second triangle must
+    // still report id 1, and a ray beside both must miss.
+    rt::Scene scene = empty_scene("two triangles, one leaf");
+    add_triangle(scene, V(0, 0, 0), V(1, 0, 0), V(0, 1, 0));
+    add_triangle(scene, V(2, 0, 0), V(3, 0, 0), V(2, 1, 0));
+    const rt::SceneData data = rt::make_scene_data(scene);
+    REQUIRE(data.wide.groups_of<rt::TriangleKind>().size() == 2);  // group 0 (none) and the leaf's
+    CHECK(data.wide.groups_of<rt::TriangleKind>()[1].count == 2);
+    // Straight down from z = 5 onto (2.25, 0.25), inside the second triangle: t = 5, id 1.
+    rt::Ray<float> down;
+    down.org = V(2.25f, 0.25f, 5);
+    down.dir = V(0, 0, -1);
+    const rt::Hit<float> want = rt::brute_force_closest<float>(data, down, true);
+    CHECK(want.t == 5.f);
+    CHECK(want.prim == 1);
+    Rng rng(9401);
+    Rays rays(2000);
+    rays.set(0, down.org, down.dir);
+    rays.set(1, V(1.5f, 0.25f, 5), V(0, 0, -1));  // between the two: no hit
+    for (std::size_t i = 2; i < rays.count; ++i) {
+        // Three rays in four aimed inside a triangle (u + v < 1 of its legs), one anywhere near.
+        float u = rng.uniform(0.f, 1.f), v = rng.uniform(0.f, 1.f);
+        if (u + v >= 1.f) u = 1.f - u, v = 1.f - v;
+        const V target = i % 4 == 3 ? V(rng.uniform(-0.5f, 3.5f), rng.uniform(-0.5f, 1.5f), 0)
+                                    : V(i % 4 == 1 ? 2.f + u : u, v, 0);
+        const V o = target + V(rng.uniform(-3.f, 3.f), rng.uniform(-3.f, 3.f), i % 2 == 0 ? 4.f : -4.f);
+        rays.set(i, o, rt::normalize(target - o));
+    }
+    CHECK(rt::brute_force_closest<float>(data, rays.ray(1), true).prim == rt::no_hit);
+    const std::size_t hits = rt::test::check_against_brute_force(data, rays, rng, scene.path);
+    CHECK(hits > rays.count / 2);
+}

@@ -94,17 +94,25 @@ template <class Float, class... K>
     return PerKind<KindSlot<K, decltype(KindTests<K>::packet(ray))>...>{{KindTests<K>::packet(ray)}...};
 }
 
-/// One ray (its preparation `prepared` for kind K, t_min `t_min`) against group `g` (SIMD:
-/// primitives in lanes). Closest hit (`any_hit` false): (t, id) updated in place, `t` the
-/// segment's far end so far; returns false. Any hit: returns true if something blocks
-/// (t_min, t). Counters::tests(n) counts the primitives tested (n per chunk of the group).
+/// One ray (its preparation `prepared` for kind K, t_min `t_min`) against group `g`, which holds
+/// at least one primitive (SIMD: primitives in lanes). Closest hit (`any_hit` false): (t, id)
+/// updated in place, `t` the segment's far end so far; returns false. Any hit: returns true if
+/// something blocks (t_min, t). Counters::tests(n) counts the primitives tested (n per chunk of
+/// the group).
 template <class Float, bool any_hit, class Counters, class K>
 RT_INLINE bool one_ray_group(const LeafGroup<K>& g, const typename KindTests<K>::One& prepared, float t_min, float& t,
                              std::int32_t& id) {
     constexpr int step = row_lanes<Float>;
     const simd::Mask<Float> live = row_mask<Float>();
+    RT_ASSERT(g.count > 0);
+    // Where one chunk holds the whole group (AVX2, AVX-512), the test does not read `count`: it
+    // lies after the rows and ids (geometry/leaf_group.h), on a cache line that a group with no
+    // candidate lane does not otherwise need (docs/benchmarks.md, "One-ray walk and memory,
+    // session 9"). Padded lanes repeat the last primitive, so the full chunk gives the group's
+    // answer.
+    const int count = step >= group_lanes && !counting<Counters> ? step : g.count;
     bool blocked = false;
-    for (int c = 0; c < g.count && !blocked; c += step) {
+    for (int c = 0; c < count && !blocked; c += step) {
         if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
         Float t_hit;
         const simd::Mask<Float> hits = KindTests<K>::template group<Float>(g, c, prepared, live, t_hit);
