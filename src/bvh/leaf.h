@@ -110,9 +110,9 @@ RT_INLINE bool one_ray_group(const LeafGroup<K>& g, const typename KindTests<K>:
     // candidate lane does not otherwise need (docs/benchmarks.md, "One-ray walk and memory,
     // session 9"). Padded lanes repeat the last primitive, so the full chunk gives the group's
     // answer.
-    const int count = step >= group_lanes && !counting<Counters> ? step : g.count;
+    constexpr bool whole = step >= group_lanes && !counting<Counters>;
     bool blocked = false;
-    for (int c = 0; c < count && !blocked; c += step) {
+    for (int c = 0; (whole ? c == 0 : c < g.count) && !blocked; c += step) {
         if constexpr (counting<Counters>) Counters::tests(std::min(step, g.count - c));
         Float t_hit;
         const simd::Mask<Float> hits = KindTests<K>::template group<Float>(g, c, prepared, live, t_hit);
