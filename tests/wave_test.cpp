@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "core/frame_memory.h"
 #include "render/bin.h"
 #include "render/queue.h"
 #include "render/renderer.h"
@@ -406,4 +407,75 @@ TEST_CASE("a wavefront tile's stage times add up to no more than the thread's ti
             CHECK(staged <= r.thread_times[0].busy_seconds);
         }
     }
+}
+
+TEST_CASE("a frame arena carves 64-byte aligned pieces from one 2 MiB block and opens another when full", "[wave][arena]") {
+    constexpr std::size_t mib = std::size_t(1) << 20;
+    {
+        rt::FrameArena arena;
+        CHECK(arena.blocks() == 0u);
+        char* a = static_cast<char*>(arena.take(100));  // rounded up to 128 bytes
+        char* b = static_cast<char*>(arena.take(10));   // 64
+        char* c = static_cast<char*>(arena.take(64));
+        CHECK(arena.blocks() == 1u);
+        CHECK(reinterpret_cast<std::uintptr_t>(a) % (2 * mib) == 0);  // a frame block: on a huge page
+        CHECK(b == a + 128);
+        CHECK(c == a + 192);
+        // 2 MiB - 256 bytes are left: a piece of 2 MiB - 256 fits, one more byte does not.
+        char* d = static_cast<char*>(arena.take(2 * mib - 256));
+        CHECK(d == a + 256);
+        CHECK(arena.blocks() == 1u);
+        char* e = static_cast<char*>(arena.take(1));
+        CHECK(arena.blocks() == 2u);
+        CHECK(reinterpret_cast<std::uintptr_t>(e) % (2 * mib) == 0);
+        // A piece larger than a block gets a block of its own, rounded up to whole 2 MiB pages.
+        char* f = static_cast<char*>(arena.take(3 * mib));
+        CHECK(arena.blocks() == 3u);
+        f[3 * mib - 1] = 1;  // all of it is there
+        CHECK_THROWS_AS(arena.take(std::size_t(1) << 50), std::bad_alloc);
+        CHECK(arena.blocks() == 3u);
+    }
+    // Its three blocks went back to the kept ones, the newest there (frame_blocks_kept is 4).
+    CHECK(rt::frame_blocks_held() >= 3);
+}
+
+TEST_CASE("a thread's wavefront queues but the shadow queue are carved from one frame block, each sized once", "[wave][arena]") {
+    // showcase: mixed materials, reflections and refractions, two lights: every queue of the
+    // thread is used. Queue arrays are padded to 16 lanes plus one packet: a depth queue's
+    // 3 x 512 rays take 1552 elements per field (6208 bytes, a multiple of 64), a chunk's 512
+    // hits 528 (2112 bytes), so within the arena an array follows the one before, end to end.
+    rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/showcase.json");
+    const rt::SceneData data = rt::make_scene_data(scene, 1);
+    REQUIRE(data.render.max_depth >= 2);
+    rt::WavefrontQueues q;
+    q.prepare(int(data.lights.size()));
+    rt::RenderCounters counters;
+    rt::FilmTile film;
+    const int tiles[2][4] = {{0, 0, 32, 32}, {200, 100, 32, 32}};
+    for (const auto& t : tiles) {
+        film.reset(t[0], t[1], t[2], t[3]);
+        rt::Wavefront<float>(data, film, counters, q).render_tile();
+    }
+    REQUIRE(q.depth.size() >= 2u);
+    CHECK(q.arena.blocks() == 1u);
+    const rt::RayQueue& d1 = *q.depth[1];
+    CHECK(d1.capacity == 1536);
+    CHECK(d1.oy.data() == d1.ox.data() + 1552);
+    CHECK(reinterpret_cast<const char*>(d1.pixel.data()) == reinterpret_cast<const char*>(d1.ox.data()) + 12 * 6208);
+    CHECK(q.hits.prim.data() == reinterpret_cast<const std::int32_t*>(q.hits.t.data() + 528));  // 512 hits: 528
+    CHECK(q.shadow.capacity == 512);  // the shadow queue has memory of its own
+    // Another scene's light count keeps the shadow queue where it is (no second sizing).
+    const float* shadow_ox = q.shadow.ox.data();
+    q.prepare(int(data.lights.size()) + 1);
+    CHECK(q.shadow.ox.data() == shadow_ox);
+    CHECK(q.shadow.size == 0);
+    CHECK(q.arena.blocks() == 1u);
+}
+
+TEST_CASE("a queue sized without an arena owns zeroed memory", "[wave][arena]") {
+    rt::ShadowQueue q;
+    q.reserve(40);  // padded to 48, plus 16 of slack
+    CHECK(q.ox.capacity() == 64u);
+    CHECK(reinterpret_cast<std::uintptr_t>(q.ox.data()) % 64 == 0);
+    for (std::size_t i = 0; i < 64; ++i) CHECK(q.pixel[i] == 0);
 }

@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <cstdlib>
 #include <mutex>
+#include <new>
+#include <vector>
 
 #include "simd/aligned.h"
 
@@ -105,5 +107,51 @@ inline void frame_release(void* p, std::size_t bytes) noexcept {
     const std::lock_guard<std::mutex> hold(k.lock);
     return k.count;
 }
+
+/// Many small arrays that live as long as their owner (a thread's wavefront queues) carved from
+/// frame blocks: one 2 MiB block, on a huge page, holds what would otherwise be ~100 fresh 4 KiB
+/// pages, each a first-touch fault (docs/benchmarks.md, "Wavefront memory, session 9, round 2").
+/// Nothing is given back before the arena is destroyed, which releases its blocks to the kept
+/// ones (frame_release), so a thread made for the next frame finds them there.
+class FrameArena {
+public:
+    /// The size of a block, unless one request needs more.
+    static constexpr std::size_t block_bytes = simd::huge_page;
+
+    FrameArena() = default;
+    FrameArena(const FrameArena&) = delete;
+    FrameArena& operator=(const FrameArena&) = delete;
+    ~FrameArena() {
+        for (const frame_memory_detail::Block& b : blocks_) frame_release(b.p, b.size);
+    }
+
+    /// `bytes` of memory, 64-byte aligned, its contents unspecified, valid until the arena is
+    /// destroyed. A request that does not fit the current block's rest opens a new block (the
+    /// rest is not used again). Throws std::bad_alloc.
+    [[nodiscard]] void* take(std::size_t bytes) {
+        if (bytes > (std::size_t(1) << 48)) throw std::bad_alloc();
+        bytes = (bytes + 63) / 64 * 64;
+        if (bytes > left_) {
+            const std::size_t size = bytes > block_bytes ? frame_block_size(bytes) : block_bytes;
+            blocks_.reserve(blocks_.size() + 1);  // before the allocation: no block is lost to a throw
+            void* p = frame_allocate(size);
+            blocks_.push_back(frame_memory_detail::Block{p, size});
+            next_ = static_cast<char*>(p);
+            left_ = size;
+        }
+        void* p = next_;
+        next_ += bytes;
+        left_ -= bytes;
+        return p;
+    }
+
+    /// How many blocks the arena holds (for tests).
+    [[nodiscard]] std::size_t blocks() const { return blocks_.size(); }
+
+private:
+    std::vector<frame_memory_detail::Block> blocks_;
+    char* next_ = nullptr;
+    std::size_t left_ = 0;
+};
 
 }  // namespace rt

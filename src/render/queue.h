@@ -5,9 +5,13 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
 #include <type_traits>
 
 #include "core/assert.h"
+#include "core/frame_memory.h"
 #include "render/path.h"
 #include "simd/aligned.h"
 #include "simd/compact.h"
@@ -45,7 +49,7 @@
 
 // What a field list makes of each of its lines: an array, a count, and a visit of the array with
 // the ray member it holds (`f(q.name, r.member)`), or with the same array of another queue, in the list's order.
-#define RT_QUEUE_ARRAY(type, name, member) simd::AlignedArray<type> name;
+#define RT_QUEUE_ARRAY(type, name, member) QueueArray<type> name;
 #define RT_QUEUE_COUNT(type, name, member) +1
 #define RT_QUEUE_VISIT(type, name, member) f(q.name, r.member);
 #define RT_QUEUE_VISIT_ARRAY(type, name, member) f(q.name);
@@ -69,6 +73,44 @@
     };
 
 namespace rt {
+
+/// A queue's array: zeroed, 64-byte aligned, padded like simd::AlignedArray (the widest packet
+/// plus one of slack), its memory either its own or carved from a FrameArena (a thread's
+/// wavefront queues: one huge page instead of ~100 first touches of 4 KiB pages).
+template <class T>
+class QueueArray {
+public:
+    /// Makes room for `capacity` elements (padded), all zero, from `arena` when given (the
+    /// arena's memory stays taken until the arena goes), else its own allocation.
+    void reset(std::size_t capacity, FrameArena* arena = nullptr) {
+        const std::size_t n = simd::padded(capacity) + simd::max_lanes;
+        T* p;
+        if (arena != nullptr) {
+            p = static_cast<T*>(arena->take(n * sizeof(T)));
+            own_.reset();
+        } else {
+            own_.reset(static_cast<T*>(simd::allocate_aligned(n * sizeof(T), 64)));
+            p = own_.get();
+        }
+        std::memset(p, 0, n * sizeof(T));
+        data_ = p;
+        capacity_ = n;
+    }
+    [[nodiscard]] T* data() { return data_; }
+    [[nodiscard]] const T* data() const { return data_; }
+    [[nodiscard]] T& operator[](std::size_t i) { return data_[i]; }
+    [[nodiscard]] const T& operator[](std::size_t i) const { return data_[i]; }
+    [[nodiscard]] std::size_t capacity() const { return capacity_; }
+
+private:
+    struct Free {
+        void operator()(T* p) const { std::free(p); }
+    };
+    std::unique_ptr<T, Free> own_;
+    T* data_ = nullptr;
+    std::size_t capacity_ = 0;
+};
+
 RT_ISA_BEGIN
 
 RT_QUEUE_FIELDS(PathRayFields, PathRay, RT_PATH_RAY_FIELDS)
@@ -85,8 +127,9 @@ struct Queue : Fields {
     /// Reallocates every array for `n` rays (zeroed) and empties the queue. Cold (once per
     /// thread): GCC then keeps its allocations out of line instead of spending the translation
     /// unit's inlining budget on them, which the shading loop needs (docs/benchmarks.md).
-    [[gnu::cold]] void reserve(int n) {
-        Fields::each_array(*this, [n](auto& a) { a.reset(std::size_t(n)); });
+    /// From `arena` when given (QueueArray).
+    [[gnu::cold]] void reserve(int n, FrameArena* arena = nullptr) {
+        Fields::each_array(*this, [n, arena](auto& a) { a.reset(std::size_t(n), arena); });
         capacity = n;
         size = 0;
     }
@@ -100,9 +143,12 @@ using ShadowQueue = Queue<ShadowRayFields>;
 
 /// Closest-hit results of a queue, index for index.
 struct HitQueue {
-    simd::AlignedArray<float> t;
-    simd::AlignedArray<std::int32_t> prim;
-    [[gnu::cold]] void reserve(int n) { t.reset(std::size_t(n)); prim.reset(std::size_t(n)); }
+    QueueArray<float> t;
+    QueueArray<std::int32_t> prim;
+    [[gnu::cold]] void reserve(int n, FrameArena* arena = nullptr) {
+        t.reset(std::size_t(n), arena);
+        prim.reset(std::size_t(n), arena);
+    }
 };
 
 /// Rays i .. i + lanes - 1 of `q` (i a multiple of the lane count), with t_min = 0.

@@ -63,12 +63,17 @@ inline constexpr int in_place_camera_lanes = 16;
 
 /// Queues of one thread, reused from tile to tile (sized to stay in L2).
 struct WavefrontQueues {
+    /// The arrays below but the shadow queue, each sized once per thread, are carved from it: a
+    /// huge page (a 2 MiB frame block) rather than up to ~100 fresh 4 KiB pages, each a
+    /// first-touch fault of 5-17 us on the VMs we measure on (docs/benchmarks.md, "Wavefront
+    /// memory, session 9, round 2").
+    FrameArena arena;
     std::vector<std::unique_ptr<RayQueue>> depth;  ///< ray queue per bounce, made on first use
     HitQueue hits;                                 ///< closest hits of the chunk being traced (depth >= 1)
     HitQueue primary_hits;                         ///< closest hits of the queued camera rays
-    simd::AlignedArray<std::int32_t> key;          ///< material + 1 per ray (0: escaped)
+    QueueArray<std::int32_t> key;                  ///< material + 1 per ray (0: escaped)
     std::vector<int> mixed;                        ///< chunk slots of the rays in mixed packets
-    simd::AlignedArray<std::int32_t> order;        ///< the mixed slots binned by key (render/bin.h)
+    QueueArray<std::int32_t> order;                ///< the mixed slots binned by key (render/bin.h)
     std::vector<int> offsets;
     ShadowQueue shadow;
     /// Stands for the queues a tile never pushes to (never sized, always empty): made once per
@@ -86,28 +91,32 @@ struct WavefrontQueues {
     RayQueue& at(int d) {
         while (depth.size() <= std::size_t(d)) {
             depth.push_back(std::make_unique<RayQueue>());
-            if (depth.size() > 1) depth.back()->reserve(3 * wavefront_chunk);
+            if (depth.size() > 1) depth.back()->reserve(3 * wavefront_chunk, &arena);
         }
         return *depth[std::size_t(d)];
     }
     /// Queue 0, sized on first use.
     RayQueue& camera_queue() {
         RayQueue& q = at(0);
-        if (q.capacity == 0) q.reserve(wavefront_chunk);
+        if (q.capacity == 0) q.reserve(wavefront_chunk, &arena);
         return q;
     }
+    /// Sizes the shadow queue once per thread (its size does not depend on the scene's lights).
+    /// Not from the arena: a scene of one material and no bounces needs this queue alone (23 KB,
+    /// 6 pages), and a fresh huge page would cost it more (zeroing 2 MiB, ~125 us) than its faults.
     void prepare(int light_count) {
         if (lights == light_count) return;
-        shadow.reserve(wavefront_chunk);
+        if (shadow.capacity == 0) shadow.reserve(wavefront_chunk);
+        shadow.size = 0;
         lights = light_count;
     }
     /// Sizes, on first use, what binning and tracing a chunk take: a thread whose tiles never
     /// bin (one material, max_depth 0) never allocates or zeroes them.
     void prepare_binning() {
         if (binning) return;
-        hits.reserve(wavefront_chunk);
-        key.reset(wavefront_chunk);
-        order.reset(wavefront_chunk);
+        hits.reserve(wavefront_chunk, &arena);
+        key.reset(wavefront_chunk, &arena);
+        order.reset(wavefront_chunk, &arena);
         mixed.reserve(wavefront_chunk);
         binning = true;
     }
@@ -115,7 +124,7 @@ struct WavefrontQueues {
     void prepare_camera() {
         prepare_binning();
         if (camera) return;
-        primary_hits.reserve(wavefront_chunk);
+        primary_hits.reserve(wavefront_chunk, &arena);
         camera = true;
     }
 };
