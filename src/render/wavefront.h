@@ -496,8 +496,11 @@ private:
 
     /// Trace shadows: any-hit tests for every ray queued in `sq`; unblocked ones add their
     /// contribution to the film. Empties `sq`. Timed as the `shadow` stage; then, with `resume`,
-    /// the stage that was running runs on (else the next lap ends the shadow stage).
-    void trace_shadows(ShadowQueue& sq, BounceStats& stats, bool resume) {
+    /// the stage that was running runs on (else the next lap ends the shadow stage). Out of line:
+    /// inlined into the camera loop (which GCC chose once the queues' arrays came from an arena)
+    /// it cost that loop 0.2 M instructions more on small_frame at 960x540 (docs/benchmarks.md,
+    /// "Wavefront memory, session 9, round 2").
+    [[gnu::noinline]] void trace_shadows(ShadowQueue& sq, BounceStats& stats, bool resume) {
         if (sq.size == 0) return;
         double& running = clock_.running();
         clock_.lap(stats.seconds_shadow);
