@@ -339,6 +339,54 @@ template <class Float, class T>
     }
 }
 
+/// out[i] = int64(double(x[i]) * 2^32 + 0.5), the fixed point of render/film.h's `to_fixed`, for
+/// every lane, where 0 <= x[i] <= 2^30 (the caller clamps; other inputs are outside the
+/// contract). `out` holds lanes<Float> values, 64-byte aligned. Every form is that expression's
+/// exact value, floor(x * 2^32 + 1/2): x * 2^32 has at most 24 significant bits and is exact in
+/// double, and the rounded sum truncates to the real sum's floor (docs/benchmarks.md, "Film
+/// deposit, session 9, round 2"). AVX-512 (DQ): both halves to double, scale, + 0.5 and
+/// vcvttpd2qq. AVX2 has no double-to-int64 conversion: x = floor(x) + frac, the integer part by
+/// vcvttps2dq shifted up 32 bits, the fraction's floor(frac * 2^32 + 1/2) < 2^32 + 1 in double
+/// made an integer by the 2^52 bias. SSE4.2 and width 1: the scalar expression lane by lane.
+template <class Float>
+RT_INLINE void store_fixed32(std::int64_t* out, const Float& x) {
+    if constexpr (is_scalar<Float>) {
+        *out = std::int64_t(double(x) * 4294967296.0 + 0.5);
+    } else {
+        using Arch = typename Float::arch_type;
+        if constexpr (std::is_base_of_v<xsimd::avx512f, Arch>) {
+            const __m512 v = x;
+            const __m512d scale = _mm512_set1_pd(4294967296.0), half = _mm512_set1_pd(0.5);
+            const __m512d lo = _mm512_cvtps_pd(_mm512_castps512_ps256(v));
+            const __m512d hi = _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1)));
+            _mm512_store_si512(out, _mm512_cvttpd_epi64(_mm512_add_pd(_mm512_mul_pd(lo, scale), half)));
+            _mm512_store_si512(out + 8, _mm512_cvttpd_epi64(_mm512_add_pd(_mm512_mul_pd(hi, scale), half)));
+        } else if constexpr (std::is_base_of_v<xsimd::avx2, Arch>) {
+            const __m256 v = x;
+            const __m256 whole = _mm256_floor_ps(v);        // exact, <= 2^30
+            const __m256 frac = _mm256_sub_ps(v, whole);    // exact, in [0, 1)
+            const __m256i top = _mm256_cvttps_epi32(whole); // fits: <= 2^30
+            const __m256d scale = _mm256_set1_pd(4294967296.0), half = _mm256_set1_pd(0.5);
+            const __m256d bias = _mm256_set1_pd(4503599627370496.0);  // 2^52
+            const __m256i bias_bits = _mm256_castpd_si256(bias);
+            const auto part = [&](__m128 f, __m128i t) {
+                const __m256d y = _mm256_floor_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_cvtps_pd(f), scale), half));
+                const __m256i low = _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(y, bias)), bias_bits);
+                return _mm256_add_epi64(_mm256_slli_epi64(_mm256_cvtepu32_epi64(t), 32), low);
+            };
+            _mm256_store_si256(reinterpret_cast<__m256i*>(out),
+                               part(_mm256_castps256_ps128(frac), _mm256_castsi256_si128(top)));
+            _mm256_store_si256(reinterpret_cast<__m256i*>(out + 4),
+                               part(_mm256_extractf128_ps(frac, 1), _mm256_extracti128_si256(top, 1)));
+        } else {
+            constexpr int w = lanes<Float>;
+            alignas(64) float v[w];
+            x.store_aligned(v);
+            for (int k = 0; k < w; ++k) out[k] = std::int64_t(double(v[k]) * 4294967296.0 + 0.5);
+        }
+    }
+}
+
 /// Calls f(lane) for every lane set in `m`, lowest first (scatters to scalar sinks).
 template <class M, class F>
 RT_INLINE void for_each_lane(const M& m, F&& f) {

@@ -47,6 +47,10 @@ inline void add_saturated(std::int64_t& sum, std::int64_t v) {
 }
 
 /// Adds `color` of each lane in `active` to that lane's pixel (an index into `film`).
+/// SIMD: at AVX2 and AVX-512 the three channels are converted to fixed point on all lanes at once
+/// (simd::store_fixed32: `to_fixed`'s bits for every float); the adds stay lane by lane in lane
+/// order, since lanes of a packet can share a pixel. SSE4.2 and the scalar reference convert lane by
+/// lane (docs/benchmarks.md, "Film deposit, session 9, round 2").
 // SIMD: RT_INLINE: left to GCC, whether shade() inlines it depends on what else its translation unit
 // holds (docs/benchmarks.md, "The kernel table without the probes").
 template <class Float>
@@ -54,18 +58,34 @@ RT_INLINE void deposit(FilmTile& film, const simd::Int<Float>& pixel, const Vec3
                        const simd::Mask<Float>& active) {
     if (simd::none(active)) return;
     constexpr int w = simd::lanes<Float>;
-    alignas(64) float r[w], g[w], b[w];
     alignas(64) std::int32_t p[w];
-    simd::store<Float>(r, color.x);
-    simd::store<Float>(g, color.y);
-    simd::store<Float>(b, color.z);
     simd::store<Float>(p, pixel);
-    simd::for_each_lane(active, [&](int k) {
-        std::int64_t* s = film.sum.data() + std::size_t(3) * std::size_t(p[k]);
-        add_saturated(s[0], to_fixed(r[k]));
-        add_saturated(s[1], to_fixed(g[k]));
-        add_saturated(s[2], to_fixed(b[k]));
-    });
+    if constexpr (w >= 8) {
+        // to_fixed's clamp: NaN, negatives and -0 to 0 (c > 0 is false), then min(c, 2^30).
+        const Float top(1073741824.f), zero(0.f);
+        const auto clamp = [&](const Float& c) { return simd::select(c > zero, simd::select(c < top, c, top), zero); };
+        alignas(64) std::int64_t r[w], g[w], b[w];
+        simd::store_fixed32<Float>(r, clamp(color.x));
+        simd::store_fixed32<Float>(g, clamp(color.y));
+        simd::store_fixed32<Float>(b, clamp(color.z));
+        simd::for_each_lane(active, [&](int k) {
+            std::int64_t* s = film.sum.data() + std::size_t(3) * std::size_t(p[k]);
+            add_saturated(s[0], r[k]);
+            add_saturated(s[1], g[k]);
+            add_saturated(s[2], b[k]);
+        });
+    } else {
+        alignas(64) float r[w], g[w], b[w];
+        simd::store<Float>(r, color.x);
+        simd::store<Float>(g, color.y);
+        simd::store<Float>(b, color.z);
+        simd::for_each_lane(active, [&](int k) {
+            std::int64_t* s = film.sum.data() + std::size_t(3) * std::size_t(p[k]);
+            add_saturated(s[0], to_fixed(r[k]));
+            add_saturated(s[1], to_fixed(g[k]));
+            add_saturated(s[2], to_fixed(b[k]));
+        });
+    }
 }
 
 RT_ISA_END

@@ -10,6 +10,8 @@
 
 namespace rt {
 
+struct FilmTile;
+
 /// Rays in SoA form for the probe entry points; every array holds `count` values, padded to a
 /// multiple of 16 and 64-byte aligned.
 struct ProbeRays {
@@ -84,6 +86,14 @@ struct ProbeKernels {
     /// Compaction probe: writes the lanes of in[0 .. lanes) selected by bit mask `keep` to `out`,
     /// in order, through simd::compress_store; returns the count (also checks bitmask/popcount).
     int (*compact)(const float* in, std::uint32_t keep, float* out);
+    /// simd::store_fixed32 over `count` values (each in [0, 2^30]) in packets, the last one
+    /// partial (its lanes past `count` not written). `in` is padded to a multiple of 16 and 64-byte aligned.
+    void (*fixed32)(const float* in, std::int64_t* out, int count);
+    /// render/film.h's `deposit` in packets of `lanes`, the last one partial: lane i adds
+    /// (r, g, b)[i] to pixel[i] of `film` where active[i] != 0, lanes in order. Every array is
+    /// padded to a multiple of 16 and 64-byte aligned.
+    void (*deposit)(FilmTile& film, const std::int32_t* pixel, const float* r, const float* g, const float* b,
+                    const std::int32_t* active, int count);
 };
 
 /// The probe kernels of `isa` (which must be built; cpu support is the caller's check).

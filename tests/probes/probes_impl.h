@@ -9,6 +9,7 @@
 #include "geometry/sphere.h"
 #include "geometry/triangle.h"
 #include "probes/probes.h"
+#include "render/film.h"
 #include "render/intersect.h"
 #include "shading/blinn_phong.h"
 #include "shading/dielectric.h"
@@ -304,6 +305,30 @@ int compact(const float* in, std::uint32_t keep_bits, float* out) {
     return n;
 }
 
+template <class Float>
+void fixed32(const float* in, std::int64_t* out, int count) {
+    constexpr int w = simd::lanes<Float>;
+    for (int i = 0; i < count; i += w) {
+        alignas(64) std::int64_t v[w];
+        // SIMD: the partial packet's padding lanes are converted from 0 (inside the contract).
+        const Float x = simd::select(simd::first_lanes<Float>(count - i), simd::load<Float>(in + i), Float(0.f));
+        simd::store_fixed32<Float>(v, x);
+        for (int k = 0; k < w && i + k < count; ++k) out[i + k] = v[k];
+    }
+}
+
+template <class Float>
+void deposit_lanes(FilmTile& film, const std::int32_t* pixel, const float* r, const float* g, const float* b,
+                   const std::int32_t* active_in, int count) {
+    using Int = simd::Int<Float>;
+    for (int i = 0; i < count; i += simd::lanes<Float>) {
+        const simd::Mask<Float> active =
+            simd::first_lanes<Float>(count - i) && simd::float_mask<Float>(simd::load<Float>(active_in + i) != Int(0));
+        const Vec3<Float> c(simd::load<Float>(r + i), simd::load<Float>(g + i), simd::load<Float>(b + i));
+        deposit<Float>(film, simd::load<Float>(pixel + i), c, active);
+    }
+}
+
 /// The table for lane type `Float`. constexpr, and the tables `constinit`: a table built at
 /// start-up would run code compiled for its ISA before main, and an AVX-512 table initialiser
 /// is SIGILL on a CPU without AVX-512.
@@ -322,7 +347,9 @@ template <class Float>
                         &sphere_list_ceiling<Float>,
                         &triangle_list_ceiling<Float>,
                         &probe<Float>,
-                        &compact<Float>};
+                        &compact<Float>,
+                        &fixed32<Float>,
+                        &deposit_lanes<Float>};
 }
 
 RT_ISA_END
