@@ -61,9 +61,10 @@ RT_INLINE void deposit(FilmTile& film, const simd::Int<Float>& pixel, const Vec3
     alignas(64) std::int32_t p[w];
     simd::store<Float>(p, pixel);
     if constexpr (w >= 8) {
-        // to_fixed's clamp: NaN, negatives and -0 to 0 (c > 0 is false), then min(c, 2^30).
+        // to_fixed's clamp: NaN, negatives and -0 to 0 (c > 0 is false), else min(c, 2^30).
+        // SIMD: fast_min (vminps) gives 2^30 for a NaN, which the select then makes 0.
         const Float top(1073741824.f), zero(0.f);
-        const auto clamp = [&](const Float& c) { return simd::select(c > zero, simd::select(c < top, c, top), zero); };
+        const auto clamp = [&](const Float& c) { return simd::select(c > zero, simd::fast_min(c, top), zero); };
         alignas(64) std::int64_t r[w], g[w], b[w];
         simd::store_fixed32<Float>(r, clamp(color.x));
         simd::store_fixed32<Float>(g, clamp(color.y));
