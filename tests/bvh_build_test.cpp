@@ -127,6 +127,13 @@ rt::Scene mixed_scene() {
 // built on the two threads appended in that order), so one hash holds for 1 and 2 threads;
 // until then the left subtree of the root was appended after the right one, and the two-thread
 // arrays hashed to 0x90f4bc080afa5781 (box field) and 0xe182161e5fabc06a (mixed scene).
+/// `boxes` as the build reads them: copies of the range asked for (the vector must outlive it).
+rt::BoxSource source_of(const std::vector<rt::Box3>& boxes) {
+    return [&boxes](std::size_t begin, std::size_t end, rt::Box3* out) {
+        std::memcpy(out, boxes.data() + begin, (end - begin) * sizeof(rt::Box3));
+    };
+}
+
 constexpr std::uint64_t box_field_hash = 0x689c561a4ad82e9dull;
 constexpr std::uint64_t mixed_binary_hash = 0x0336f319dd657f36ull;
 constexpr std::uint64_t mixed_wide_hash = 0x7b3e19f40ce4e5fdull;
@@ -135,9 +142,7 @@ constexpr std::uint64_t mixed_wide_hash = 0x7b3e19f40ce4e5fdull;
 
 TEST_CASE("BVH build over a fixed box field gives the reference tree on 1, 2 and 4 threads", "[bvh][bvh_build]") {
     const std::vector<rt::Box3> boxes = box_field();
-    const rt::BoxSource source = [&](std::size_t begin, std::size_t end, rt::Box3* out) {
-        std::memcpy(out, boxes.data() + begin, (end - begin) * sizeof(rt::Box3));
-    };
+    const rt::BoxSource source = source_of(boxes);
     for (const int threads : {1, 2, 4}) {  // 4: each of the two threads passes 2 on
         const rt::Bvh bvh = rt::build_bvh(boxes.size(), source, threads);
         INFO("threads " << threads << ", nodes " << bvh.nodes.size() << ", hash " << hash_of(bvh));
@@ -236,9 +241,7 @@ TEST_CASE("BVH build on 2 threads gives the 1-thread nodes whichever side of the
     // right larger, must give the one-thread tree (the same nodes, the left subtree appended).
     for (const bool mirrored : {false, true}) {
         const std::vector<rt::Box3> boxes = two_clusters(100000, mirrored);
-        const rt::BoxSource source = [&](std::size_t begin, std::size_t end, rt::Box3* out) {
-            std::memcpy(out, boxes.data() + begin, (end - begin) * sizeof(rt::Box3));
-        };
+        const rt::BoxSource source = source_of(boxes);
         const rt::Bvh one = rt::build_bvh(boxes.size(), source, 1);
         const rt::Bvh two = rt::build_bvh(boxes.size(), source, 2);
         INFO("mirrored " << mirrored);
@@ -272,9 +275,7 @@ TEST_CASE("BVH build on 2 threads gives the 1-thread node array when a side of t
         far.lo[0] = (mirrored ? -1000.f : 1000.f) - 0.001f;
         far.hi[0] = (mirrored ? -1000.f : 1000.f) + 0.001f;
         boxes.insert(boxes.begin() + 40000, far);
-        const rt::BoxSource source = [&](std::size_t begin, std::size_t end, rt::Box3* out) {
-            std::memcpy(out, boxes.data() + begin, (end - begin) * sizeof(rt::Box3));
-        };
+        const rt::BoxSource source = source_of(boxes);
         const rt::Bvh one = rt::build_bvh(boxes.size(), source, 1);
         const rt::Bvh two = rt::build_bvh(boxes.size(), source, 2);
         INFO("mirrored " << mirrored);
