@@ -33,23 +33,6 @@ inline constexpr std::size_t huge_page = std::size_t(2) << 20;
     return p;
 }
 
-/// A std::allocator for big buffers (film images, whole-scene arrays): allocate_aligned, 64-byte
-/// aligned, huge pages from 2 MiB up. Stateless: every instance can free what another allocated.
-template <class T>
-struct LargeAllocator {
-    using value_type = T;
-    LargeAllocator() = default;
-    template <class U>
-    LargeAllocator(const LargeAllocator<U>&) noexcept {}
-    [[nodiscard]] T* allocate(std::size_t n) {
-        if (n > std::size_t(-1) / sizeof(T)) throw std::bad_alloc();
-        return static_cast<T*>(allocate_aligned(n * sizeof(T), alignof(T) > 64 ? alignof(T) : 64));
-    }
-    void deallocate(T* p, std::size_t) noexcept { std::free(p); }
-    template <class U>
-    bool operator==(const LargeAllocator<U>&) const noexcept { return true; }
-};
-
 /// Lanes of the widest ISA built (AVX-512: 16 floats); every SoA array is padded to a
 /// multiple of it, plus one packet of slack for compaction's full-width stores.
 inline constexpr int max_lanes = 16;
