@@ -249,6 +249,68 @@ template <class Float>
     if constexpr (is_scalar<Float>) return a > b ? a : b; else return xsimd::max(a, b);
 }
 
+/// out[n] = the largest lane of v[n], for 16 values at once; no lane of any v[n] may be NaN.
+/// SIMD: one reduction tree for all 16, each step combining two registers into one that holds
+/// half of each (a transpose with maxps), instead of one tree per value: an 8-lane value costs
+/// 3 steps of 3 instructions for 8 values rather than 7 instructions for each (AVX2: 21 against
+/// 56; AVX-512: 45 against about 130 for 16). Lane i meets lane i + w/2, then i + w/4, ..., as
+/// in a single reduction, so the largest lane is found whatever the order (on equal values,
+/// such as -0 and +0, either may come out). `out` is 64-byte aligned.
+template <class Float>
+inline void lane_max_16(const Float* v, float* out) {
+    if constexpr (is_scalar<Float>) {
+        for (int n = 0; n < 16; ++n) out[n] = v[n];
+    } else if constexpr (lanes<Float> == 16) {
+        __m512 s[8], t[4], u[2];
+        for (int p = 0; p < 8; ++p) {  // lane i against i + 8: v[2p] in lanes 0-7, v[2p+1] in 8-15
+            const __m512 a = v[2 * p], b = v[2 * p + 1];
+            s[p] = _mm512_max_ps(_mm512_shuffle_f32x4(a, b, _MM_SHUFFLE(3, 2, 3, 2)),
+                                 _mm512_shuffle_f32x4(a, b, _MM_SHUFFLE(1, 0, 1, 0)));
+        }
+        for (int q = 0; q < 4; ++q)  // i against i + 4: v[4q + k] in 128-bit chunk k
+            t[q] = _mm512_max_ps(_mm512_shuffle_f32x4(s[2 * q], s[2 * q + 1], _MM_SHUFFLE(3, 1, 3, 1)),
+                                 _mm512_shuffle_f32x4(s[2 * q], s[2 * q + 1], _MM_SHUFFLE(2, 0, 2, 0)));
+        for (int r = 0; r < 2; ++r) {  // i against i + 2: chunk k holds v[8r + k] in 0-1, v[8r + 4 + k] in 2-3
+            const __m512d a = _mm512_castps_pd(t[2 * r]), b = _mm512_castps_pd(t[2 * r + 1]);
+            u[r] = _mm512_max_ps(_mm512_castpd_ps(_mm512_unpackhi_pd(a, b)), _mm512_castpd_ps(_mm512_unpacklo_pd(a, b)));
+        }
+        // i against i + 1: lane 4k + j holds v[k + 4j]; the permutation puts v[n] in lane n.
+        const __m512 w = _mm512_max_ps(_mm512_shuffle_ps(u[0], u[1], 0xDD), _mm512_shuffle_ps(u[0], u[1], 0x88));
+        const __m512i order = _mm512_setr_epi32(0, 4, 8, 12, 1, 5, 9, 13, 2, 6, 10, 14, 3, 7, 11, 15);
+        _mm512_store_ps(out, _mm512_permutexvar_ps(order, w));
+    } else if constexpr (lanes<Float> == 8) {
+        for (int half = 0; half < 2; ++half) {
+            const Float* x = v + 8 * half;
+            __m256 s[4], t[2];
+            for (int p = 0; p < 4; ++p) {  // lane i against i + 4: x[2p] in lanes 0-3, x[2p+1] in 4-7
+                const __m256 a = x[2 * p], b = x[2 * p + 1];
+                s[p] = _mm256_max_ps(_mm256_permute2f128_ps(a, b, 0x31), _mm256_permute2f128_ps(a, b, 0x20));
+            }
+            for (int q = 0; q < 2; ++q) {  // i against i + 2: half h holds x[4q + h] in 0-1, x[4q + 2 + h] in 2-3
+                const __m256d a = _mm256_castps_pd(s[2 * q]), b = _mm256_castps_pd(s[2 * q + 1]);
+                t[q] = _mm256_max_ps(_mm256_castpd_ps(_mm256_unpackhi_pd(a, b)),
+                                     _mm256_castpd_ps(_mm256_unpacklo_pd(a, b)));
+            }
+            // i against i + 1: lane 4h + j holds x[h + 2j].
+            const __m256 w = _mm256_max_ps(_mm256_shuffle_ps(t[0], t[1], 0xDD), _mm256_shuffle_ps(t[0], t[1], 0x88));
+            const __m256i order = _mm256_setr_epi32(0, 4, 1, 5, 2, 6, 3, 7);
+            _mm256_store_ps(out + 8 * half, _mm256_permutevar8x32_ps(w, order));
+        }
+    } else {
+        static_assert(lanes<Float> == 4);
+        for (int g = 0; g < 4; ++g) {
+            const Float* x = v + 4 * g;
+            __m128 s[2];
+            for (int p = 0; p < 2; ++p) {  // lane i against i + 2: x[2p] in lanes 0-1, x[2p+1] in 2-3
+                const __m128 a = x[2 * p], b = x[2 * p + 1];
+                s[p] = _mm_max_ps(_mm_movehl_ps(b, a), _mm_movelh_ps(a, b));
+            }
+            // i against i + 1: lane j holds x[j].
+            _mm_store_ps(out + 4 * g, _mm_max_ps(_mm_shuffle_ps(s[0], s[1], 0xDD), _mm_shuffle_ps(s[0], s[1], 0x88)));
+        }
+    }
+}
+
 /// The mask whose lane i is bit i of `bits` (the inverse of `bitmask`).
 template <class Float>
 [[nodiscard]] inline Mask<Float> from_bitmask(std::uint32_t bits) {

@@ -91,7 +91,7 @@ TEST_CASE("Packet bounds: the node test never culls a child that some lane of an
         const rt::WideBvh empty_tree;
         int near_row[3] = {0, 0, 0};
         REQUIRE(rt::plan_packet(empty_tree, ray, inv, live, near_row) == rt::PacketPlan::ordered);
-        rt::PacketBounds bounds;
+        rt::PacketBounds bounds{};
         REQUIRE(rt::bound_packet(ray, inv, live, near_row, bounds));
         const rt::WideNode node = random_node(rng, rng.integer(1, rt::wide_arity));
         const std::uint32_t kept = rt::packet_children<Float>(node, bounds, rt::lane_max<Float>(t_far, live));
@@ -365,4 +365,194 @@ TEST_CASE("Leaf cull: the terrain of the traversal cases is deep enough for the 
     rt::Scene scene = terrain(48);
     const rt::SceneData data = rt::make_scene_data(scene);
     CHECK(data.wide.nodes.size() >= rt::packet_bounds_min_nodes);
+}
+
+namespace {
+
+using rt::simd::Isa;
+constexpr Isa all_isas[] = {Isa::scalar, Isa::sse42, Isa::avx2, Isa::avx512};
+
+}  // namespace
+
+TEST_CASE("lane_max_16 gives each row's largest lane at every ISA", "[trav][simd]") {
+    for (Isa isa : all_isas) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        INFO(rt::simd::isa_name(isa));
+        const auto& kernels = rt::probe_kernels(isa);
+        const int w = kernels.lanes;
+        AlignedArray<float> rows(std::size_t(16 * w));
+        alignas(64) float out[16];
+        // By hand: lane k of row n is n - (k - n % w)^2, so row n's largest lane is n % w, and it is n.
+        for (int n = 0; n < 16; ++n)
+            for (int k = 0; k < w; ++k) rows[std::size_t(n * w + k)] = float(n - (k - n % w) * (k - n % w));
+        kernels.lane_max_16(rows.data(), out);
+        for (int n = 0; n < 16; ++n) {
+            CAPTURE(n);
+            CHECK(out[n] == float(n));
+        }
+        // Infinities, signed zeros, denormals and negative rows, against a loop over the lanes.
+        Rng rng(1610);
+        const float specials[] = {inf, -inf, 0.f, -0.f, 1e-45f, -1e-45f, 3.4e38f, -3.4e38f};
+        int bad = 0;
+        for (int trial = 0; trial < 2000; ++trial) {
+            for (int i = 0; i < 16 * w; ++i) {
+                const int pick = rng.integer(0, 11);
+                rows[std::size_t(i)] = pick < 8 ? specials[pick] : rng.uniform(-100.f, 100.f) * (pick == 8 ? -1.f : 1.f);
+            }
+            kernels.lane_max_16(rows.data(), out);
+            for (int n = 0; n < 16; ++n) {
+                float m = -inf;
+                for (int k = 0; k < w; ++k) m = std::max(m, rows[std::size_t(n * w + k)]);
+                // == : of two equal lanes (-0 and +0) either may come out
+                if (!(out[n] == m) && bad++ < 3) {
+                    UNSCOPED_INFO("trial " << trial << " row " << n << ": " << out[n] << " against " << m);
+                }
+            }
+        }
+        CHECK(bad == 0);
+    }
+}
+
+TEST_CASE("bound_packet: the live lanes' least and greatest origin, reciprocal direction and t_min at every ISA", "[trav]") {
+    for (Isa isa : all_isas) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        INFO(rt::simd::isa_name(isa));
+        const auto& kernels = rt::probe_kernels(isa);
+        const int w = kernels.lanes;
+        std::array<AlignedArray<float>, 7> col;
+        for (auto& c : col) c = AlignedArray<float>(16);
+        const float* in[7];
+        for (int i = 0; i < 7; ++i) in[i] = col[std::size_t(i)].data();
+        const int near_row[3] = {0, rt::wide_arity, 0};  // x and z positive, y negative
+        // Lane k: origin (k, -k, 2), direction (0.5 or 0.25 for even or odd k, -0.25, 2), t_min (k + 1) / 1024.
+        for (int k = 0; k < w; ++k) {
+            col[0][std::size_t(k)] = float(k), col[1][std::size_t(k)] = -float(k), col[2][std::size_t(k)] = 2.f;
+            col[3][std::size_t(k)] = k % 2 == 0 ? 0.5f : 0.25f, col[4][std::size_t(k)] = -0.25f, col[5][std::size_t(k)] = 2.f;
+            col[6][std::size_t(k)] = float(k + 1) / 1024.f;
+        }
+        // Every lane but lane 0 (at width 1, lane 0 alone): by hand, x in [1, w - 1] (the near
+        // bound is the greatest, the direction being positive), y in [1 - w, -1] (near: the
+        // least), z = 2; 1/dx in [2, 4] (both even and odd lanes live), 1/dy = -4, 1/dz = 0.5;
+        // t_min 2/1024 (lane 1's).
+        const std::uint32_t live = w == 1 ? 1u : ((1u << w) - 1) & ~1u;
+        const float lo = w == 1 ? 0.f : 1.f, hi = float(w - 1);
+        float out[13];
+        REQUIRE(kernels.packet_bounds(in, live, near_row, out));
+        CHECK(out[0] == hi);    // o_near.x
+        CHECK(out[1] == -hi);   // o_near.y
+        CHECK(out[2] == 2.f);
+        CHECK(out[3] == lo);    // o_far.x
+        CHECK(out[4] == -lo);   // o_far.y
+        CHECK(out[5] == 2.f);
+        CHECK(out[6] == 2.f);   // inv_lo.x
+        CHECK(out[7] == -4.f);  // inv_lo.y
+        CHECK(out[8] == 0.5f);
+        CHECK(out[9] == (w == 1 ? 2.f : 4.f));  // inv_hi.x
+        CHECK(out[10] == -4.f);
+        CHECK(out[11] == 0.5f);
+        CHECK(out[12] == (w == 1 ? 1.f : 2.f) / 1024.f);
+        // A NaN or infinite origin in a live lane: no bounds; in a lane that is not live: ignored.
+        if (w > 1) {
+            col[0][0] = std::numeric_limits<float>::quiet_NaN();
+            CHECK(kernels.packet_bounds(in, live, near_row, out));
+            CHECK(out[3] == 1.f);
+            col[0][1] = inf;
+            CHECK_FALSE(kernels.packet_bounds(in, live, near_row, out));
+            col[0][1] = std::numeric_limits<float>::quiet_NaN();
+            CHECK_FALSE(kernels.packet_bounds(in, live, near_row, out));
+            col[0][0] = 0.f, col[0][1] = 1.f;
+            // A NaN t_min counts as -inf (lane_min's rule), which is not NaN: the bounds stand.
+            col[6][1] = std::numeric_limits<float>::quiet_NaN();
+            CHECK(kernels.packet_bounds(in, live, near_row, out));
+            CHECK(out[12] == -inf);
+            col[6][1] = 2.f / 1024.f;
+        }
+    }
+}
+
+TEST_CASE("bound_packet equals lane_min and lane_max of each quantity on random packets at every ISA", "[trav]") {
+    Rng rng(1611);
+    for (Isa isa : all_isas) {
+        if (!rt::simd::cpu_supports(isa)) continue;
+        INFO(rt::simd::isa_name(isa));
+        const auto& kernels = rt::probe_kernels(isa);
+        const int w = kernels.lanes;
+        std::array<AlignedArray<float>, 7> col;
+        for (auto& c : col) c = AlignedArray<float>(16);
+        const float* in[7];
+        for (int i = 0; i < 7; ++i) in[i] = col[std::size_t(i)].data();
+        int bad = 0, finite_packets = 0;
+        std::ostringstream first;
+        for (int trial = 0; trial < 4000; ++trial) {
+            const std::uint32_t live = std::uint32_t(rng.integer(1, (1 << w) - 1));
+            int near_row[3];
+            for (int a = 0; a < 3; ++a) near_row[a] = rng.integer(0, 1) * rt::wide_arity;
+            for (int k = 0; k < w; ++k) {
+                for (int a = 0; a < 3; ++a) {
+                    const float sign = near_row[a] == 0 ? 1.f : -1.f;
+                    const int pick = rng.integer(0, 40);
+                    // Mostly ordinary values; now and then a zero of either sign, a tiny or a huge direction.
+                    col[std::size_t(a)][std::size_t(k)] = pick == 0 ? -0.f : pick == 1 ? 0.f : rng.uniform(-50.f, 50.f);
+                    col[std::size_t(3 + a)][std::size_t(k)] =
+                        sign * (pick == 2 ? 1e-39f : pick == 3 ? 0.f : rng.uniform(1e-3f, 1.f));
+                }
+                col[6][std::size_t(k)] = rng.integer(0, 3) == 0 ? 0.f : rng.uniform(0.f, 1e-3f);
+            }
+            float out[13];
+            const bool finite = kernels.packet_bounds(in, live, near_row, out);
+            // The expected values by the definition: over the live lanes, per quantity.
+            float lo[7], hi[7];
+            for (int i = 0; i < 7; ++i) lo[i] = inf, hi[i] = -inf;
+            for (int k = 0; k < w; ++k) {
+                if (!((live >> k) & 1u)) continue;
+                float q[7];
+                const V d{col[3][std::size_t(k)], col[4][std::size_t(k)], col[5][std::size_t(k)]};
+                const V iv = rt::safe_inverse(d);
+                q[0] = col[0][std::size_t(k)], q[1] = col[1][std::size_t(k)], q[2] = col[2][std::size_t(k)];
+                q[3] = iv.x, q[4] = iv.y, q[5] = iv.z, q[6] = col[6][std::size_t(k)];
+                for (int i = 0; i < 7; ++i) lo[i] = std::min(lo[i], q[i]), hi[i] = std::max(hi[i], q[i]);
+            }
+            float expected[13];
+            for (int a = 0; a < 3; ++a) {
+                expected[a] = near_row[a] == 0 ? hi[a] : lo[a];
+                expected[3 + a] = near_row[a] == 0 ? lo[a] : hi[a];
+                expected[6 + a] = lo[3 + a];
+                expected[9 + a] = hi[3 + a];
+            }
+            expected[12] = lo[6];
+            finite_packets += finite;
+            bool same = finite;  // every value here is finite
+            for (int i = 0; i < 13; ++i) same = same && out[i] == expected[i];
+            if (!same && bad++ < 3) {
+                first << "trial " << trial << " live " << live << ":";
+                for (int i = 0; i < 13; ++i) first << ' ' << out[i] << '/' << expected[i];
+                first << '\n';
+            }
+        }
+        INFO(first.str());
+        CHECK(bad == 0);
+        CHECK(finite_packets == 4000);
+    }
+}
+
+TEST_CASE("lane_spreads: max - min over the active lanes of six values, NaN lanes left out", "[trav]") {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float v[6][lanes] = {{1.f, -2.f, nan, 5.f},     // lanes 0-2 active: 1 - (-2) = 3
+                               {nan, nan, nan, 7.f},      // NaN in every active lane: -inf
+                               {-0.f, 0.f, -0.f, 9.f},    // 0
+                               {inf, 1.f, 2.f, 3.f},      // inf - 1 = inf
+                               {0.25f, 0.5f, 0.75f, 9.f}, // 0.75 - 0.25 = 0.5
+                               {-4.f, -8.f, -1.f, 9.f}};  // -1 - (-8) = 7
+    const Float x[6] = {lanes_of(v[0]), lanes_of(v[1]), lanes_of(v[2]), lanes_of(v[3]), lanes_of(v[4]), lanes_of(v[5])};
+    float spread[6];
+    rt::lane_spreads<Float>({&x[0], &x[1], &x[2], &x[3], &x[4], &x[5]}, rt::simd::first_lanes<Float>(3), spread);
+    CHECK(spread[0] == 3.f);
+    CHECK(spread[1] == -inf);
+    CHECK(spread[2] == 0.f);
+    CHECK(spread[3] == inf);
+    CHECK(spread[4] == 0.5f);
+    CHECK(spread[5] == 7.f);
+    // No active lane: every spread is -inf - inf = -inf.
+    rt::lane_spreads<Float>({&x[0], &x[1], &x[2], &x[3], &x[4], &x[5]}, rt::simd::Mask<Float>(false), spread);
+    for (float s : spread) CHECK(s == -inf);
 }

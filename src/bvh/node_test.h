@@ -204,27 +204,49 @@ struct PacketBounds {
     int near_row[3];  ///< as in NodeRay: 0 (positive direction, near plane lo) or 8
 };
 
-/// The bounds of the lanes of `live` of an ordered packet (`near_row` from plan_packet); false if
-/// some bound is not finite (NaN or infinite origins: the caller then culls nothing).
+/// The bounds of the lanes of `live` of an ordered packet (`near_row` from plan_packet); false,
+/// `b` then unspecified, if some bound is not finite (no live lane, or a NaN or infinite origin or
+/// reciprocal direction in a live lane: the caller then culls nothing). The values are lane_min's
+/// and lane_max's of each quantity (a NaN t_min counts as -inf).
+/// SIMD: the finite check on the lanes first, then the 13 reductions (a minimum as minus the
+/// maximum of the negated lanes) in one lane_max_16, whose tree is shared by all of them
+/// (docs/benchmarks.md, "spheres_2000, session 10": one tree and one NaN select per value,
+/// then a finite check per bound, were a fifth of an ordered camera packet's query).
 template <class Float>
 [[nodiscard]] inline bool bound_packet(const Ray<Float>& ray, const Vec3<Float>& inv, const simd::Mask<Float>& live,
                                        const int near_row[3], PacketBounds& b) {
-    const Float* org[3] = {&ray.org.x, &ray.org.y, &ray.org.z};
-    const Float* iv[3] = {&inv.x, &inv.y, &inv.z};
-    bool finite = true;
-    const auto is_finite = [](float v) { return v - v == 0.f; };
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    const Float* x[6] = {&ray.org.x, &ray.org.y, &ray.org.z, &inv.x, &inv.y, &inv.z};
+    // x - x is 0 exactly when x is finite (NaN and +-inf give NaN).
+    simd::Mask<Float> finite = live;
+    for (const Float* v : x) finite = finite && *v - *v == Float(0.f);
+    if (simd::none(live) || simd::bitmask(finite) != simd::bitmask(live)) return false;
+    // Rows 0-2: the origins' maxima; 3-5: minus their minima; 6-8, 9-11: the same of the
+    // reciprocal directions; 12: minus the least t_min; 13-15 repeat row 12. Lanes outside
+    // `live` are -inf, which no maximum takes.
+    const Float none(-inf);
+    Float rows[16];
     for (int a = 0; a < 3; ++a) {
-        const float lo = lane_min<Float>(*org[a], live), hi = lane_max<Float>(*org[a], live);
+        rows[a] = simd::select(live, *x[a], none);
+        rows[3 + a] = simd::select(live, -*x[a], none);
+        rows[6 + a] = simd::select(live, *x[3 + a], none);
+        rows[9 + a] = simd::select(live, -*x[3 + a], none);
+    }
+    rows[12] = rows[13] = rows[14] = rows[15] =
+        simd::select(live, simd::select(ray.t_min == ray.t_min, -ray.t_min, Float(inf)), none);
+    alignas(64) float m[16];
+    simd::lane_max_16<Float>(rows, m);
+    for (int a = 0; a < 3; ++a) {
+        const float lo = -m[3 + a], hi = m[a];
         const bool positive = near_row[a] == 0;
         b.o_near[a] = positive ? hi : lo;
         b.o_far[a] = positive ? lo : hi;
-        b.inv_lo[a] = lane_min<Float>(*iv[a], live);
-        b.inv_hi[a] = lane_max<Float>(*iv[a], live);
+        b.inv_lo[a] = -m[9 + a];
+        b.inv_hi[a] = m[6 + a];
         b.near_row[a] = near_row[a];
-        finite &= is_finite(lo) & is_finite(hi) & is_finite(b.inv_lo[a]) & is_finite(b.inv_hi[a]);
     }
-    b.t_min = lane_min<Float>(ray.t_min, live);
-    return finite & (b.t_min == b.t_min);
+    b.t_min = -m[12];
+    return true;
 }
 
 /// SIMD: boxes in lanes (the children of a node, or the primitives of a leaf group): the lanes

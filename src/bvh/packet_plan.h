@@ -29,16 +29,25 @@ inline constexpr float incoherent_origin_spread = 0.25f;
 /// (docs/benchmarks.md, "BVH traversal, session 7, round 2").
 inline constexpr std::size_t packet_bounds_min_nodes = 64;
 
-/// max - min of `x` over the lanes of `active`.
+/// max - min over the lanes of `active` of each of six values `x`, NaN lanes left out (-inf
+/// where no lane is left). SIMD: the twelve reductions (a minimum as minus the maximum of the
+/// negated lanes) share one lane_max_16 tree (docs/benchmarks.md, "spheres_2000, session 10").
 template <class Float>
-[[nodiscard]] inline float lane_spread(const Float& x, const simd::Mask<Float>& active) {
-    constexpr float inf = std::numeric_limits<float>::infinity();
-    alignas(64) float lo[simd::lanes<Float>], hi[simd::lanes<Float>];
-    simd::store<Float>(lo, simd::select(active, x, Float(inf)));
-    simd::store<Float>(hi, simd::select(active, x, Float(-inf)));
-    float min = inf, max = -inf;
-    for (int k = 0; k < simd::lanes<Float>; ++k) min = std::min(min, lo[k]), max = std::max(max, hi[k]);
-    return max - min;
+inline void lane_spreads(const Float* const (&x)[6], const simd::Mask<Float>& active, float (&spread)[6]) {
+    const Float none(-std::numeric_limits<float>::infinity());
+    Float rows[16];
+    for (int i = 0; i < 6; ++i) {
+        const simd::Mask<Float> taken = active && *x[i] == *x[i];
+        rows[i] = simd::select(taken, *x[i], none);
+        rows[6 + i] = simd::select(taken, -*x[i], none);
+    }
+    rows[12] = rows[13] = rows[14] = rows[15] = none;
+    alignas(64) float m[16];
+    simd::lane_max_16<Float>(rows, m);
+    for (int i = 0; i < 6; ++i) {
+        const float min = -m[6 + i];
+        spread[i] = m[i] - min;
+    }
 }
 
 /// The plan for the lanes of `active`; near_row gets each axis's near plane row (0 or 8) for
@@ -55,9 +64,11 @@ template <class Float>
         near_row[a] = neg[a] != 0 ? wide_arity : 0;
     }
     if (common) return PacketPlan::ordered;
-    const float dirs = lane_spread(ray.dir.x, active) + lane_spread(ray.dir.y, active) + lane_spread(ray.dir.z, active);
+    float spread[6];
+    lane_spreads<Float>({&ray.dir.x, &ray.dir.y, &ray.dir.z, &ray.org.x, &ray.org.y, &ray.org.z}, active, spread);
+    const float dirs = spread[0] + spread[1] + spread[2];
     if (!(dirs > incoherent_direction_spread)) return PacketPlan::mixed;
-    const float orgs = lane_spread(ray.org.x, active) + lane_spread(ray.org.y, active) + lane_spread(ray.org.z, active);
+    const float orgs = spread[3] + spread[4] + spread[5];
     return orgs > incoherent_origin_spread * bvh.extent ? PacketPlan::single : PacketPlan::mixed;
 }
 

@@ -94,6 +94,14 @@ struct ProbeKernels {
     /// padded to a multiple of 16 and 64-byte aligned.
     void (*deposit)(FilmTile& film, const std::int32_t* pixel, const float* r, const float* g, const float* b,
                     const std::int32_t* active, int count);
+    /// simd::lane_max_16: out[n] = the largest of rows[n * lanes .. (n + 1) * lanes), n < 16.
+    /// `rows` and `out` are 64-byte aligned.
+    void (*lane_max_16)(const float* rows, float* out);
+    /// bvh/node_test.h's bound_packet on one packet of `lanes` rays, its columns in[0 .. 7) (ox, oy,
+    /// oz, dx, dy, dz, t_min; `lanes` floats each, 64-byte aligned), the lanes of bit mask `live`, near_row per axis
+    /// (0 or 8); the reciprocal directions by safe_inverse. out[0 .. 13) = o_near[3], o_far[3],
+    /// inv_lo[3], inv_hi[3], t_min; returns bound_packet's answer.
+    bool (*packet_bounds)(const float* const* in, std::uint32_t live, const int* near_row, float* out);
 };
 
 /// The probe kernels of `isa` (which must be built; cpu support is the caller's check).

@@ -329,6 +329,28 @@ void deposit_lanes(FilmTile& film, const std::int32_t* pixel, const float* r, co
     }
 }
 
+template <class Float>
+void lane_max_16_rows(const float* rows, float* out) {
+    Float v[16];
+    for (int n = 0; n < 16; ++n) v[n] = simd::load<Float>(rows + n * simd::lanes<Float>);
+    simd::lane_max_16<Float>(v, out);
+}
+
+template <class Float>
+bool packet_bounds(const float* const* in, std::uint32_t live, const int* near_row, float* out) {
+    Ray<Float> ray;
+    ray.org = {simd::load<Float>(in[0]), simd::load<Float>(in[1]), simd::load<Float>(in[2])};
+    ray.dir = {simd::load<Float>(in[3]), simd::load<Float>(in[4]), simd::load<Float>(in[5])};
+    ray.t_min = simd::load<Float>(in[6]);
+    PacketBounds b{};  // unspecified where bound_packet returns false
+    const bool finite = bound_packet(ray, safe_inverse(ray.dir), simd::from_bitmask<Float>(live), near_row, b);
+    for (int a = 0; a < 3; ++a) {
+        out[a] = b.o_near[a], out[3 + a] = b.o_far[a], out[6 + a] = b.inv_lo[a], out[9 + a] = b.inv_hi[a];
+    }
+    out[12] = b.t_min;
+    return finite;
+}
+
 /// The table for lane type `Float`. constexpr, and the tables `constinit`: a table built at
 /// start-up would run code compiled for its ISA before main, and an AVX-512 table initialiser
 /// is SIGILL on a CPU without AVX-512.
@@ -349,7 +371,9 @@ template <class Float>
                         &probe<Float>,
                         &compact<Float>,
                         &fixed32<Float>,
-                        &deposit_lanes<Float>};
+                        &deposit_lanes<Float>,
+                        &lane_max_16_rows<Float>,
+                        &packet_bounds<Float>};
 }
 
 RT_ISA_END
