@@ -9,6 +9,9 @@
 // (UseRealTime). Names avoid the CTest smoke filter's words (Smoke|sphere|triangle).
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
+
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -35,7 +38,16 @@ const rt::Scene& scene_of(const BuildScene& spec) {
 
 std::int64_t prims_of(const rt::Scene& s) { return std::int64_t(s.spheres.size() + s.triangles.size()); }
 
-void finish(benchmark::State& state, const rt::Scene& s, const rt::BvhStats& stats, const std::string& what) {
+/// Page faults of the process so far (minor and major): fresh memory's first touches.
+double faults_so_far() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_minflt + u.ru_majflt);
+}
+
+void finish(benchmark::State& state, const rt::Scene& s, const rt::BvhStats& stats, const std::string& what,
+            double faults_before) {
+    state.counters["faults"] = (faults_so_far() - faults_before) / double(std::max<std::int64_t>(1, state.iterations()));
     state.SetItemsProcessed(std::int64_t(state.iterations()) * prims_of(s));
     state.counters["prims"] = double(prims_of(s));
     state.counters["nodes"] = double(stats.nodes);
@@ -46,34 +58,37 @@ void finish(benchmark::State& state, const rt::Scene& s, const rt::BvhStats& sta
 void BM_BuildCollapse(benchmark::State& state, const BuildScene& spec, int threads) {
     const rt::Scene& s = scene_of(spec);
     rt::BvhStats stats;
+    const double faults = faults_so_far();
     for (auto _ : state) {
         const rt::Bvh bvh = rt::build_bvh(s.primitives(), threads);
         const rt::WideBvh wide = rt::collapse_bvh(bvh, s.primitives(), threads);
         stats = bvh.stats;
         benchmark::DoNotOptimize(wide.nodes.data());
     }
-    finish(state, s, stats, "build_bvh + collapse_bvh, " + std::to_string(threads) + " thread(s)");
+    finish(state, s, stats, "build_bvh + collapse_bvh, " + std::to_string(threads) + " thread(s)", faults);
 }
 
 void BM_BuildBinary(benchmark::State& state, const BuildScene& spec, int threads) {
     const rt::Scene& s = scene_of(spec);
     rt::BvhStats stats;
+    const double faults = faults_so_far();
     for (auto _ : state) {
         const rt::Bvh bvh = rt::build_bvh(s.primitives(), threads);
         stats = bvh.stats;
         benchmark::DoNotOptimize(bvh.nodes.data());
     }
-    finish(state, s, stats, "build_bvh, " + std::to_string(threads) + " thread(s)");
+    finish(state, s, stats, "build_bvh, " + std::to_string(threads) + " thread(s)", faults);
 }
 
 void BM_Collapse(benchmark::State& state, const BuildScene& spec, int threads) {
     const rt::Scene& s = scene_of(spec);
     const rt::Bvh bvh = rt::build_bvh(s.primitives(), threads);
+    const double faults = faults_so_far();
     for (auto _ : state) {
         const rt::WideBvh wide = rt::collapse_bvh(bvh, s.primitives(), threads);
         benchmark::DoNotOptimize(wide.nodes.data());
     }
-    finish(state, s, bvh.stats, "collapse_bvh, " + std::to_string(threads) + " thread(s)");
+    finish(state, s, bvh.stats, "collapse_bvh, " + std::to_string(threads) + " thread(s)", faults);
 }
 
 [[maybe_unused]] const bool registered = [] {

@@ -7,6 +7,7 @@
 
 #include "bvh/bvh.h"
 #include "bvh/wide.h"
+#include "core/frame_memory.h"
 #include "core/float3.h"
 #include "scene/append_triangle.h"
 #include "scene/scene.h"
@@ -286,5 +287,54 @@ TEST_CASE("BVH build on 2 threads gives the 1-thread node array when a side of t
         CHECK(two.prims == one.prims);
         CHECK(hash_of(two) == hash_of(one));
         CHECK(two.stats.depth == one.stats.depth);
+    }
+}
+
+namespace {
+
+/// Fills the kept frame blocks (core/frame_memory.h) with blocks of `bytes` each, every byte 0xff
+/// (NaN in every float, -1 in every integer): all frame_blocks_kept of them, so that any older
+/// kept block is evicted and the next large allocations get these. Returns their addresses.
+std::vector<void*> poison_kept_blocks(const std::vector<std::size_t>& bytes) {
+    REQUIRE(bytes.size() == std::size_t(rt::frame_blocks_kept));
+    std::vector<void*> blocks;
+    for (const std::size_t b : bytes) {
+        void* p = rt::frame_allocate(b);
+        std::memset(p, 0xff, b);
+        blocks.push_back(p);
+    }
+    for (std::size_t k = 0; k < blocks.size(); ++k) rt::frame_release(blocks[k], bytes[k]);
+    REQUIRE(rt::frame_blocks_held() == rt::frame_blocks_kept);
+    return blocks;
+}
+
+}  // namespace
+
+TEST_CASE("BVH build and collapse in reused frame memory full of NaN give the reference trees", "[bvh][bvh_build]") {
+    // The build's records and node arrays and the collapse's counts come from frame memory
+    // (bvh/memory.h): a block kept from an earlier user holds its bytes, and every element must
+    // be written before it is read. Box field, 150,000 boxes: the records are 32 bytes each
+    // (4.8 MB, a 6 MiB block), the node array reserves 2 n nodes of 32 bytes (9.6 MB, 10 MiB).
+    constexpr std::size_t mib = std::size_t(1) << 20;
+    const std::vector<rt::Box3> boxes = box_field();
+    const rt::BoxSource source = source_of(boxes);
+    for (const int threads : {1, 2, 4}) {
+        const std::vector<void*> blocks = poison_kept_blocks({6 * mib, 10 * mib, 6 * mib, 10 * mib});
+        const rt::Bvh bvh = rt::build_bvh(boxes.size(), source, threads);
+        INFO("threads " << threads << ", hash " << hash_of(bvh));
+        // The node array took one of the poisoned 10 MiB blocks (the smallest kept that fits).
+        CHECK((bvh.nodes.data() == blocks[1] || bvh.nodes.data() == blocks[3]));
+        CHECK(hash_of(bvh) == box_field_hash);
+    }
+    // Mixed scene, 71,200 primitives: records 2.3 MB (a 4 MiB block), nodes 4.6 MB (6 MiB).
+    const rt::Scene s = mixed_scene();
+    for (const int threads : {1, 2}) {
+        (void)poison_kept_blocks({4 * mib, 6 * mib, 4 * mib, 6 * mib});
+        const rt::Bvh bvh = rt::build_bvh(s.primitives(), threads);
+        (void)poison_kept_blocks({4 * mib, 6 * mib, 4 * mib, 6 * mib});
+        const rt::WideBvh wide = rt::collapse_bvh(bvh, s.primitives(), threads);
+        INFO("threads " << threads);
+        CHECK(hash_of(bvh) == mixed_binary_hash);
+        CHECK(hash_of(wide) == mixed_wide_hash);
     }
 }

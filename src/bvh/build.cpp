@@ -431,7 +431,7 @@ struct Builder {
     /// parent filled them (else null). `threads` > 1 builds the subtrees of large nodes at once.
     /// Nodes are laid out depth first, a node's two children side by side: the same array
     /// whatever `threads` is.
-    int build(std::vector<BvhNode>& nodes, std::size_t slot, std::int32_t begin, std::int32_t end, const Bounds& b,
+    int build(BvhNodes& nodes, std::size_t slot, std::int32_t begin, std::int32_t end, const Bounds& b,
               const Binning* bins, std::size_t depth, int threads) {
         BvhNode& node = nodes[slot];
         set_leaf(node, begin, end, b);
@@ -461,7 +461,7 @@ struct Builder {
     /// order after the join. Not inlined, so that the serial recursion keeps its frame and its
     /// inlined sweeps (inlined, a fork block made GCC call `sweep` out of line: +42 M
     /// instructions on terrain1M).
-    [[gnu::noinline]] int build_forked(std::vector<BvhNode>& nodes, std::size_t first, std::int32_t begin,
+    [[gnu::noinline]] int build_forked(BvhNodes& nodes, std::size_t first, std::int32_t begin,
                                        std::int32_t end, const Split& split, const Binning* const (&child_bins)[2],
                                        std::size_t depth, int threads) {
         struct Side {
@@ -488,7 +488,7 @@ struct Builder {
             std::int32_t begin, end;
             const Bounds* bounds;
             const Binning* bins;
-            std::vector<BvhNode> nodes = {};  // its subtree, its root first (unused by the first task)
+            BvhNodes nodes = {};  // its subtree, its root first (unused by the first task)
             int depth = 0;
         };
         std::vector<Task> tasks;  // in the array's order
@@ -526,7 +526,6 @@ struct Builder {
                     continue;
                 }
                 task.nodes.reserve(2 * std::size_t(task.end - task.begin));
-                prefer_huge_pages(task.nodes.data(), task.nodes.capacity() * sizeof(BvhNode));
                 task.nodes.resize(1);
                 task.depth = sub.build(task.nodes, 0, task.begin, task.end, *task.bounds, task.bins, depth + 2,
                                        sub_threads);
@@ -566,7 +565,7 @@ struct Builder {
             if (tasks[t].child == 0) nodes.resize(nodes.size() + 2);  // the second side's pair
             nodes[pair_at[tasks[t].side] + std::size_t(tasks[t].child)] = tasks[t].nodes[0];
             nodes.insert(nodes.end(), tasks[t].nodes.begin() + 1, tasks[t].nodes.end());
-            std::vector<BvhNode>().swap(tasks[t].nodes);
+            BvhNodes().swap(tasks[t].nodes);
         }
         int side_depth[2] = {1, 1};
         for (int k = 0; k < 2; ++k) {
@@ -855,9 +854,9 @@ Bvh build_bvh(std::size_t n, const BoxSource& boxes, int threads) {
         // Setup and the root's binning (a pass over everything each) in parallel too; the bins
         // merge exactly, so the tree does not depend on `threads`.
         const int setup_threads = threads > 1 && n > std::size_t(parallel_node) ? 2 : 1;
-        // Default-initialised (not zeroed): make_refs writes every record.
-        const std::unique_ptr<Ref[]> refs(new Ref[n]);
-        prefer_huge_pages(refs.get(), n * sizeof(Ref));
+        // Not initialised: make_refs writes every record. Frame memory: a build that follows
+        // another finds its pages there (bvh/memory.h).
+        const FrameArray<Ref> refs(n);
         const Bounds root = make_refs(boxes, refs.get(), n, setup_threads);
         Builder b{refs.get()};
         std::optional<Binning> bins;
@@ -872,8 +871,7 @@ Bvh build_bvh(std::size_t n, const BoxSource& boxes, int threads) {
                 bins = part[0];
             }
         }
-        bvh.nodes.reserve(2 * n);
-        prefer_huge_pages(bvh.nodes.data(), bvh.nodes.capacity() * sizeof(BvhNode));
+        bvh.nodes.reserve(2 * n);  // frame memory: on huge pages (bvh/memory.h)
         bvh.nodes.resize(1);
         bvh.stats.depth =
             std::size_t(b.build(bvh.nodes, 0, 0, std::int32_t(n), root, bins ? &*bins : nullptr, 0, threads));

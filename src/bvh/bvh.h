@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "bvh/memory.h"
 #include "geometry/box.h"
 
 namespace rt {
@@ -22,6 +23,9 @@ struct BvhNode {
     std::int16_t axis = 0;
 };
 
+/// A tree's node array, in frame memory (bvh/memory.h).
+using BvhNodes = std::vector<BvhNode, BuildAllocator<BvhNode>>;
+
 /// Tree statistics for `raylanes info`.
 struct BvhStats {
     std::size_t nodes = 0, leaves = 0, depth = 0, max_leaf = 0;
@@ -34,7 +38,7 @@ struct BvhStats {
 /// Boxes are padded outward slightly so that the box test is conservative: any ray a primitive
 /// test accepts (in float) also passes the box tests above it, at every width.
 struct Bvh {
-    std::vector<BvhNode> nodes;       ///< nodes[0] is the root (empty tree: no nodes)
+    BvhNodes nodes;                   ///< nodes[0] is the root (empty tree: no nodes)
     std::vector<std::int32_t> prims;  ///< primitive ids in leaf order
     BvhStats stats;
 };

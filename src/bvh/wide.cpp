@@ -312,8 +312,9 @@ WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set, int threads) {
         prefer_huge_pages(groups.data(), groups.capacity() * sizeof(LeafGroup<K>));
     });
     // Not zeroed: count_below writes every entry (on two threads, each its own block's pages).
-    const std::unique_ptr<KindCounts[]> below(new KindCounts[bvh.nodes.size()]);
-    const std::unique_ptr<std::uint8_t[]> leaf_fit(new std::uint8_t[bvh.nodes.size()]);
+    // Frame memory, as the build's (bvh/memory.h).
+    const FrameArray<KindCounts> below(bvh.nodes.size());
+    const FrameArray<std::uint8_t> leaf_fit(bvh.nodes.size());
     Collapser c{bvh, set, PrimIds(set), out, below.get(), leaf_fit.get()};
     c.count_below(threads);
     if (threads > 1 && bvh.nodes.size() > parallel_nodes) collapse_parallel(c, below.get());
