@@ -246,7 +246,14 @@ void collapse_parallel(Collapser& c, const KindCounts* below) {
     for (std::int64_t here = prims(kids[0]); m + 1 < n && 2 * here < total; ++m) here += prims(kids[m]);
 
     WideBvh part;
-    for_each_kind([&](auto kind) { std::get<kind_ordinal<decltype(kind)>>(part.groups).emplace_back(); });
+    // The part's groups reserved as `out`'s (not grown by doubling: each growth was a fresh
+    // array of 4 KiB pages, thousands of first-touch faults per collapse).
+    for_each_kind([&](auto kind) {
+        auto& groups = std::get<kind_ordinal<decltype(kind)>>(part.groups);
+        groups.reserve(std::get<kind_ordinal<decltype(kind)>>(c.out.groups).capacity());
+        prefer_huge_pages(groups.data(), groups.capacity() * sizeof(groups[0]));
+        groups.emplace_back();
+    });
     part.nodes.reserve(c.out.nodes.capacity());
     prefer_huge_pages(part.nodes.data(), part.nodes.capacity() * sizeof(WideNode));
     Collapser other{c.bvh, c.set, c.ids, part, c.below, c.leaf_fit};
