@@ -246,7 +246,14 @@ void collapse_parallel(Collapser& c, const KindCounts* below) {
     for (std::int64_t here = prims(kids[0]); m + 1 < n && 2 * here < total; ++m) here += prims(kids[m]);
 
     WideBvh part;
-    for_each_kind([&](auto kind) { std::get<kind_ordinal<decltype(kind)>>(part.groups).emplace_back(); });
+    // The part's groups reserved as `out`'s (not grown by doubling: each growth was a fresh
+    // array of 4 KiB pages, thousands of first-touch faults per collapse).
+    for_each_kind([&](auto kind) {
+        auto& groups = std::get<kind_ordinal<decltype(kind)>>(part.groups);
+        groups.reserve(std::get<kind_ordinal<decltype(kind)>>(c.out.groups).capacity());
+        prefer_huge_pages(groups.data(), groups.capacity() * sizeof(groups[0]));
+        groups.emplace_back();
+    });
     part.nodes.reserve(c.out.nodes.capacity());
     prefer_huge_pages(part.nodes.data(), part.nodes.capacity() * sizeof(WideNode));
     Collapser other{c.bvh, c.set, c.ids, part, c.below, c.leaf_fit};
@@ -312,8 +319,9 @@ WideBvh collapse_bvh(const Bvh& bvh, const PrimitiveSet& set, int threads) {
         prefer_huge_pages(groups.data(), groups.capacity() * sizeof(LeafGroup<K>));
     });
     // Not zeroed: count_below writes every entry (on two threads, each its own block's pages).
-    const std::unique_ptr<KindCounts[]> below(new KindCounts[bvh.nodes.size()]);
-    const std::unique_ptr<std::uint8_t[]> leaf_fit(new std::uint8_t[bvh.nodes.size()]);
+    // Frame memory, as the build's (bvh/memory.h).
+    const FrameArray<KindCounts> below(bvh.nodes.size());
+    const FrameArray<std::uint8_t> leaf_fit(bvh.nodes.size());
     Collapser c{bvh, set, PrimIds(set), out, below.get(), leaf_fit.get()};
     c.count_below(threads);
     if (threads > 1 && bvh.nodes.size() > parallel_nodes) collapse_parallel(c, below.get());
