@@ -104,11 +104,7 @@ inline void set_common(BenchScene& b, Float3 eye, Float3 look_at, float fov_y, F
     b.hi = {-1e30f, -1e30f, -1e30f};
     for (int i = 0; i < count; ++i) {
         const float x = pos(rng), y = pos(rng), z = pos(rng), radius = rad(rng);
-        s.cx.push_back(x);
-        s.cy.push_back(y);
-        s.cz.push_back(z);
-        s.radius.push_back(radius);
-        s.material.push_back(0);
+        s.add(x, y, z, radius, 0);
         b.lo = {std::min(b.lo.x, x - radius), std::min(b.lo.y, y - radius), std::min(b.lo.z, z - radius)};
         b.hi = {std::max(b.hi.x, x + radius), std::max(b.hi.y, y + radius), std::max(b.hi.z, z + radius)};
     }

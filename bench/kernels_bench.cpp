@@ -154,8 +154,7 @@ void BM_primitive_list(benchmark::State& state, Isa isa, bool triangle, ListRun 
     for (int i = 0; i < count; ++i) {
         // Small primitives scattered over the target square: each ray hits a few of them.
         const float x = u(rng) * 1.2f, y = u(rng) * 1.2f, z = -5.f - float(i) * 0.01f;
-        spheres.cx.push_back(x); spheres.cy.push_back(y); spheres.cz.push_back(z);
-        spheres.radius.push_back(0.3f); spheres.material.push_back(0);
+        spheres.add(x, y, z, 0.3f, 0);
         tris.ax.push_back(x - 0.3f); tris.ay.push_back(y - 0.3f); tris.az.push_back(z);
         tris.bx.push_back(x + 0.3f); tris.by.push_back(y - 0.3f); tris.bz.push_back(z);
         tris.cx.push_back(x); tris.cy.push_back(y + 0.3f); tris.cz.push_back(z);

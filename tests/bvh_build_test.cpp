@@ -112,11 +112,8 @@ rt::Scene mixed_scene() {
             (void)rt::append_triangle(s.triangles, at(i + 1, k), at(i, k + 1), at(i + 1, k + 1), 0);
         }
     for (int j = 0; j < 20000; ++j) {
-        s.spheres.cx.push_back(rng.uniform(-1.f, 1.f));
-        s.spheres.cy.push_back(rng.uniform(0.f, 0.5f));
-        s.spheres.cz.push_back(rng.uniform(-1.f, 1.f));
-        s.spheres.radius.push_back(rng.uniform(0.002f, 0.02f));
-        s.spheres.material.push_back(0);
+        const float x = rng.uniform(-1.f, 1.f), y = rng.uniform(0.f, 0.5f), z = rng.uniform(-1.f, 1.f);
+        s.spheres.add(x, y, z, rng.uniform(0.002f, 0.02f), 0);
     }
     return s;
 }
@@ -169,11 +166,8 @@ TEST_CASE("BVH collapse of a tree over 65536 binary nodes is the same on 1 and 2
     rt::Scene s = mixed_scene();
     Lcg rng{4242};
     for (int j = 0; j < 60000; ++j) {
-        s.spheres.cx.push_back(rng.uniform(-1.f, 1.f));
-        s.spheres.cy.push_back(rng.uniform(-0.5f, 0.f));
-        s.spheres.cz.push_back(rng.uniform(-1.f, 1.f));
-        s.spheres.radius.push_back(rng.uniform(0.001f, 0.01f));
-        s.spheres.material.push_back(0);
+        const float x = rng.uniform(-1.f, 1.f), y = rng.uniform(-0.5f, 0.f), z = rng.uniform(-1.f, 1.f);
+        s.spheres.add(x, y, z, rng.uniform(0.001f, 0.01f), 0);
     }
     const rt::Bvh one = rt::build_bvh(s.primitives(), 1);
     const rt::Bvh two = rt::build_bvh(s.primitives(), 2);

@@ -55,11 +55,7 @@ struct TestScene {
                                     rt::CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16})) {}
     void sphere(const V& c, float r) {
         rt::Spheres& s = scene.spheres;
-        s.cx.push_back(c.x);
-        s.cy.push_back(c.y);
-        s.cz.push_back(c.z);
-        s.radius.push_back(r);
-        s.material.push_back(0);
+        s.add(c.x, c.y, c.z, r, 0);
     }
     /// Appends through the loader's own path (zero-area triangles are skipped, as when loading).
     bool triangle(const V& a, const V& b, const V& c) {

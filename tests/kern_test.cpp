@@ -126,7 +126,7 @@ TEST_CASE("the sphere test's lanes after t_min from both roots side by side are 
     CHECK(met > 500);
 }
 
-TEST_CASE("the sphere's staged steps: h, disc and t of known hits and a miss", "[kern][staged]") {
+TEST_CASE("the sphere's staged steps: h, miss and t of known hits and misses", "[kern][staged]") {
     using T = rt::KindTests<rt::SphereKind>;
     static_assert(rt::StagedTest<rt::SphereKind>);
     rt::Ray<float> ray;
@@ -135,38 +135,91 @@ TEST_CASE("the sphere's staged steps: h, disc and t of known hits and a miss", "
     ray.t_min = 0.f;
     const auto staged = T::staged_ray(ray);
     rt::Hit<float> hit;  // t = inf, no_hit
-    // Unit sphere at (0, 0, -5): oc = (0, 0, -5), h = d.oc = 5, off-axis oc - d h = 0, disc = 1 - 0 = 1;
-    // root 1, near 5 - 1 = 4.
-    float h = 0.f, disc = 0.f;
-    REQUIRE(T::meet<float>(rt::SphereData{{0.f, 0.f, -5.f}, 1.f}, staged, true, h, disc));
+    // Unit sphere at (0, 0, -5): oc = (0, 0, -5), h = d.oc = 5, off-axis oc - d h = 0,
+    // miss = |off|^2 - r^2 = 0 - 1 = -1 (disc = 1); root sqrt(0 - (-1)) = 1, near 5 - 1 = 4.
+    float h = 0.f, miss = 0.f;
+    REQUIRE(T::meet<float>(rt::StagedSphere{0.f, 0.f, -5.f, 1.f}, staged, true, h, miss));
     CHECK(h == 5.f);
-    CHECK(disc == 1.f);
-    T::finish<float, rt::IdOrder::rising>(h, disc, 7, staged, hit, true);
+    CHECK(miss == -1.f);
+    T::finish<float, rt::IdOrder::rising>(h, miss, 7, staged, hit, true);
     CHECK(hit.t == 4.f);
     CHECK(hit.prim == 7);
-    // Centre (0, 0.5, -5): h = 5, off-axis (0, 0.5, 0), disc = 1 - 0.25 = 0.75 (exact); t = 5 - sqrt(0.75)
-    // = 4.13..., not closer than 4: the record keeps id 7.
-    REQUIRE(T::meet<float>(rt::SphereData{{0.f, 0.5f, -5.f}, 1.f}, staged, true, h, disc));
+    // Centre (0, 0.5, -5): h = 5, off-axis (0, 0.5, 0), miss = 0.25 - 1 = -0.75 (exact); t = 5 -
+    // sqrt(0.75) = 4.13..., not closer than 4: the record keeps id 7.
+    REQUIRE(T::meet<float>(rt::StagedSphere{0.f, 0.5f, -5.f, 1.f}, staged, true, h, miss));
     CHECK(h == 5.f);
-    CHECK(disc == 0.75f);
-    T::finish<float, rt::IdOrder::rising>(h, disc, 8, staged, hit, true);
+    CHECK(miss == -0.75f);
+    T::finish<float, rt::IdOrder::rising>(h, miss, 8, staged, hit, true);
     CHECK(hit.t == 4.f);
     CHECK(hit.prim == 7);
     rt::Hit<float> fresh;
-    T::finish<float, rt::IdOrder::rising>(h, disc, 8, staged, fresh, true);
+    T::finish<float, rt::IdOrder::rising>(h, miss, 8, staged, fresh, true);
     CHECK(fresh.t == 5.f - std::sqrt(0.75f));
     CHECK(fresh.prim == 8);
-    // Centre (0, 2, -5): off-axis (0, 2, 0), disc = 1 - 4 = -3: the line misses; not in `active`
+    // Centre (0, 1, -5), radius 1: the line grazes it. off-axis (0, 1, 0), miss = 1 - 1 = +0, which
+    // meets (disc >= 0); root sqrt(0 - 0) = 0, t = 5.
+    REQUIRE(T::meet<float>(rt::StagedSphere{0.f, 1.f, -5.f, 1.f}, staged, true, h, miss));
+    CHECK(rt::test::bits(miss) == rt::test::bits(0.f));
+    rt::Hit<float> graze;
+    T::finish<float, rt::IdOrder::rising>(h, miss, 9, staged, graze, true);
+    CHECK(graze.t == 5.f);
+    CHECK(graze.prim == 9);
+    // Centre (0, 2, -5): off-axis (0, 2, 0), miss = 4 - 1 = 3: the line misses; not in `active`
     // either, no lane meets.
-    CHECK_FALSE(T::meet<float>(rt::SphereData{{0.f, 2.f, -5.f}, 1.f}, staged, true, h, disc));
-    CHECK(disc == -3.f);
-    CHECK_FALSE(T::meet<float>(rt::SphereData{{0.f, 0.f, -5.f}, 1.f}, staged, false, h, disc));
+    CHECK_FALSE(T::meet<float>(rt::StagedSphere{0.f, 2.f, -5.f, 1.f}, staged, true, h, miss));
+    CHECK(miss == 3.f);
+    CHECK_FALSE(T::meet<float>(rt::StagedSphere{0.f, 0.f, -5.f, 1.f}, staged, false, h, miss));
+    // The origin inside: centre (0, 0, 0), radius 2 (r^2 = 4): h = 0, miss = -4, root 2; near -2 is
+    // not after t_min = 0, so t is the far root, 2.
+    REQUIRE(T::meet<float>(rt::StagedSphere{0.f, 0.f, 0.f, 4.f}, staged, true, h, miss));
+    CHECK(miss == -4.f);
+    rt::Hit<float> inside;
+    T::finish<float, rt::IdOrder::rising>(h, miss, 3, staged, inside, true);
+    CHECK(inside.t == 2.f);
+    CHECK(inside.prim == 3);
+    // Both roots before t_min: the unit sphere at (0, 0, -5) has roots 4 and 6; from t_min = 7 on
+    // it is not hit.
+    rt::Ray<float> late = ray;
+    late.t_min = 7.f;
+    const auto staged_late = T::staged_ray(late);
+    REQUIRE(T::meet<float>(rt::StagedSphere{0.f, 0.f, -5.f, 1.f}, staged_late, true, h, miss));
+    rt::Hit<float> none;
+    T::finish<float, rt::IdOrder::rising>(h, miss, 4, staged_late, none, true);
+    CHECK(none.prim == rt::no_hit);
+    CHECK(none.t == std::numeric_limits<float>::infinity());
+}
+
+TEST_CASE("Spheres::add fills radius2, and a list without it is scanned by intersect", "[kern][staged]") {
+    rt::Spheres s;
+    s.add(0.f, 0.f, -5.f, 0.75f, 2);
+    s.add(0.f, 0.f, -8.f, 3.f, 1);
+    REQUIRE(s.size() == 2);
+    CHECK(s.radius2 == std::vector<float>{0.5625f, 9.f});  // 0.75^2 and 3^2, exact
+    CHECK(s.material == std::vector<std::uint32_t>{2, 1});
+    CHECK(rt::KindTests<rt::SphereKind>::staged_ready(s));
+    // The same two spheres pushed field by field, without radius2: not staged, the same answer.
+    // From the origin along -z: sphere 0's near root is 5 - 0.75 = 4.25, sphere 1's 8 - 3 = 5.
+    rt::Spheres bare = s;
+    bare.radius2.clear();
+    CHECK_FALSE(rt::KindTests<rt::SphereKind>::staged_ready(bare));
+    rt::Ray<float> ray;
+    ray.org = V(0.f, 0.f, 0.f);
+    ray.dir = V(0.f, 0.f, -1.f);
+    ray.t_min = 0.f;
+    for (const rt::Spheres* list : {&s, &bare}) {
+        rt::Hit<float> hit;
+        rt::closest_in_list<rt::SphereKind>(*list, 10, ray, hit, true);
+        CHECK(hit.t == 4.25f);
+        CHECK(hit.prim == 10);
+    }
 }
 
 TEST_CASE("the sphere's staged steps give intersect's hit bit for bit, origins and centres on signed zeros",
           "[kern][staged]") {
-    // The staged first step forms oc as c + (-e); intersect as c - e: IEEE 754 gives both the same
-    // bits (see the triangle's v + (-o) case below), so h, disc and t agree.
+    // The staged first step forms oc as c + (-e), intersect as c - e: IEEE 754 gives both the same
+    // bits (see the triangle's v + (-o) case below), so h agrees; the staged miss is intersect's
+    // disc negated, with r^2 from radius2 (the same product), and its root and t select agree
+    // (sphere_closer). A tenth of the spheres graze the ray exactly (disc = 0 or nearly).
     using T = rt::KindTests<rt::SphereKind>;
     Rng rng(6107);
     const float zeros[] = {0.f, -0.f};
@@ -182,13 +235,18 @@ TEST_CASE("the sphere's staged steps give intersect's hit bit for bit, origins a
         ray.dir = on_zeros && rng.chance(0.5) ? V(0.f, 0.f, c.z < 0.f ? -1.f : 1.f)
                                               : rt::normalize(c + rng.unit() * (radius * rng.uniform(0.f, 1.3f)) - ray.org);
         ray.t_min = rng.chance(0.3) ? rng.uniform(0.f, 8.f) : 0.f;
+        if (k % 10 == 5) {  // grazing: off-axis (radius, 0, 0), so |off|^2 = radius^2 and disc = +0
+            ray.org = V(0.f, 0.f, 0.f), ray.dir = V(0.f, 0.f, -1.f);
+            c = V(radius, 0.f, -rng.uniform(1.f, 8.f));
+        }
         const rt::SphereData s{{c.x, c.y, c.z}, radius};
+        const rt::StagedSphere staged_s{c.x, c.y, c.z, radius * radius};
         rt::Hit<float> want, got;
         if (rng.chance(0.3)) want.t = got.t = rng.uniform(0.5f, 10.f), want.prim = got.prim = 3;
         const bool found = rt::intersect<float, rt::IdOrder::rising>(s, 40, ray, want, true);
         const auto staged = T::staged_ray(ray);
-        float h = 0.f, disc = 0.f;
-        if (T::meet<float>(s, staged, true, h, disc)) T::finish<float, rt::IdOrder::rising>(h, disc, 40, staged, got, true);
+        float h = 0.f, miss = 0.f;
+        if (T::meet<float>(staged_s, staged, true, h, miss)) T::finish<float, rt::IdOrder::rising>(h, miss, 40, staged, got, true);
         CAPTURE(k, ray.org.x, ray.org.y, ray.org.z, c.x, c.y, c.z, radius);
         CHECK(rt::test::bits(got.t) == rt::test::bits(want.t));
         CHECK(got.prim == want.prim);
@@ -464,9 +522,8 @@ TEST_CASE("the sphere scan gives the hit of one test at a time for every list le
             const bool copy = i >= 3 && i % 3 == 0;  // exact ties: the lower id must win
             const std::size_t j = copy ? std::size_t(rng.integer(0, i - 1)) : 0;
             const V c = copy ? V(s.cx[j], s.cy[j], s.cz[j]) : rng.in_box(3.f);
-            s.cx.push_back(c.x), s.cy.push_back(c.y), s.cz.push_back(c.z);
-            s.radius.push_back(copy ? s.radius[j] : rng.uniform(0.3f, 1.2f));
-            s.material.push_back(0);
+            const float r = copy ? s.radius[j] : rng.uniform(0.3f, 1.2f);
+            s.add(c.x, c.y, c.z, r, 0);
         },
         [&](const rt::Spheres& s, int k) {
             const auto j = std::size_t(k);

@@ -176,9 +176,8 @@ TEST_CASE("sphere_list_hits gives the whole tie rule's hit in any order, at ever
             const bool copy = i >= 3 && i % 3 == 0;
             const std::size_t j = copy ? std::size_t(rng.integer(0, i - 1)) : 0;
             const V c = copy ? V(s.cx[j], s.cy[j], s.cz[j]) : rng.in_box(3.f);
-            s.cx.push_back(c.x), s.cy.push_back(c.y), s.cz.push_back(c.z);
-            s.radius.push_back(copy ? s.radius[j] : rng.uniform(0.3f, 1.2f));
-            s.material.push_back(0);
+            const float r = copy ? s.radius[j] : rng.uniform(0.3f, 1.2f);
+            s.add(c.x, c.y, c.z, r, 0);
         }
         const ListRays rays = make_rays(rng, 1001, [&] {
             if (count == 0) return rng.in_box(3.f);
@@ -293,8 +292,7 @@ TEST_CASE("planes scanned in id order after the tree: coincident planes go to th
     add_plane(V(0, -1, 0), V(0, 1, 0));  // coincides with plane 0
     add_plane(V(3, 0, 0), V(-1, 0, 0));
     add_plane(V(0, 2, 0), V(0, -1, 0));  // coincides with plane 1
-    scene.spheres.cx.push_back(0), scene.spheres.cy.push_back(-1), scene.spheres.cz.push_back(0);
-    scene.spheres.radius.push_back(0.5f), scene.spheres.material.push_back(0);
+    scene.spheres.add(0.f, -1.f, 0.f, 0.5f, 0);
     const rt::SceneData data = rt::make_scene_data(scene);
     REQUIRE(data.ids.planes() == 5);
     const std::int32_t first_plane = data.ids.count();

@@ -570,11 +570,7 @@ rt::Scene scene_of(const std::vector<rt::SphereData>& spheres, const std::vector
     scene.camera = rt::CameraSpec{{0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 45.f, 16, 16};
     scene.materials.push_back(rt::Material{});
     for (const rt::SphereData& sp : spheres) {
-        scene.spheres.cx.push_back(sp.center.x);
-        scene.spheres.cy.push_back(sp.center.y);
-        scene.spheres.cz.push_back(sp.center.z);
-        scene.spheres.radius.push_back(sp.radius);
-        scene.spheres.material.push_back(0);
+        scene.spheres.add(sp.center.x, sp.center.y, sp.center.z, sp.radius, 0);
     }
     rt::Triangles& tr = scene.triangles;
     for (const rt::TriangleData& t : triangles) {
@@ -760,11 +756,7 @@ TEST_CASE("closest_hits on a small random scene is bit-equal at every width", "[
         rt::test::grey_scene("<lanes_test>", rt::CameraSpec{{0, 1, 12}, {0, 0, 0}, {0, 1, 0}, 45.f, 64, 48});
     rt::Spheres& sp = scene.spheres;
     const auto add_sphere = [&](V c, float r) {
-        sp.cx.push_back(c.x);
-        sp.cy.push_back(c.y);
-        sp.cz.push_back(c.z);
-        sp.radius.push_back(r);
-        sp.material.push_back(0);
+        sp.add(c.x, c.y, c.z, r, 0);
     };
     for (int i = 0; i < 12; ++i) add_sphere(rng.in_box(5.f), rng.uniform(0.2f, 1.5f));
     add_sphere(V(sp.cx[0], sp.cy[0], sp.cz[0]), sp.radius[0]);  // id 12 duplicates id 0: ties go to 0
@@ -863,11 +855,7 @@ TEST_CASE("closest_hits keeps the lower-id tie rule against an incoming hit", "[
     scene.materials.push_back(rt::Material{});
     for (int i = 0; i < 6; ++i) {
         // Ids 0..4 far off to the side; id 5 on the -z axis, nearest point at t = 4 from the origin.
-        scene.spheres.cx.push_back(i < 5 ? 100.f + 10.f * float(i) : 0.f);
-        scene.spheres.cy.push_back(0.f);
-        scene.spheres.cz.push_back(i < 5 ? 0.f : -5.f);
-        scene.spheres.radius.push_back(1.f);
-        scene.spheres.material.push_back(0);
+        scene.spheres.add(i < 5 ? 100.f + 10.f * float(i) : 0.f, 0.f, i < 5 ? 0.f : -5.f, 1.f, 0);
     }
     const rt::SceneData data = rt::make_scene_data(scene);
     std::vector<Isa> isas = {Isa::scalar};

@@ -42,6 +42,8 @@ void check_same(const rt::Scene& fast, const rt::Scene& slow) {
     CHECK(same_bits(fast.spheres.cy, slow.spheres.cy));
     CHECK(same_bits(fast.spheres.cz, slow.spheres.cz));
     CHECK(same_bits(fast.spheres.radius, slow.spheres.radius));
+    CHECK(same_bits(fast.spheres.radius2, slow.spheres.radius2));
+    CHECK(fast.spheres.radius2.size() == fast.spheres.size());
     CHECK(same_bits(fast.spheres.material, slow.spheres.material));
     const rt::Triangles &f = fast.triangles, &s = slow.triangles;
     for (auto member : {&rt::Triangles::ax, &rt::Triangles::ay, &rt::Triangles::az, &rt::Triangles::bx,

@@ -12,11 +12,7 @@
 namespace {
 
 void add_sphere(rt::Spheres& s, float x, float y, float z, float r) {
-    s.cx.push_back(x);
-    s.cy.push_back(y);
-    s.cz.push_back(z);
-    s.radius.push_back(r);
-    s.material.push_back(0);
+    s.add(x, y, z, r, 0);
 }
 
 void add_triangle(rt::Triangles& t, rt::Float3 a, rt::Float3 b, rt::Float3 c) {

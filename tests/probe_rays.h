@@ -29,11 +29,7 @@ inline Scene probe_scene(const std::string& name) {
 
 /// Appends a sphere (material 0) to a test scene.
 inline void add_sphere(Scene& s, const Vec3<float>& c, float r) {
-    s.spheres.cx.push_back(c.x);
-    s.spheres.cy.push_back(c.y);
-    s.spheres.cz.push_back(c.z);
-    s.spheres.radius.push_back(r);
-    s.spheres.material.push_back(0);
+    s.spheres.add(c.x, c.y, c.z, r, 0);
 }
 
 /// Appends a triangle (material 0) to a test scene.

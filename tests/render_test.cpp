@@ -111,11 +111,7 @@ rt::Scene hand_scene(std::vector<rt::Material> materials, std::vector<std::array
     s.render.ambient = {0.1f, 0.1f, 0.1f};
     s.materials = std::move(materials);
     for (const auto& sp : spheres) {
-        s.spheres.cx.push_back(sp[0]);
-        s.spheres.cy.push_back(sp[1]);
-        s.spheres.cz.push_back(sp[2]);
-        s.spheres.radius.push_back(sp[3]);
-        s.spheres.material.push_back(std::uint32_t(sp[4]));
+        s.spheres.add(sp[0], sp[1], sp[2], sp[3], std::uint32_t(sp[4]));
     }
     return s;
 }

@@ -169,6 +169,7 @@ TEST_CASE("a valid scene round-trips every field", "[scene]") {
     CHECK(s.spheres.cz[1] == -5.f);
     CHECK(s.spheres.radius[1] == 2.f);
     CHECK(s.spheres.material[1] == 3);  // tinted
+    CHECK(s.spheres.radius2 == std::vector<float>{0.5625f, 4.f});  // 0.75^2 and 2^2, exact
 
     REQUIRE(s.triangles.size() == 2);
     const rt::Triangles& t = s.triangles;

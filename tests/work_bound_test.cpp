@@ -40,9 +40,7 @@ rt::Scene one_sphere(const rt::Material& m, int max_depth, float min_weight) {
     s.render.max_depth = max_depth;
     s.render.min_weight = min_weight;
     s.materials.push_back(m);
-    s.spheres.cx = s.spheres.cy = s.spheres.cz = {0.f};
-    s.spheres.radius = {1.f};
-    s.spheres.material = {0};
+    s.spheres.add(0.f, 0.f, 0.f, 1.f, 0);
     return s;
 }
 
@@ -85,9 +83,7 @@ TEST_CASE("work bound: the amplifier is found only through objects that use it",
     s.materials.push_back(material(rt::MaterialType::mirror, 1.5f));
     s.materials.back().name = "hot";
     CHECK(rt::work_bound(s).amplifier.empty());
-    s.spheres.cx.push_back(3.f); s.spheres.cy.push_back(0.f); s.spheres.cz.push_back(0.f);
-    s.spheres.radius.push_back(1.f);
-    s.spheres.material.push_back(1);
+    s.spheres.add(3.f, 0.f, 0.f, 1.f, 1);
     const rt::WorkBound b = rt::work_bound(s);
     CHECK(b.amplifier == "hot");
     CHECK(b.rays_per_sample == double((1 << 21) - 1));

@@ -74,10 +74,12 @@ RT_INLINE void closest_in_list_filtered(const typename K::Arrays& arrays, std::i
 }
 
 /// Kinds whose broadcast test comes in two steps, the first giving the lanes that can hit
-/// (KindTests<K>::staged): the spheres. `KindTests<K>::staged_ray(ray)` prepares the rays once
-/// per list; `meet(prim, staged, active, a, b)` is the first step (two rows of lanes into `a`,
-/// `b`; returns the lanes of `active` that can hit), `finish<Float, order>(a, b, id, staged, hit,
-/// meets)` the second, for the lanes of `meets`.
+/// (KindTests<K>::staged): the spheres. `KindTests<K>::staged_ready(arrays)` says whether the
+/// list has what the steps read (else the plain scan runs), `staged_at(arrays, i)` is primitive
+/// i as they read it, `staged_ray(ray)` prepares the rays once per list; `meet(prim, staged,
+/// active, a, b)` is the first step (two rows of lanes into `a`, `b`; returns the lanes of
+/// `active` that can hit), `finish<Float, order>(a, b, id, staged, hit, meets)` the second, for
+/// the lanes of `meets`.
 template <class K>
 concept StagedTest = requires { requires KindTests<K>::staged; };
 
@@ -97,7 +99,7 @@ inline constexpr std::size_t staged_pairs_ahead = simd::lanes<Float> >= 16 ? 2 :
 /// steps after it were thrown away and computed again from the start, each next branch waiting
 /// for its own chain. Staged ahead, the branch's input is ready when it issues, and the first
 /// steps issued before it survive a misprediction (docs/benchmarks.md, "Primitive kernels,
-/// session 9"). Same operations on the same values as intersect: the same bits.
+/// session 9"). The same bits as intersect (KindTests<K>::finish: for spheres, sphere_closer).
 template <class K, class Float, class Prepared>
 RT_INLINE void closest_in_list_staged(const typename K::Arrays& arrays, std::int32_t first_id, const Prepared& ray,
                                       Hit<Float>& hit, const simd::Mask<Float>& active) {
@@ -105,7 +107,7 @@ RT_INLINE void closest_in_list_staged(const typename K::Arrays& arrays, std::int
     const std::size_t n = K::size(arrays);
     const auto staged = T::staged_ray(ray);
     const auto meet = [&](std::size_t k, Float& a, Float& b) RT_INLINE_LAMBDA {
-        return T::meet(T::at(arrays, k), staged, active, a, b);
+        return T::meet(T::staged_at(arrays, k), staged, active, a, b);
     };
     struct Step {
         Float a = Float(0.f), b = Float(0.f);
@@ -193,7 +195,8 @@ RT_INLINE void closest_in_list(const typename K::Arrays& arrays, std::int32_t fi
             closest_in_list_filtered<K>(arrays, first_id, ray, hit, active);
         return;
     }
-    if constexpr (StagedTest<K>) return closest_in_list_staged<K>(arrays, first_id, ray, hit, active);
+    if constexpr (StagedTest<K>)
+        if (KindTests<K>::staged_ready(arrays)) return closest_in_list_staged<K>(arrays, first_id, ray, hit, active);
     std::size_t i = 0;
     // SIMD: the records are locals, `hit` is written once at the end: updated through the
     // reference, the record went to memory at every hit (a 64-byte store per hit at AVX-512).

@@ -29,17 +29,7 @@ struct SphereMeet {
     simd::Mask<Float> meets;  ///< disc >= 0
 };
 
-/// h and disc of SphereMeet from oc = c - e, into `h` and `disc` (the staged list scan's form).
-template <class Float>
-RT_INLINE void sphere_h_disc_oc(const Vec3<Float>& oc, const Float& radius2, const Vec3<Float>& dir, Float& h,
-                                Float& disc) {
-    h = dot(dir, oc);
-    const Vec3<Float> off_axis = oc - dir * h;
-    disc = radius2 - dot(off_axis, off_axis);
-}
-
-/// h and disc of SphereMeet, into `h` and `disc`. (The body of sphere_h_disc_oc after oc, not a
-/// call of it: see sphere_closer.)
+/// h and disc of SphereMeet, into `h` and `disc`.
 template <class Float>
 RT_INLINE void sphere_h_disc(const Vec3<Float>& center, const Float& radius2, const Vec3<Float>& org,
                              const Vec3<Float>& dir, Float& h, Float& disc) {
@@ -100,18 +90,30 @@ RT_INLINE simd::Mask<Float> sphere_t(const SphereData& s, const Ray<Float>& ray,
     return sphere_t(Vec3<Float>(s.center), Float(s.radius * s.radius), ray.org, ray.dir, ray.t_min, t);
 }
 
-/// intersect's steps after its early exit, from sphere_h_disc's h and disc, for the staged list
-/// scan (KindTests<SphereKind>::finish): the lanes of `meets` (disc >= 0) whose root after t_min
-/// is closer than `hit` (see `closer`) are updated; returns those lanes. (intersect keeps its own
-/// copy of these four lines: called from it, they changed GCC's code for the renderer's BVH
-/// leaves; tests/kern_test.cpp, "[staged]", checks that both give the same bits.)
+/// One sphere of a list for the staged list scan: its centre and its radius squared as
+/// Spheres::radius2 holds it (radius * radius, the product every other test forms).
+struct StagedSphere {
+    float cx, cy, cz, radius2;
+};
+
+/// intersect's steps after its early exit for the staged list scan (KindTests<SphereKind>::finish),
+/// from h and miss = |oc - h d|^2 - r^2, the discriminant negated (KindTests<SphereKind>::meet):
+/// the lanes of `meets` (miss <= 0) whose root after t_min is closer than `hit` (see `closer`)
+/// are updated; returns those lanes. The same bits as intersect on those lanes:
+/// - miss is disc negated exactly (x - y is -(y - x) in IEEE 754 round-to-nearest), and never
+///   -0 (|off|^2 is a sum of squares, r^2 >= 0), so sqrt(0 - miss) is sphere_root's
+///   sqrt(max(disc, 0)) wherever miss <= 0 (disc = +0 included: max gives +0);
+/// - t > t_min after the select is sphere_root's `near > t_min || far > t_min` (the select
+///   takes near exactly where near > t_min): one compare into the mask instead of a compare and
+///   two mask operations (tests/kern_test.cpp, "[staged]", checks both against intersect).
 template <class Float, IdOrder order = IdOrder::any>
-[[nodiscard]] RT_INLINE simd::Mask<Float> sphere_closer(const Float& h, const Float& disc, std::int32_t prim,
+[[nodiscard]] RT_INLINE simd::Mask<Float> sphere_closer(const Float& h, const Float& miss, std::int32_t prim,
                                                      const Ray<Float>& ray, Hit<Float>& hit,
                                                      simd::Mask<Float> meets) {
-    simd::Mask<Float> ahead;
-    const Float t = sphere_root(h, disc, ray.t_min, ahead);
-    meets = meets && ahead && closer<Float, order>(hit, t, prim);
+    const Float root = simd::sqrt(Float(0.f) - miss);
+    const Float near = h - root, far = h + root;
+    const Float t = simd::select(near > ray.t_min, near, far);
+    meets = meets && t > ray.t_min && closer<Float, order>(hit, t, prim);
     hit.t = simd::select(meets, t, hit.t);
     hit.prim = simd::select(meets, simd::Int<Float>(prim), hit.prim);
     return meets;
@@ -189,10 +191,16 @@ struct KindTests<SphereKind> {
     [[nodiscard]] static SphereData at(const Spheres& s, std::size_t i) { return sphere_at(s, i); }
 
     /// The broadcast test in two steps for the staged list scan (geometry/list_scan.h,
-    /// StagedTest): `meet` is intersect's first step (h and disc into `h`, `disc`; returns the
-    /// lanes of `active` with disc >= 0), `finish` its second (sphere_closer). The same
-    /// operations on the same values as intersect, so the same bits.
+    /// StagedTest): `meet` is intersect's first step on a StagedSphere (h and the discriminant
+    /// negated into `h`, `miss`; returns the lanes of `active` that meet the sphere), `finish` its
+    /// second (sphere_closer). The same bits as intersect (see sphere_closer).
     static constexpr bool staged = true;
+    /// Whether the list has its radius2 row (Spheres::add fills it); a list without it is
+    /// scanned by intersect.
+    [[nodiscard]] static bool staged_ready(const Spheres& s) { return s.radius2.size() == s.size(); }
+    [[nodiscard]] static StagedSphere staged_at(const Spheres& s, std::size_t i) {
+        return {s.cx[i], s.cy[i], s.cz[i], s.radius2[i]};
+    }
     /// The rays of a staged scan: the packet, its origin negated once per list.
     template <class Float>
     struct StagedRay {
@@ -203,22 +211,26 @@ struct KindTests<SphereKind> {
     [[nodiscard]] RT_INLINE static StagedRay<Float> staged_ray(const Ray<Float>& ray) {
         return {ray, -ray.org};
     }
-    /// SIMD: oc = c + (-e), which IEEE 754 defines as c - e (the same bits, signed zeros
-    /// included; a NaN lane of e stays NaN, and disc >= 0 rejects it either way). The add
-    /// takes the broadcast centre coordinate as its memory operand ({1to16} at AVX-512): one
-    /// instruction for the broadcast and the subtraction, three per sphere.
+    /// oc = c - e, h = d.oc and miss = |oc - h d|^2 - r^2 (sphere_h_disc's disc negated); the
+    /// lanes of `active` with miss <= 0 (disc >= 0: NaN neither). SIMD: oc = c + (-e), which
+    /// IEEE 754 defines as c - e (the same bits, signed zeros included; a NaN lane of e stays
+    /// NaN), and miss = |off|^2 - r^2 rather than r^2 - |off|^2: each of the four takes its
+    /// broadcast sphere value as its memory operand ({1to16} at AVX-512), one instruction for the
+    /// broadcast and the operation, where r^2 - |off|^2 needs the broadcast in a register.
     template <class Float>
-    [[nodiscard]] RT_INLINE static simd::Mask<Float> meet(const SphereData& s, const StagedRay<Float>& r,
-                                                          const simd::Mask<Float>& active, Float& h, Float& disc) {
-        const Vec3<Float> oc{Float(s.center.x) + r.neg_org.x, Float(s.center.y) + r.neg_org.y,
-                             Float(s.center.z) + r.neg_org.z};
-        sphere_h_disc_oc(oc, Float(s.radius * s.radius), r.ray.dir, h, disc);
-        return active && disc >= Float(0.f);
+    [[nodiscard]] RT_INLINE static simd::Mask<Float> meet(const StagedSphere& s, const StagedRay<Float>& r,
+                                                          const simd::Mask<Float>& active, Float& h, Float& miss) {
+        const Vec3<Float> oc{Float(s.cx) + r.neg_org.x, Float(s.cy) + r.neg_org.y, Float(s.cz) + r.neg_org.z};
+        const Vec3<Float>& dir = r.ray.dir;
+        h = dot(dir, oc);
+        const Vec3<Float> off_axis = oc - dir * h;
+        miss = dot(off_axis, off_axis) - Float(s.radius2);
+        return active && miss <= Float(0.f);
     }
     template <class Float, IdOrder order>
-    RT_INLINE static void finish(const Float& h, const Float& disc, std::int32_t prim, const StagedRay<Float>& r,
+    RT_INLINE static void finish(const Float& h, const Float& miss, std::int32_t prim, const StagedRay<Float>& r,
                                  Hit<Float>& hit, const simd::Mask<Float>& meets) {
-        (void)sphere_closer<Float, order>(h, disc, prim, r.ray, hit, meets);
+        (void)sphere_closer<Float, order>(h, miss, prim, r.ray, hit, meets);
     }
 };
 

@@ -13,8 +13,17 @@ namespace rt {
 /// Spheres, one array per field (SoA). Index i of every array is sphere i.
 struct Spheres {
     std::vector<float> cx, cy, cz, radius;
+    /// radius[i] * radius[i], the float product every test forms (the list scan reads it,
+    /// geometry/list_scan.h; the same bits as squaring at the test). Filled by `add`; a list whose
+    /// radius2 is not as long as radius is scanned without it (KindTests<SphereKind>::staged_ready).
+    std::vector<float> radius2;
     std::vector<std::uint32_t> material;  ///< index into Scene::materials
     [[nodiscard]] std::size_t size() const { return radius.size(); }
+    /// Appends a sphere: every array, radius2 included.
+    void add(float x, float y, float z, float r, std::uint32_t m) {
+        cx.push_back(x), cy.push_back(y), cz.push_back(z), radius.push_back(r), radius2.push_back(r * r);
+        material.push_back(m);
+    }
 };
 
 /// The sphere kind's traits (geometry/kinds.h lists the kinds).

@@ -289,11 +289,7 @@ void read_sphere(const JsonReader& r, const JsonNode& node, const MaterialNames&
     const Float3 center = r.float3(r.member(node, "center"));
     const float radius = r.positive(r.member(node, "radius"));
     const std::uint32_t material = materials.index(r, r.member(node, "material"));
-    spheres.cx.push_back(center.x);
-    spheres.cy.push_back(center.y);
-    spheres.cz.push_back(center.z);
-    spheres.radius.push_back(radius);
-    spheres.material.push_back(material);
+    spheres.add(center.x, center.y, center.z, radius, material);
 }
 
 void read_triangle(const JsonReader& r, const JsonNode& node, const MaterialNames& materials, Triangles& triangles) {

@@ -193,7 +193,7 @@ struct FastObjects {
     void reserve(std::size_t bytes) {
         const std::size_t spheres_max = bytes / 59 + 1;    // {"type":"sphere","center":[0,0,0],"radius":1,"material":""}
         const std::size_t triangles_max = bytes / 70 + 1;  // the same for a triangle
-        for (auto* v : {&spheres.cx, &spheres.cy, &spheres.cz, &spheres.radius}) v->reserve(spheres_max);
+        for (auto* v : {&spheres.cx, &spheres.cy, &spheres.cz, &spheres.radius, &spheres.radius2}) v->reserve(spheres_max);
         spheres.material.reserve(spheres_max);
         for (auto* v : {&triangles.ax, &triangles.ay, &triangles.az, &triangles.bx, &triangles.by, &triangles.bz,
                         &triangles.cx, &triangles.cy, &triangles.cz, &triangles.nx, &triangles.ny, &triangles.nz})
@@ -268,11 +268,7 @@ void read_object(Cursor& in, FastObjects& out) {
     in.expect('}');
     if (sphere) {
         if (seen != (type | center | radius | material) || !(r > 0.f)) throw Decline{};
-        out.spheres.cx.push_back(c.x);
-        out.spheres.cy.push_back(c.y);
-        out.spheres.cz.push_back(c.z);
-        out.spheres.radius.push_back(r);
-        out.spheres.material.push_back(out.name_index(material_name));
+        out.spheres.add(c.x, c.y, c.z, r, out.name_index(material_name));
     } else {
         if (seen != (type | vertices | material)) throw Decline{};
         if (append_triangle(out.triangles, v[0], v[1], v[2], out.name_index(material_name)) != TriangleShape::ok)
