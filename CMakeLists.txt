@@ -426,15 +426,15 @@ endif()
 # Stand-alone experiments behind docs/benchmarks.md's kernel cost attribution (bench/experiments/):
 # cmake --preset release -DRAYLANES_EXPERIMENTS=ON, then build/release/experiments/<name>_<isa> GHZ.
 # The loop variants are built for every ISA with that ISA's kernel flags (RT_ISA_FLAGS_<isa>);
-# uop_probe is AVX-512 assembly. Each is run by hand on a CPU that has its ISA.
+# uop_probe is AVX-512 assembly, sphere_list_variants AVX-512 intrinsics. Each is run by hand on a CPU that has its ISA.
 option(RAYLANES_EXPERIMENTS "Build the kernel experiments of bench/experiments" OFF)
 if(RAYLANES_EXPERIMENTS)
   set(RT_EXPERIMENT_ARCH_sse42 "xsimd::sse4_2")
   set(RT_EXPERIMENT_ARCH_avx2 "xsimd::fma3<xsimd::avx2>")
   set(RT_EXPERIMENT_ARCH_avx512 "xsimd::avx512dq")
-  foreach(experiment IN ITEMS sphere_loop_variants triangle_loop_variants uop_probe)
+  foreach(experiment IN ITEMS sphere_loop_variants triangle_loop_variants uop_probe sphere_list_variants)
     set(isas ${RT_ISAS})
-    if(experiment STREQUAL "uop_probe")
+    if(experiment STREQUAL "uop_probe" OR experiment STREQUAL "sphere_list_variants")
       set(isas avx512)
     endif()
     foreach(isa IN LISTS isas)
