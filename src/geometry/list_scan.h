@@ -185,6 +185,9 @@ template <class K, class Float, class Prepared>
 RT_INLINE void closest_in_list(const typename K::Arrays& arrays, std::int32_t first_id, const Prepared& ray,
                                Hit<Float>& hit, const simd::Mask<Float>& active) {
     const std::size_t n = K::size(arrays);
+    // An empty list changes no hit: return before the kind prepares the rays (for triangles,
+    // KindTests<TriangleKind>::scan's shear, three divisions per packet).
+    if (n == 0) return;
     if constexpr (FilteredTest<K>) {
         // A kind may hand the scan a more specific preparation (KindTests<TriangleKind>::scan).
         if constexpr (requires { KindTests<K>::scan(ray, [](const auto&) {}); })
