@@ -71,9 +71,10 @@ std::vector<std::uint8_t> decode(const std::vector<std::uint8_t>& png, int& widt
 
 TEST_CASE("encode_png_rgb8 writes a valid PNG of the exact pixels, for one band and many", "[image][png]") {
     rt::test::Rng rng(20261217);
-    // 1 row; exactly one 64-row band; a partial last band; several bands and an odd width.
-    // (129 rows: four bands of 32, 32, 32 and 33 rows.)
-    const std::vector<std::pair<int, int>> sizes = {{1, 1}, {5, 1}, {64, 64}, {3, 200}, {257, 129}};
+    // 1 row; exactly one 64-row band; a partial last band; several bands and an odd width;
+    // bands cut by the width. (129 rows: four bands of 32, 32, 32 and 33 rows; 1500 x 50:
+    // 65024 / 4501 = 14 rows a band at most, ceil(50 / 14) = 4 bands of 12 or 13 rows.)
+    const std::vector<std::pair<int, int>> sizes = {{1, 1}, {5, 1}, {64, 64}, {3, 200}, {257, 129}, {1500, 50}};
     for (const auto& [w, h] : sizes) {
         std::vector<std::uint8_t> rgb(std::size_t(w) * h * 3);
         // Half noise, half smooth gradient: both the literal and the match paths of deflate.
@@ -90,22 +91,23 @@ TEST_CASE("encode_png_rgb8 writes a valid PNG of the exact pixels, for one band 
     }
 }
 
-TEST_CASE("PNG bands: an even number of at most 64 rows, sized by the height alone", "[image][png]") {
-    // Worked by hand: ceil(h / 64) bands, one more if that is odd and above 1; band k starts at
-    // floor(k * h / bands).
-    CHECK(rt::png_bands(1) == 1);
-    CHECK(rt::png_bands(64) == 1);
-    CHECK(rt::png_bands(65) == 2);  // rows 0, 32, 65: 32 + 33
+TEST_CASE("PNG bands: an even number of at most 64 rows, sized by the height for narrow images", "[image][png]") {
+    // Worked by hand: up to 338 pixels wide (3 * 338 + 1 = 1015 bytes a row, 64 rows = 64960 <=
+    // 65024) a band has 64 rows: ceil(h / 64) bands, one more if that is odd and above 1; band k
+    // starts at floor(k * h / bands).
+    CHECK(rt::png_bands(320, 1) == 1);
+    CHECK(rt::png_bands(320, 64) == 1);
+    CHECK(rt::png_bands(320, 65) == 2);  // rows 0, 32, 65: 32 + 33
     CHECK(rt::png_band_start(65, 2, 1) == 32);
-    CHECK(rt::png_bands(129) == 4);  // 3 -> 4: rows 0, 32, 64, 96, 129
+    CHECK(rt::png_bands(320, 129) == 4);  // 3 -> 4: rows 0, 32, 64, 96, 129
     CHECK(rt::png_band_start(129, 4, 3) == 96);
-    CHECK(rt::png_bands(300) == 6);  // 5 -> 6 bands of 50 (before: four of 64 and one of 44)
+    CHECK(rt::png_bands(320, 300) == 6);  // 5 -> 6 bands of 50 (before: four of 64 and one of 44)
     CHECK(rt::png_band_start(300, 6, 1) == 50);
-    CHECK(rt::png_bands(768) == 12);   // 12 bands of 64
-    CHECK(rt::png_bands(1080) == 18);  // 17 -> 18 bands of 60
+    CHECK(rt::png_bands(320, 768) == 12);   // 12 bands of 64
+    CHECK(rt::png_bands(338, 1080) == 18);  // 17 -> 18 bands of 60
     CHECK(rt::png_band_start(1080, 18, 17) == 1020);
     for (int h = 1; h <= 5000; ++h) {
-        const int bands = rt::png_bands(h);
+        const int bands = rt::png_bands(200, h);
         INFO("height " << h);
         CHECK((bands == 1 || bands % 2 == 0));
         REQUIRE(rt::png_band_start(h, bands, 0) == 0);
@@ -114,6 +116,37 @@ TEST_CASE("PNG bands: an even number of at most 64 rows, sized by the height alo
             const int rows = rt::png_band_start(h, bands, k + 1) - rt::png_band_start(h, bands, k);
             REQUIRE(rows >= 1);
             REQUIRE(rows <= 64);
+        }
+    }
+}
+
+TEST_CASE("PNG bands of wide images stay below the 65274 bytes where zlib slides its window", "[image][png]") {
+    // Worked by hand: rows = floor(65024 / (3 * width + 1)), at least 1, at most 64.
+    CHECK(rt::png_band_rows(1) == 64);
+    CHECK(rt::png_band_rows(338) == 64);     // 65024 / 1015 = 64.06
+    CHECK(rt::png_band_rows(339) == 63);     // 65024 / 1018 = 63.87
+    CHECK(rt::png_band_rows(1024) == 21);    // 65024 / 3073 = 21.16: 64533 bytes a band
+    CHECK(rt::png_band_rows(1920) == 11);    // 65024 / 5761 = 11.29
+    CHECK(rt::png_band_rows(21674) == 1);    // 65023 bytes a row
+    CHECK(rt::png_band_rows(21675) == 1);    // 65026 bytes: one row, even though it is larger
+    CHECK(rt::png_band_rows(65536) == 1);
+    // The issue's small frame, 1024 x 768: ceil(768 / 21) = 37 -> 38 bands of 20 or 21 rows.
+    CHECK(rt::png_bands(1024, 768) == 38);
+    CHECK(rt::png_band_start(768, 38, 1) == 20);  // floor(768 / 38) = 20.2
+    CHECK(rt::png_band_start(768, 38, 2) == 40);  // floor(1536 / 38) = 40.4
+    // 1080p: ceil(1080 / 11) = 99 -> 100 bands of 10 or 11 rows.
+    CHECK(rt::png_bands(1920, 1080) == 100);
+    CHECK(rt::png_band_start(1080, 100, 1) == 10);
+    for (int w = 1; w <= 21674; ++w) {
+        const std::size_t row = std::size_t(w) * 3 + 1;
+        const int rows = rt::png_band_rows(w);
+        INFO("width " << w);
+        REQUIRE(std::size_t(rows) * row <= 65024);                   // below the slide
+        REQUIRE((rows == 64 || std::size_t(rows + 1) * row > 65024));  // as many rows as fit
+        for (int h : {1, 767, 768, 1080}) {
+            const int bands = rt::png_bands(w, h);
+            for (int k = 0; k < bands; ++k)
+                REQUIRE(rt::png_band_start(h, bands, k + 1) - rt::png_band_start(h, bands, k) <= rows);
         }
     }
 }

@@ -4,8 +4,8 @@
 // the last ends with a sync flush (an empty stored block on a byte boundary), so a decoder reads
 // them as one stream; the Adler-32 of the whole is combined from the bands' (zlib's
 // adler32_combine). Bands are independent, so they compress in parallel; their size depends on
-// the image's height alone (png_bands), so the file does not depend on the thread count. This
-// is how pigz parallelises gzip.
+// the image's width and height alone (png_bands), so the file does not depend on the thread
+// count. This is how pigz parallelises gzip.
 #include "image/png.h"
 
 #include <zlib.h>
@@ -32,6 +32,15 @@ using Bytes = std::vector<std::uint8_t>;
 /// Rows per independently deflated band at most: large enough that the 32 KiB window restarts
 /// cost little (< 1% on renders), small enough to share a 1080p frame among cores.
 constexpr int max_band_rows = 64;
+
+/// Filtered bytes per band at most (when a row is not larger): below the point where zlib slides
+/// its window. zlib's fill_window moves the 64 KiB window down by 32 KiB once the read position
+/// reaches 2 * 32768 - 262 = 65274 (w_size + MAX_DIST, deflate.c), and every slide rewrites the
+/// whole hash table and chain array (slide_hash: 64 Ki entries, two per byte read, at any strategy
+/// and even though Z_RLE never reads them). A band that stays below that point is never slid: on
+/// the 1024-pixel-wide small frame, 21-row bands deflate in 0.68x the time of 64-row bands, and
+/// the file is 0.2% smaller (docs/benchmarks.md, "Small frames and two threads, session 10").
+constexpr std::size_t max_band_bytes = 65024;
 
 struct Band {
     Bytes deflated;
@@ -74,8 +83,9 @@ class BandEncoder {
 public:
     /// `copy_rows`: the rows come from a callback and need a buffer of their own.
     BandEncoder(int width, bool copy_rows) : stride_(std::size_t(width) * 3) {
-        const std::size_t rgb = copy_rows ? round64(std::size_t(max_band_rows) * stride_) : 0;
-        const std::size_t filtered = round64(std::size_t(max_band_rows) * (stride_ + 1));
+        const std::size_t band_rows = std::size_t(png_band_rows(width));
+        const std::size_t rgb = copy_rows ? round64(band_rows * stride_) : 0;
+        const std::size_t filtered = round64(band_rows * (stride_ + 1));
         out_size_ = deflate_bound(filtered);
         arena_size_ = zlib_bytes + rgb + filtered + out_size_;
         arena_ = static_cast<std::uint8_t*>(frame_allocate(arena_size_));
@@ -211,7 +221,7 @@ private:
 /// encode_png_rows of the rows at `rgb` (width * 3 bytes each, top to bottom), or when `rgb` is
 /// null of those `rows` fills in.
 Bytes encode_bands(int width, int height, const std::uint8_t* rgb, const Rgb8Rows* rows, int threads) {
-    const int band_count = png_bands(height);
+    const int band_count = png_bands(width, height);
     const std::size_t stride = std::size_t(width) * 3;
     std::vector<Band> bands(static_cast<std::size_t>(band_count));
     std::atomic<int> next{0};
@@ -265,8 +275,14 @@ Bytes encode_bands(int width, int height, const std::uint8_t* rgb, const Rgb8Row
 
 }  // namespace
 
-int png_bands(int height) {
-    int bands = (height + max_band_rows - 1) / max_band_rows;
+int png_band_rows(int width) {
+    const std::size_t row = std::size_t(width) * 3 + 1;  // the filter-type byte and the row
+    return int(std::clamp<std::size_t>(max_band_bytes / row, 1, max_band_rows));
+}
+
+int png_bands(int width, int height) {
+    const int rows = png_band_rows(width);
+    int bands = (height + rows - 1) / rows;
     if (bands > 1 && bands % 2 != 0) ++bands;
     return std::max(bands, 1);
 }
