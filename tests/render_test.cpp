@@ -1,6 +1,7 @@
 // Whole renders: every scene, every mode, every ISA the CPU has, 1 and 2 threads, bit for bit.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -206,4 +207,36 @@ TEST_CASE("push compacts kept rays into a queue with every field intact", "[rend
         CHECK(r.medium.y == f * 5);
         CHECK(r.pixel == 1000 + i);
     }
+}
+
+TEST_CASE("progress on two threads sums both threads' rows, never goes backwards and ends at 1", "[render][progress]") {
+    // Two 16 x 16 tiles (32 x 16 pixels), one per thread, 2048 samples each through the glass
+    // sphere of many_samples.json in scalar mode: about 1.2 s of work here, so the ticker (every
+    // 250 ms) reports while both threads render. Each thread counts its own rows of pixel blocks
+    // (scalar: 16 pixel-samples a row), so every report is a multiple of 16 of 32 * 16 * 2048 = 2^20.
+    rt::Scene scene = rt::load_scene_file(RT_SOURCE_DIR "/tests/data/work_bound/many_samples.json");
+    scene.camera.width = 32;
+    scene.camera.height = 16;
+    scene.render.samples = 2048;
+    std::vector<double> reports;
+    rt::RenderOptions options;
+    options.mode = Mode::scalar;
+    options.isa = Isa::scalar;
+    options.threads = 2;
+    options.progress = [&](double f) { reports.push_back(f); };
+    const rt::RenderResult r = rt::render(scene, options);
+    REQUIRE(r.thread_times.size() == 2);
+    CHECK(r.thread_times[0].tiles + r.thread_times[1].tiles == 2);
+    REQUIRE_FALSE(reports.empty());
+    CHECK(reports.back() == 1.0);
+    CHECK(std::is_sorted(reports.begin(), reports.end()));
+    const double total = 32.0 * 16.0 * 2048.0;
+    for (double f : reports) {
+        INFO(f);
+        CHECK(f >= 0.0);
+        CHECK(f <= 1.0);
+        CHECK(std::fmod(f * total, 16.0) == 0.0);
+    }
+    const auto partial = std::count_if(reports.begin(), reports.end(), [](double f) { return f > 0 && f < 1; });
+    CHECK(partial >= 1);
 }

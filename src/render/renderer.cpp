@@ -13,6 +13,7 @@
 #include <mutex>
 #include <new>
 #include <thread>
+#include <utility>
 
 #include "core/error.h"
 #include "core/worker_pool.h"
@@ -32,13 +33,12 @@ const char* mode_name(Mode mode) {
 
 namespace {
 
-/// Calls `report(fraction)` every `period` from its own thread until stop(): the one caller of
+/// Calls `report(done() / total)` every 250 ms from its own thread until stop(): the one caller of
 /// the progress callback while the render runs, so what it reports never goes backwards.
 class ProgressTicker {
 public:
-    ProgressTicker(const std::function<void(double)>& report, const std::atomic<std::uint64_t>& done,
-                   std::uint64_t total)
-        : report_(report), done_(done), total_(total) {
+    ProgressTicker(const std::function<void(double)>& report, std::function<std::uint64_t()> done, std::uint64_t total)
+        : report_(report), done_(std::move(done)), total_(total) {
         if (report_) thread_ = std::thread([this] { run(); });
     }
     ~ProgressTicker() { stop(); }
@@ -56,11 +56,11 @@ private:
     void run() {
         std::unique_lock<std::mutex> lock(mutex_);
         while (!wake_.wait_for(lock, std::chrono::milliseconds(250), [this] { return stopping_; }))
-            report_(double(done_.load(std::memory_order_relaxed)) / double(total_));
+            report_(double(done_()) / double(total_));
     }
 
     const std::function<void(double)>& report_;
-    const std::atomic<std::uint64_t>& done_;
+    std::function<std::uint64_t()> done_;
     std::uint64_t total_;
     std::mutex mutex_;
     std::condition_variable wake_;
@@ -132,9 +132,12 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
     }
 
     const double inv_samples = 1.0 / double(scene.render.samples);
-    std::atomic<int> next_tile{0};
-    // Progress in pixel-samples, counted by the tile renderers a row of pixel blocks at a time.
-    std::atomic<std::uint64_t> samples_done{0};
+    // The one variable both threads write while they render, on a cache line of its own: next to
+    // the values the threads read at every tile (the captures of `work` below), each fetch_add
+    // would take those lines from the other thread's cache.
+    struct alignas(64) TileCounter {
+        std::atomic<int> next{0};
+    } next_tile;
     // The tiles to render: all, or those overlapping options.window.
     const auto wanted = [&](int tile) {
         if (!options.window) return true;
@@ -148,10 +151,16 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
             pixels_wanted += std::uint64_t(std::min(ts, width - (tile % tiles_x) * ts)) *
                              std::uint64_t(std::min(ts, height - (tile / tiles_x) * ts));
     const std::uint64_t samples_total = pixels_wanted * std::uint64_t(scene.render.samples);
-    // Per thread, on its own cache lines: the counters and times each thread updates as it goes.
+    // Per thread, on its own cache lines: the counters and times each thread updates as it goes,
+    // and its progress in pixel-samples (a row of pixel blocks at a time, only with a progress
+    // callback). One shared progress counter, added to with or without a callback, was a cache line
+    // the two threads took from each other once per row of pixel blocks per sample (16 times a
+    // 4-sample tile at AVX-512, 64 in scalar mode): about 120 ns each, up to 15% of a 2-thread
+    // 2 ms frame (docs/benchmarks.md, "Small frames and two threads, session 10").
     struct alignas(64) PerThread {
         RenderCounters counters;
         ThreadTime time;
+        std::atomic<std::uint64_t> samples_done{0};
     };
     std::vector<PerThread> per_thread(static_cast<std::size_t>(threads));
     std::mutex error_mutex;
@@ -162,11 +171,11 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
         const double cpu0 = thread_cpu_seconds();
         try {
             FilmTile film;
-            film.progress = &samples_done;
+            if (options.progress) film.progress = &mine.samples_done;
             // Without the float image, each row's floats go through this buffer to the 8 bits.
             std::vector<float> row_floats(floats ? 0 : std::size_t(3) * std::size_t(ts));
             while (true) {
-                const int tile = options.next_tile ? options.next_tile(thread) : next_tile.fetch_add(1, std::memory_order_relaxed);
+                const int tile = options.next_tile ? options.next_tile(thread) : next_tile.next.fetch_add(1, std::memory_order_relaxed);
                 if (tile < 0 || tile >= tiles) break;
                 if (!wanted(tile)) continue;
                 const auto tile_start = std::chrono::steady_clock::now();
@@ -189,13 +198,18 @@ RenderResult render(const Scene& scene, const RenderOptions& options) {
             // A thread must not let an exception escape (std::terminate): keep the first, stop the others.
             std::lock_guard<std::mutex> lock(error_mutex);
             if (!error) error = std::current_exception();
-            next_tile.store(tiles, std::memory_order_relaxed);
+            next_tile.next.store(tiles, std::memory_order_relaxed);
         }
         mine.time.cpu_seconds = thread_cpu_seconds() - cpu0;
     };
 
     const auto t0 = std::chrono::steady_clock::now();
     {
+        const auto samples_done = [&per_thread] {
+            std::uint64_t n = 0;
+            for (const PerThread& t : per_thread) n += t.samples_done.load(std::memory_order_relaxed);
+            return n;
+        };
         ProgressTicker ticker(options.progress, samples_done, std::max<std::uint64_t>(1, samples_total));
         worker_pool().run(threads, work);
     }
