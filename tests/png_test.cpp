@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "image/image.h"
@@ -193,4 +194,32 @@ TEST_CASE("to_8bit's table equals the tonemap definition", "[image][tonemap]") {
                                << ", definition " << int(rt::tonemap_byte(image.rgb[i], t)));
         }
     }
+}
+
+TEST_CASE("adler32_update gives zlib's Adler-32 for every length and for the largest sums", "[image][png]") {
+    // Worked by hand (RFC 1950): "abc" from 1: s1 = 1 + 97 + 98 + 99 = 295 = 0x127,
+    // s2 = 98 + 196 + 295 = 589 = 0x24d. "Wikipedia": 0x11e60398 (the usual worked example).
+    const std::string abc = "abc", wiki = "Wikipedia";
+    CHECK(rt::adler32_update(1, reinterpret_cast<const std::uint8_t*>(abc.data()), abc.size()) == 0x024d0127u);
+    CHECK(rt::adler32_update(1, reinterpret_cast<const std::uint8_t*>(wiki.data()), wiki.size()) == 0x11e60398u);
+    CHECK(rt::adler32_update(1, nullptr, 0) == 1u);
+    rt::test::Rng rng(20261222);
+    std::vector<std::uint8_t> noise(70000);
+    for (std::uint8_t& b : noise) b = std::uint8_t(rng.gen());
+    // Every length across the 32-byte chunks and the 4 KiB blocks, from the start and from an offset.
+    for (std::size_t n = 0; n <= 9000; ++n) {
+        INFO("length " << n);
+        REQUIRE(rt::adler32_update(1, noise.data(), n) == adler32(1, noise.data(), uInt(n)));
+        REQUIRE(rt::adler32_update(1, noise.data() + 7, n) == adler32(1, noise.data() + 7, uInt(n)));
+    }
+    // All 0xff: the largest lane sums; a start near the modulus in both halves; in two pieces.
+    const std::vector<std::uint8_t> ff(std::size_t(1) << 22, 0xff);
+    for (std::size_t n : {std::size_t(4096), std::size_t(4097), std::size_t(65536), ff.size()}) {
+        INFO("0xff x " << n);
+        CHECK(rt::adler32_update(1, ff.data(), n) == adler32(1, ff.data(), uInt(n)));
+        CHECK(rt::adler32_update(0xfff0fff0u, ff.data(), n) == adler32(0xfff0fff0u, ff.data(), uInt(n)));
+    }
+    const std::uint32_t first = rt::adler32_update(1, noise.data(), 33333);
+    CHECK(rt::adler32_update(first, noise.data() + 33333, noise.size() - 33333) ==
+          adler32(1, noise.data(), uInt(noise.size())));
 }

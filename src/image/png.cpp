@@ -64,6 +64,49 @@ void sub_filter(std::uint8_t* out, const std::uint8_t* in, std::size_t stride) {
     for (; i < stride; ++i) out[i] = std::uint8_t(in[i] - in[i - 3]);
 }
 
+}  // namespace
+
+std::uint32_t adler32_update(std::uint32_t adler, const std::uint8_t* data, std::size_t size) {
+    // Byte by byte (RFC 1950): s1 += b; s2 += s1, both mod 65521. Over a block of n chunks of 32
+    // bytes b[j][k] that is s1 += sum b[j][k] and s2 += 32 n s1 + sum b[j][k] (32 (n - j) - k):
+    // each lane k keeps sum[k] = sum over j of b[j][k] and acc[k] = sum over j of (n - j) b[j][k]
+    // (acc += sum after each chunk), and s2 += 32 n s1 + 32 sum acc[k] - sum k sum[k]. Lanes are
+    // independent, so the chunk loop is two vector adds per 16 bytes instead of two dependent adds
+    // per byte; at 128 chunks acc[k] <= 255 * 128 * 129 / 2 stays far below 2^32.
+    // SIMD: GCC vectorises the fixed 32-lane loops (paddd on widened bytes at SSE2).
+    constexpr std::uint64_t mod = 65521;
+    constexpr std::size_t chunk = 32, block_chunks = 128;
+    std::uint64_t s1 = adler & 0xffffu, s2 = adler >> 16;
+    while (size >= chunk) {
+        const std::size_t chunks = std::min(size / chunk, block_chunks);
+        std::uint32_t sum[chunk] = {}, acc[chunk] = {};
+        for (std::size_t j = 0; j < chunks; ++j) {
+            for (std::size_t k = 0; k < chunk; ++k) {
+                sum[k] += data[j * chunk + k];
+                acc[k] += sum[k];
+            }
+        }
+        std::uint64_t total = 0, weighted = 0, lanes = 0;
+        for (std::size_t k = 0; k < chunk; ++k) {
+            total += sum[k];
+            weighted += std::uint64_t(k) * sum[k];
+            lanes += acc[k];
+        }
+        // Every byte's weight 32 (n - j) - k is >= 1, so the difference is never negative.
+        s2 = (s2 + chunk * chunks * s1 + chunk * lanes - weighted) % mod;
+        s1 = (s1 + total) % mod;
+        data += chunks * chunk;
+        size -= chunks * chunk;
+    }
+    for (; size > 0; --size) {
+        s1 += *data++;
+        s2 += s1;
+    }
+    return std::uint32_t((s2 % mod) << 16 | (s1 % mod));
+}
+
+namespace {
+
 /// Bytes a raw deflate stream of `n` bytes can take at most, at any level and strategy (zlib's
 /// deflateBound when it cannot assume the default parameters), plus a little slack.
 std::size_t deflate_bound(std::size_t n) { return n + ((n + 7) >> 3) + ((n + 63) >> 6) + 5 + 16; }
@@ -128,7 +171,7 @@ public:
         }
         Band band;
         band.raw_size = uLong(size);
-        band.adler = adler32(1, filtered_, uInt(size));
+        band.adler = adler32_update(1, filtered_, size);
         if (deflateReset(&z_) != Z_OK) throw std::runtime_error("PNG: deflate failed");
         z_.next_in = filtered_;
         z_.avail_in = uInt(size);

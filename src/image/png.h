@@ -31,6 +31,11 @@ using Rgb8Rows = std::function<void(int row0, int rows, std::uint8_t* rgb)>;
 /// so the bands differ by at most one row and none has more than png_band_rows rows.
 [[nodiscard]] int png_band_start(int height, int bands, int band);
 
+/// The Adler-32 checksum (RFC 1950, zlib's adler32) of `size` bytes at `data`, continuing from
+/// `adler` (1 to start): the same value as zlib's, about 4x faster (png.cpp; docs/benchmarks.md,
+/// "Small frames and two threads, session 10").
+[[nodiscard]] std::uint32_t adler32_update(std::uint32_t adler, const std::uint8_t* data, std::size_t size);
+
 /// encode_png_rows of `rgb`, width * height * 3 bytes, rows top to bottom.
 [[nodiscard]] std::vector<std::uint8_t> encode_png_rgb8(const std::uint8_t* rgb, int width, int height, int threads = 0);
 
