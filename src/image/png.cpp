@@ -71,8 +71,9 @@ std::uint32_t adler32_update(std::uint32_t adler, const std::uint8_t* data, std:
     // bytes b[j][k] that is s1 += sum b[j][k] and s2 += 32 n s1 + sum b[j][k] (32 (n - j) - k):
     // each lane k keeps sum[k] = sum over j of b[j][k] and acc[k] = sum over j of (n - j) b[j][k]
     // (acc += sum after each chunk), and s2 += 32 n s1 + 32 sum acc[k] - sum k sum[k]. Lanes are
-    // independent, so the chunk loop is two vector adds per 16 bytes instead of two dependent adds
-    // per byte; at 128 chunks acc[k] <= 255 * 128 * 129 / 2 stays far below 2^32.
+    // independent, so the chunk loop is a few vector operations per 16 bytes (widen, two adds per
+    // four lanes) instead of two dependent adds per byte; at 128 chunks acc[k] <= 255 * 128 * 129 / 2
+    // stays far below 2^32.
     // SIMD: GCC vectorises the fixed 32-lane loops (paddd on widened bytes at SSE2).
     constexpr std::uint64_t mod = 65521;
     constexpr std::size_t chunk = 32, block_chunks = 128;
