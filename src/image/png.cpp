@@ -4,8 +4,8 @@
 // the last ends with a sync flush (an empty stored block on a byte boundary), so a decoder reads
 // them as one stream; the Adler-32 of the whole is combined from the bands' (zlib's
 // adler32_combine). Bands are independent, so they compress in parallel; their size depends on
-// the image's height alone (png_bands), so the file does not depend on the thread count. This
-// is how pigz parallelises gzip.
+// the image's width and height alone (png_bands), so the file does not depend on the thread
+// count. This is how pigz parallelises gzip.
 #include "image/png.h"
 
 #include <zlib.h>
@@ -33,6 +33,15 @@ using Bytes = std::vector<std::uint8_t>;
 /// cost little (< 1% on renders), small enough to share a 1080p frame among cores.
 constexpr int max_band_rows = 64;
 
+/// Filtered bytes per band at most (when a row is not larger): below the point where zlib slides
+/// its window. zlib's fill_window moves the 64 KiB window down by 32 KiB once the read position
+/// reaches 2 * 32768 - 262 = 65274 (w_size + MAX_DIST, deflate.c), and every slide rewrites the
+/// whole hash table and chain array (slide_hash: 64 Ki entries, two per byte read, at any strategy
+/// and even though Z_RLE never reads them). A band that stays below that point is never slid: on
+/// the 1024-pixel-wide small frame, 21-row bands deflate in 0.68x the time of 64-row bands, and
+/// the file is 0.2% smaller (docs/benchmarks.md, "Small frames and two threads, session 10").
+constexpr std::size_t max_band_bytes = 65024;
+
 struct Band {
     Bytes deflated;
     uLong adler = 1;
@@ -55,6 +64,50 @@ void sub_filter(std::uint8_t* out, const std::uint8_t* in, std::size_t stride) {
     for (; i < stride; ++i) out[i] = std::uint8_t(in[i] - in[i - 3]);
 }
 
+}  // namespace
+
+std::uint32_t adler32_update(std::uint32_t adler, const std::uint8_t* data, std::size_t size) {
+    // Byte by byte (RFC 1950): s1 += b; s2 += s1, both mod 65521. Over a block of n chunks of 32
+    // bytes b[j][k] that is s1 += sum b[j][k] and s2 += 32 n s1 + sum b[j][k] (32 (n - j) - k):
+    // each lane k keeps sum[k] = sum over j of b[j][k] and acc[k] = sum over j of (n - j) b[j][k]
+    // (acc += sum after each chunk), and s2 += 32 n s1 + 32 sum acc[k] - sum k sum[k]. Lanes are
+    // independent, so the chunk loop is a few vector operations per 16 bytes (widen, two adds per
+    // four lanes) instead of two dependent adds per byte; at 128 chunks acc[k] <= 255 * 128 * 129 / 2
+    // stays far below 2^32.
+    // SIMD: GCC vectorises the fixed 32-lane loops (paddd on widened bytes at SSE2).
+    constexpr std::uint64_t mod = 65521;
+    constexpr std::size_t chunk = 32, block_chunks = 128;
+    std::uint64_t s1 = adler & 0xffffu, s2 = adler >> 16;
+    while (size >= chunk) {
+        const std::size_t chunks = std::min(size / chunk, block_chunks);
+        std::uint32_t sum[chunk] = {}, acc[chunk] = {};
+        for (std::size_t j = 0; j < chunks; ++j) {
+            for (std::size_t k = 0; k < chunk; ++k) {
+                sum[k] += data[j * chunk + k];
+                acc[k] += sum[k];
+            }
+        }
+        std::uint64_t total = 0, weighted = 0, lanes = 0;
+        for (std::size_t k = 0; k < chunk; ++k) {
+            total += sum[k];
+            weighted += std::uint64_t(k) * sum[k];
+            lanes += acc[k];
+        }
+        // Every byte's weight 32 (n - j) - k is >= 1, so the difference is never negative.
+        s2 = (s2 + chunk * chunks * s1 + chunk * lanes - weighted) % mod;
+        s1 = (s1 + total) % mod;
+        data += chunks * chunk;
+        size -= chunks * chunk;
+    }
+    for (; size > 0; --size) {
+        s1 += *data++;
+        s2 += s1;
+    }
+    return std::uint32_t((s2 % mod) << 16 | (s1 % mod));
+}
+
+namespace {
+
 /// Bytes a raw deflate stream of `n` bytes can take at most, at any level and strategy (zlib's
 /// deflateBound when it cannot assume the default parameters), plus a little slack.
 std::size_t deflate_bound(std::size_t n) { return n + ((n + 7) >> 3) + ((n + 63) >> 6) + 5 + 16; }
@@ -74,8 +127,9 @@ class BandEncoder {
 public:
     /// `copy_rows`: the rows come from a callback and need a buffer of their own.
     BandEncoder(int width, bool copy_rows) : stride_(std::size_t(width) * 3) {
-        const std::size_t rgb = copy_rows ? round64(std::size_t(max_band_rows) * stride_) : 0;
-        const std::size_t filtered = round64(std::size_t(max_band_rows) * (stride_ + 1));
+        const std::size_t band_rows = std::size_t(png_band_rows(width));
+        const std::size_t rgb = copy_rows ? round64(band_rows * stride_) : 0;
+        const std::size_t filtered = round64(band_rows * (stride_ + 1));
         out_size_ = deflate_bound(filtered);
         arena_size_ = zlib_bytes + rgb + filtered + out_size_;
         arena_ = static_cast<std::uint8_t*>(frame_allocate(arena_size_));
@@ -118,7 +172,7 @@ public:
         }
         Band band;
         band.raw_size = uLong(size);
-        band.adler = adler32(1, filtered_, uInt(size));
+        band.adler = adler32_update(1, filtered_, size);
         if (deflateReset(&z_) != Z_OK) throw std::runtime_error("PNG: deflate failed");
         z_.next_in = filtered_;
         z_.avail_in = uInt(size);
@@ -211,7 +265,7 @@ private:
 /// encode_png_rows of the rows at `rgb` (width * 3 bytes each, top to bottom), or when `rgb` is
 /// null of those `rows` fills in.
 Bytes encode_bands(int width, int height, const std::uint8_t* rgb, const Rgb8Rows* rows, int threads) {
-    const int band_count = png_bands(height);
+    const int band_count = png_bands(width, height);
     const std::size_t stride = std::size_t(width) * 3;
     std::vector<Band> bands(static_cast<std::size_t>(band_count));
     std::atomic<int> next{0};
@@ -265,8 +319,14 @@ Bytes encode_bands(int width, int height, const std::uint8_t* rgb, const Rgb8Row
 
 }  // namespace
 
-int png_bands(int height) {
-    int bands = (height + max_band_rows - 1) / max_band_rows;
+int png_band_rows(int width) {
+    const std::size_t row = std::size_t(width) * 3 + 1;  // the filter-type byte and the row
+    return int(std::clamp<std::size_t>(max_band_bytes / row, 1, max_band_rows));
+}
+
+int png_bands(int width, int height) {
+    const int rows = png_band_rows(width);
+    int bands = (height + rows - 1) / rows;
     if (bands > 1 && bands % 2 != 0) ++bands;
     return std::max(bands, 1);
 }
