@@ -1,9 +1,10 @@
 // The wavefront renderer: per tile, one SoA ray queue per bounce; each bounce runs named stages
 // over a chunk of a queue (intersect in full packets, bin by material, shade, compact the surviving
 // reflect/refract rays into the next queue, trace the shadow queue), so lanes stay full
-// (Laine, Karras, Aila 2013; pbrt-v4 wavefront/integrator.cpp; docs/design-notes.md). Packets
-// that are already full skip the queues: camera packets of one material, all-lit shadow
-// packets and full packets of spawned rays are traced straight from registers.
+// (Laine, Karras, Aila 2013; pbrt-v4 wavefront/integrator.cpp; docs/design-notes.md). Only what
+// diverges is queued (Afra et al. 2016): coherent camera packets are traced and shaded by packet
+// mode's own loop (render/camera_bounce.h), and all-lit shadow packets and full packets of
+// spawned rays are traced straight from registers.
 #pragma once
 
 #include <algorithm>
@@ -11,7 +12,7 @@
 #include <memory>
 
 #include "render/bin.h"
-#include "render/primary.h"
+#include "render/camera_bounce.h"
 #include "render/queue.h"
 #include "render/stats.h"
 
@@ -138,11 +139,13 @@ public:
           stream_queues_(!simd::is_scalar<Float> && !counting<Counters> && stream_queues(scene)),
           bin_camera_(bin_camera_packets(scene, simd::lanes<Float>)) {}
 
-    /// Generate, intersect and, for full one-material packets, shade: the camera rays of every
-    /// sample of every pixel of the tile go straight from the camera into the closest-hit query,
-    /// packet by packet. A full packet of one material is shaded there and then (binning would
-    /// leave it as it is); the other packets (a tile's edges, mixed materials) are queued with
-    /// their hits, and each full chunk of them runs the rest of its bounce.
+    /// Generate, intersect and, where a camera packet is coherent, shade it: the camera rays of
+    /// every sample of every pixel of the tile are traced and shaded packet by packet by the loop
+    /// packet mode runs (trace_camera_packets, render/camera_bounce.h); only what diverges comes
+    /// here: the rays a shaded packet spawns go to the depth-1 queue (or, all lanes live, are
+    /// traced at once: trace_full), and the packets that are not coherent (a tile's edges, mixed
+    /// materials) are queued with their hits, each full chunk of them running the rest of its
+    /// bounce (binned by material, shaded, its shadow queue traced).
     void render_tile() {
         // In a scene of one material (or, at 16 lanes, of one material type: bin_camera_packets)
         // no camera ray is queued, and at max_depth 0 none is spawned: those queues stay unmade
@@ -150,58 +153,62 @@ public:
         RayQueue& unused = q_.unused;
         if (bin_camera_) q_.prepare_camera();
         else if (scene_.render.max_depth > 0) q_.prepare_binning();  // for flush
-        RayQueue& primary = bin_camera_ ? q_.camera_queue() : unused;
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
-        BounceStats& stats = counters_.at(0);
-        RayQueue& first = scene_.render.max_depth > 0 ? q_.at(1) : unused;
-        BounceStats& first_stats = counters_.at(1);
-        // Time in the packet loop, less the shadow queue's (timed as itself), counts as intersect.
-        clock_.start(stats.seconds_intersect);
-        // Ends a stretch of the packet loop: the shadows of the packets shaded in place, then
-        // the queued primary rays' bounce (`chunk`), then depth 1 if it holds more than `keep`.
-        const auto drain = [&](bool chunk, int keep) {
-            trace_shadows(q_.shadow, stats, false);
-            if (chunk) {
-                after_intersect(0, primary, 0, primary.size, q_.primary_hits);
-                primary.size = 0;
-            }
-            if (scene_.render.max_depth > 0 && (first.size > keep || (keep == 0 && pending(1)))) flush(1);
-            clock_.lap(stats.seconds_intersect);
-        };
-        // SIMD: the packet body inlined into the camera loop: as a call, the rays would be
-        // spilled to memory and read back for every packet.
-        const auto packet = [&](const PathRay<Float>& rays, const simd::Mask<Float>& inside) RT_INLINE_LAMBDA {
-            const int live = simd::popcount(inside);
-            stats.rays += std::uint64_t(live);
-            stats.lanes_live += std::uint64_t(live);
-            stats.lanes_issued += std::uint64_t(w);
-            if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, inside, 0);
-            const Hit<Float> h = intersect_closest<Float, Counters>(scene_, rays.ray, inside);
-            // In a scene of one material nothing is binned (a packet holds that material and
-            // escaped rays, which shade() takes under masks), nor, at 16 lanes, in a scene of one
-            // material type (bin_camera_packets): every packet, a tile's edges included, is
-            // shaded in place, as packet mode does, and no per-packet test is run.
-            if (!bin_camera_ || (live == w && one_material_full(h.prim))) {
-                // A full packet of one material is already what binning would make: shaded
-                // straight from registers, never stored (its time counts as intersect).
-                shade_rays(rays, h, inside, 0, stats, first, first_stats);
-                if (first.size > wavefront_chunk) drain(false, wavefront_chunk);
-                return;
-            }
-            // SIMD: the others are queued for binning, compacted (a tile's edge packets).
-            const int at = primary.size;
-            push(primary, rays, inside);
-            simd::compress_store<Float>(q_.primary_hits.t.data() + at, h.t, inside);
-            simd::compress_store<Float>(q_.primary_hits.prim.data() + at, h.prim, inside);
-            if (primary.size + w > wavefront_chunk) drain(true, wavefront_chunk);
-        };
-        for_each_primary_packet<Float>(scene_, film_, packet);
-        drain(primary.size > 0, 0);  // its lap ends the tile's last stage
+        Camera camera(*this, bin_camera_ ? q_.camera_queue() : unused,
+                      scene_.render.max_depth > 0 ? q_.at(1) : unused);
+        // Time in the camera loop, less the shadow queue's (timed as itself), counts as intersect.
+        clock_.start(counters_.at(0).seconds_intersect);
+        trace_camera_packets<Float, Counters>(scene_, film_, counters_, camera);
+        camera.drain(camera.primary.size > 0, 0);  // its lap ends the tile's last stage
         RT_ASSERT(!pending(0));  // every queue traced: no ray carries over into the next tile
     }
 
 private:
     static constexpr int w = simd::lanes<Float>;
+
+    /// The wavefront's camera sink (render/camera_bounce.h): incoherent camera packets queued
+    /// with their hits in `primary` (binned when a chunk is full), spawned rays into `first`
+    /// (depth 1), which is traced whenever it holds more than a chunk.
+    class Camera final : public CameraSink<Float> {
+    public:
+        Camera(Wavefront& wf, RayQueue& primary, RayQueue& first)
+            : CameraSink<Float>(wf.bin_camera_), primary(primary), wf_(wf), first_(first),
+              first_stats_(wf.counters_.at(1)) {}
+
+        void queue(const PathRay<Float>& rays, const Hit<Float>& hit, const simd::Mask<Float>& inside) override {
+            // SIMD: compacted, so a chunk of them is traced in full packets.
+            const int at = primary.size;
+            push(primary, rays, inside);
+            simd::compress_store<Float>(wf_.q_.primary_hits.t.data() + at, hit.t, inside);
+            simd::compress_store<Float>(wf_.q_.primary_hits.prim.data() + at, hit.prim, inside);
+            if (primary.size + w > wavefront_chunk) drain(true, wavefront_chunk);
+        }
+        void spawn(const PathRay<Float>& rays, const simd::Mask<Float>& keep) override {
+            wf_.spawn(rays, keep, 1, first_, first_stats_);
+            if (first_.size > wavefront_chunk) drain(false, wavefront_chunk);
+        }
+        /// Ends a stretch of the camera loop: the shadow queue, then the queued camera rays'
+        /// bounce (`chunk`), then depth 1 if it holds more than `keep` rays (`keep` 0: any ray
+        /// queued at depth 1 or deeper).
+        void drain(bool chunk, int keep) {
+            BounceStats& stats = wf_.counters_.at(0);
+            wf_.trace_shadows(wf_.q_.shadow, stats, false);
+            if (chunk) {
+                wf_.after_intersect(0, primary, 0, primary.size, wf_.q_.primary_hits);
+                primary.size = 0;
+            }
+            if (wf_.scene_.render.max_depth > 0 && (first_.size > keep || (keep == 0 && wf_.pending(1))))
+                wf_.flush(1);
+            wf_.clock_.lap(stats.seconds_intersect);
+        }
+
+        RayQueue& primary;  ///< the queued camera rays (depth 0)
+
+    private:
+        Wavefront& wf_;
+        RayQueue& first_;
+        BounceStats& first_stats_;
+    };
 
     /// The --stats stage times (docs/stats.md) as laps of one stopwatch: one stage runs at a
     /// time, and one clock read ends it and starts the next (a read costs 30-80 ns on a
@@ -320,7 +327,7 @@ private:
             const simd::Int<Float> prim = simd::load<Float>(hits.prim.data() + i);
             const simd::Mask<Float> live = simd::first_lanes<Float>(count - i);
             if (all_same(prim, live)) continue;
-            const simd::Int<Float> key = material_key(prim);
+            const simd::Int<Float> key = material_key<Float>(scene_, prim);
             if (all_same(key, live)) continue;
             simd::store<Float>(q_.key.data() + i, key);
             for (int k = i; k < std::min(i + w, count); ++k) q_.mixed.push_back(k);
@@ -336,17 +343,6 @@ private:
         if (bits == 0) return true;
         const std::int32_t first = simd::lane(key, __builtin_ctz(bits));
         return simd::all(!live || simd::float_mask<Float>(key == simd::Int<Float>(first)));
-    }
-
-    /// Whether every lane holds lane 0's value (a full packet: no mask to test or skip).
-    [[nodiscard]] RT_INLINE static bool all_equal(const simd::Int<Float>& key) {
-        return simd::all(simd::float_mask<Float>(key == simd::Int<Float>(simd::lane(key, 0))));
-    }
-
-    /// Whether the lanes of a full packet hit one material (or all escaped): the primitive
-    /// first (one compare), the material keys only when the primitives differ.
-    [[nodiscard]] RT_INLINE bool one_material_full(const simd::Int<Float>& prim) const {
-        return all_equal(prim) || all_equal(material_key(prim));
     }
 
     /// Shade: first every packet of the chunk whose live lanes share one material, read
@@ -459,39 +455,6 @@ private:
         const Hit<Float> h = intersect_closest<Float, Counters>(scene_, r.ray, all);
         shade_rays(r, h, all, depth, stats, q_.at(std::min(depth + 1, scene_.render.max_depth)),
                    counters_.at(depth + 1));
-    }
-
-    /// Material hit plus one per lane; 0 for rays that escaped.
-    // SIMD: hardware gathers at AVX2 and AVX-512 (gather_lanes, render/queue.h): every lane's
-    // index is clamped into its column, so lanes of other kinds read a valid slot.
-    [[nodiscard]] simd::Int<Float> material_key(const simd::Int<Float>& prim) const {
-        using Int = simd::Int<Float>;
-        const Int none(no_hit);
-        const Int max_sphere(std::max<std::int32_t>(std::int32_t(scene_.spheres->size()) - 1, 0));
-        const Int max_tri(std::max<std::int32_t>(std::int32_t(scene_.triangles->size()) - 1, 0));
-        const simd::Mask<Float> on_sphere = is_kind<SphereKind, Float>(scene_.ids, prim);  // geometry/prim_id.h
-        Int material(0);
-        if (!scene_.sphere_material.empty())
-            material = gather_lanes<Float>(
-                scene_.sphere_material.data(),
-                simd::select(on_sphere && simd::float_mask<Float>(prim != none),
-                             simd::min(index_in_kind<SphereKind, Float>(scene_.ids, prim), max_sphere), Int(0)));
-        if (!scene_.triangle_material.empty())
-            material = simd::select(
-                on_sphere, material,
-                gather_lanes<Float>(scene_.triangle_material.data(),
-                                    simd::max(simd::min(index_in_kind<TriangleKind, Float>(scene_.ids, prim), max_tri),
-                                              Int(0))));
-        if (scene_.ids.planes() != 0) {  // planes: ids after every bounded kind
-            const simd::Mask<Float> on_plane = is_plane<Float>(scene_.ids, prim);
-            const Int max_plane(scene_.ids.planes() - 1);
-            material = simd::select(
-                on_plane,
-                gather_lanes<Float>(scene_.plane_material.data(),
-                                    simd::max(simd::min(prim - Int(scene_.ids.count()), max_plane), Int(0))),
-                material);
-        }
-        return simd::select(simd::float_mask<Float>(prim == none), Int(0), material + Int(1));
     }
 
     /// Trace shadows: any-hit tests for every ray queued in `sq`; unblocked ones add their
