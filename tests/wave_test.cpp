@@ -212,8 +212,9 @@ TEST_CASE("camera packets shaded in place: depth 1 filling past a chunk mid-tile
 }
 
 TEST_CASE("a one-bounce scene without reflections renders the same bits in place and queued", "[wave][render]") {
-    // max_depth 0, one material, partly lit: shadow packets both all-lit (traced from shading)
-    // and partly lit (queued). Tile sizes 16 and 13: the second makes edge packets, which queue.
+    // max_depth 0, one material, partly lit: every camera packet, edges included, is shaded in
+    // the camera loop packet mode runs, and its shadow packets, all lit or partly, are traced at
+    // once. Tile sizes 16 and 13: the second makes edge packets (partial masks).
     rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/assignment/03_blinn_phong_sphere.json");
     scene.camera.width = 80;
     scene.camera.height = 60;
@@ -383,6 +384,81 @@ TEST_CASE("a thread's queues that its tiles never push to stay unmade from tile 
     CHECK(b.seconds_intersect > 0);
     CHECK(b.seconds_shade == 0);
     CHECK(b.seconds_compact == 0);
+    CHECK(b.seconds_shadow == 0);
+}
+
+namespace {
+
+/// A camera sink that records what the camera loop hands it (trace_camera_packets).
+class RecordingSink final : public rt::CameraSink<float> {
+public:
+    explicit RecordingSink(bool bins) : rt::CameraSink<float>(bins) {}
+    void queue(const rt::PathRay<float>&, const rt::Hit<float>&, const bool&) override { ++queued; }
+    void spawn(const rt::PathRay<float>& rays, const bool& keep) override {
+        ++spawned;
+        if (keep) ++live;
+        if (rays.medium.x > 0 || rays.medium.y > 0 || rays.medium.z > 0) ++in_medium;
+    }
+    int queued = 0, spawned = 0, live = 0, in_medium = 0;
+};
+
+}  // namespace
+
+TEST_CASE("the camera loop shades a coherent packet where it is traced and hands on only the rays it spawns",
+          "[wave][camera]") {
+    // glass_wall.json, one 16 x 16 tile of 4 samples at width 1 (every packet full and of one
+    // material: coherent whether the sink bins or not): 1024 camera rays, each hitting the clear
+    // glass sphere (attenuation 0), so each spawns a reflected and a refracted ray, both live
+    // (Schlick's R >= 0.04 and 1 - R above min_weight; entering never reflects totally): 2048
+    // calls to spawn, every one live, none in a medium; glass casts no shadow ray at depth 0, and
+    // nothing is queued. The same for a sink that bins (the wavefront's) and one that does not
+    // (packet mode's): one loop, one answer.
+    const rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/tests/data/wave/glass_wall.json");
+    const rt::SceneData data = rt::make_scene_data(scene, 1);
+    for (const bool bins : {false, true}) {
+        INFO("bins " << bins);
+        rt::RenderCounters counters;
+        counters.at(data.render.max_depth + 1);
+        rt::FilmTile film;
+        film.reset(24, 24, 16, 16);
+        RecordingSink sink(bins);
+        rt::trace_camera_packets<float>(data, film, counters, sink);
+        CHECK(sink.queued == 0);
+        CHECK(sink.spawned == 2 * 1024);
+        CHECK(sink.live == 2 * 1024);
+        CHECK(sink.in_medium == 0);
+        CHECK(counters.bounces[0].rays == 1024u);
+        CHECK(counters.bounces[0].lanes_issued == 1024u);
+        CHECK(counters.bounces[0].shadow_rays == 0u);
+        CHECK(counters.bounces[1].rays == 0u);  // depth 1 is the sink's, not the loop's
+    }
+}
+
+TEST_CASE("a thread whose tiles queue no camera packet and spawn no ray never sizes its shadow queue", "[wave][queue]") {
+    // 03_blinn_phong_sphere: one material, max_depth 0, one point light. Every camera packet is
+    // shaded in the camera loop, whose shadow packets are traced at once (packet mode's
+    // ShadowsAtOnce), so the wavefront's shadow queue is never pushed to: it stays unsized, and
+    // no time is booked to the shadow stage, while the tiles cast shadow rays.
+    const rt::Scene scene =
+        rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/assignment/03_blinn_phong_sphere.json");
+    const rt::SceneData data = rt::make_scene_data(scene, 1);
+    REQUIRE(data.render.max_depth == 0);
+    REQUIRE(data.materials.type.size() == 1u);
+    rt::WavefrontQueues q;
+    q.prepare(int(data.lights.size()));
+    rt::RenderCounters counters;
+    rt::FilmTile film;
+    const int tiles[2][4] = {{184, 134, 16, 16}, {200, 134, 16, 16}};  // on the sphere, at the image's centre
+    for (const auto& t : tiles) {
+        film.reset(t[0], t[1], t[2], t[3]);
+        rt::Wavefront<float>(data, film, counters, q).render_tile();
+        CHECK(q.shadow.capacity == 0);
+        CHECK(q.shadow.size == 0);
+        CHECK(q.depth.empty());
+    }
+    const rt::BounceStats& b = counters.bounces[0];
+    CHECK(b.rays == 2u * 16u * 16u * 4u);
+    CHECK(b.shadow_rays > 0u);
     CHECK(b.seconds_shadow == 0);
 }
 

@@ -102,14 +102,20 @@ struct WavefrontQueues {
         if (q.capacity == 0) q.reserve(wavefront_chunk, &arena);
         return q;
     }
-    /// Sizes the shadow queue once per thread (its size does not depend on the scene's lights).
-    /// Not from the arena: a scene of one material and no bounces needs this queue alone (23 KB,
-    /// 6 pages), and a fresh huge page would cost it more (zeroing 2 MiB, ~125 us) than its faults.
+    /// Readies the queues for a scene of `light_count` lights: the shadow queue holds no ray of
+    /// another scene (its size does not depend on the scene's lights).
     void prepare(int light_count) {
         if (lights == light_count) return;
-        if (shadow.capacity == 0) shadow.reserve(wavefront_chunk);
         shadow.size = 0;
         lights = light_count;
+    }
+    /// Sizes the shadow queue on first use, once per thread. Not from the arena: a scene of one
+    /// material and no bounces needs this queue alone (23 KB, 6 pages), and a fresh huge page
+    /// would cost it more (zeroing 2 MiB, ~125 us) than its faults. A thread whose tiles queue no
+    /// camera packet and spawn no ray never sizes it: the camera loop traces every shadow packet
+    /// at once (render/camera_bounce.h).
+    void prepare_shadows() {
+        if (shadow.capacity == 0) shadow.reserve(wavefront_chunk);
     }
     /// Sizes, on first use, what binning and tracing a chunk take: a thread whose tiles never
     /// bin (one material, max_depth 0) never allocates or zeroes them.
@@ -153,6 +159,7 @@ public:
         RayQueue& unused = q_.unused;
         if (bin_camera_) q_.prepare_camera();
         else if (scene_.render.max_depth > 0) q_.prepare_binning();  // for flush
+        if (bin_camera_ || scene_.render.max_depth > 0) q_.prepare_shadows();  // shaded from the queues
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
         Camera camera(*this, bin_camera_ ? q_.camera_queue() : unused,
                       scene_.render.max_depth > 0 ? q_.at(1) : unused);
