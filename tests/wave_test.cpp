@@ -434,32 +434,40 @@ TEST_CASE("the camera loop shades a coherent packet where it is traced and hands
     }
 }
 
-TEST_CASE("a thread whose tiles queue no camera packet and spawn no ray never sizes its shadow queue", "[wave][queue]") {
-    // 03_blinn_phong_sphere: one material, max_depth 0, one point light. Every camera packet is
-    // shaded in the camera loop, whose shadow packets are traced at once (packet mode's
-    // ShadowsAtOnce), so the wavefront's shadow queue is never pushed to: it stays unsized, and
-    // no time is booked to the shadow stage, while the tiles cast shadow rays.
-    const rt::Scene scene =
-        rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/assignment/03_blinn_phong_sphere.json");
-    const rt::SceneData data = rt::make_scene_data(scene, 1);
-    REQUIRE(data.render.max_depth == 0);
-    REQUIRE(data.materials.type.size() == 1u);
-    rt::WavefrontQueues q;
-    q.prepare(int(data.lights.size()));
-    rt::RenderCounters counters;
-    rt::FilmTile film;
-    const int tiles[2][4] = {{184, 134, 16, 16}, {200, 134, 16, 16}};  // on the sphere, at the image's centre
-    for (const auto& t : tiles) {
-        film.reset(t[0], t[1], t[2], t[3]);
-        rt::Wavefront<float>(data, film, counters, q).render_tile();
-        CHECK(q.shadow.capacity == 0);
-        CHECK(q.shadow.size == 0);
-        CHECK(q.depth.empty());
+TEST_CASE("a thread whose tiles queue no camera packet and spawn no ray never sizes its deeper queues or its shadow queue",
+          "[wave][queue]") {
+    // 03_blinn_phong_sphere: one material (phong, km 0: it reflects nothing), one point light;
+    // its max_depth 0, and 2. Every camera packet is shaded in the camera loop, whose shadow
+    // packets are traced at once (packet mode's ShadowsAtOnce), and none spawns a ray, so the
+    // wavefront's shadow queue is never pushed to and no queue is ever made, nor binning's arrays
+    // sized, whatever max_depth allows; no time is booked to the shadow stage, while the tiles
+    // cast shadow rays.
+    rt::Scene scene = rt::load_scene_file(std::string(RT_SOURCE_DIR) + "/scenes/assignment/03_blinn_phong_sphere.json");
+    for (const int max_depth : {0, 2}) {
+        INFO("max_depth " << max_depth);
+        scene.render.max_depth = max_depth;
+        const rt::SceneData data = rt::make_scene_data(scene, 1);
+        REQUIRE(data.materials.type.size() == 1u);
+        rt::WavefrontQueues q;
+        q.prepare(int(data.lights.size()));
+        rt::RenderCounters counters;
+        rt::FilmTile film;
+        const int tiles[2][4] = {{184, 134, 16, 16}, {200, 134, 16, 16}};  // on the sphere, at the image's centre
+        for (const auto& t : tiles) {
+            film.reset(t[0], t[1], t[2], t[3]);
+            rt::Wavefront<float>(data, film, counters, q).render_tile();
+            CHECK(q.shadow.capacity == 0);
+            CHECK(q.shadow.size == 0);
+            CHECK(q.depth.empty());
+            CHECK_FALSE(q.binning);
+            CHECK(q.arena.blocks() == 0u);
+        }
+        const rt::BounceStats& b = counters.bounces[0];
+        CHECK(b.rays == 2u * 16u * 16u * 4u);
+        CHECK(b.shadow_rays > 0u);
+        CHECK(b.seconds_shadow == 0);
+        CHECK(counters.bounces[1].rays == 0u);
     }
-    const rt::BounceStats& b = counters.bounces[0];
-    CHECK(b.rays == 2u * 16u * 16u * 4u);
-    CHECK(b.shadow_rays > 0u);
-    CHECK(b.seconds_shadow == 0);
 }
 
 TEST_CASE("a wavefront tile's stage times add up to no more than the thread's time in its tiles", "[wave][stats]") {
@@ -527,11 +535,15 @@ TEST_CASE("a thread's wavefront queues but the shadow queue are carved from one 
     q.prepare(int(data.lights.size()));
     rt::RenderCounters counters;
     rt::FilmTile film;
-    const int tiles[2][4] = {{0, 0, 32, 32}, {200, 100, 32, 32}};
+    // The depth-1 queue is made when a camera ray first spawns one: the tile at the image's
+    // centre, on the showcase's mirror and glass, does.
+    const int tiles[3][4] = {{0, 0, 32, 32}, {200, 100, 32, 32}, {304, 164, 32, 32}};
     for (const auto& t : tiles) {
         film.reset(t[0], t[1], t[2], t[3]);
         rt::Wavefront<float>(data, film, counters, q).render_tile();
     }
+    REQUIRE(counters.bounces.size() >= 2u);
+    REQUIRE(counters.bounces[1].rays > 0u);
     REQUIRE(q.depth.size() >= 2u);
     CHECK(q.arena.blocks() == 1u);
     const rt::RayQueue& d1 = *q.depth[1];

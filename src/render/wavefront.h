@@ -118,7 +118,7 @@ struct WavefrontQueues {
         if (shadow.capacity == 0) shadow.reserve(wavefront_chunk);
     }
     /// Sizes, on first use, what binning and tracing a chunk take: a thread whose tiles never
-    /// bin (one material, max_depth 0) never allocates or zeroes them.
+    /// bin (one material, no ray spawned) never allocates or zeroes them.
     void prepare_binning() {
         if (binning) return;
         hits.reserve(wavefront_chunk, &arena);
@@ -154,15 +154,16 @@ public:
     /// bounce (binned by material, shaded, its shadow queue traced).
     void render_tile() {
         // In a scene of one material (or, at 16 lanes, of one material type: bin_camera_packets)
-        // no camera ray is queued, and at max_depth 0 none is spawned: those queues stay unmade
-        // (`unused`, never pushed to, holds nothing).
+        // no camera ray is queued: queue 0 stays unmade (`unused`, never pushed to, holds
+        // nothing); where no camera packet spawns a ray (max_depth 0, matte surfaces) neither
+        // are the deeper queues, binning's arrays or the shadow queue (Camera::spawn).
         RayQueue& unused = q_.unused;
-        if (bin_camera_) q_.prepare_camera();
-        else if (scene_.render.max_depth > 0) q_.prepare_binning();  // for flush
-        if (bin_camera_ || scene_.render.max_depth > 0) q_.prepare_shadows();  // shaded from the queues
+        if (bin_camera_) {
+            q_.prepare_camera();
+            q_.prepare_shadows();  // the queued camera packets' partly lit shadow packets
+        }
         counters_.at(scene_.render.max_depth + 1);  // sized once: references into it stay valid
-        Camera camera(*this, bin_camera_ ? q_.camera_queue() : unused,
-                      scene_.render.max_depth > 0 ? q_.at(1) : unused);
+        Camera camera(*this, bin_camera_ ? q_.camera_queue() : unused);
         // Time in the camera loop, less the shadow queue's (timed as itself), counts as intersect.
         clock_.start(counters_.at(0).seconds_intersect);
         trace_camera_packets<Float, Counters>(scene_, film_, counters_, camera);
@@ -174,13 +175,14 @@ private:
     static constexpr int w = simd::lanes<Float>;
 
     /// The wavefront's camera sink (render/camera_bounce.h): incoherent camera packets queued
-    /// with their hits in `primary` (binned when a chunk is full), spawned rays into `first`
-    /// (depth 1), which is traced whenever it holds more than a chunk.
+    /// with their hits in `primary` (binned when a chunk is full), spawned rays into the depth-1
+    /// queue, which is traced whenever it holds more than a chunk. That queue, binning's arrays
+    /// and the shadow queue are sized when the first ray is spawned: a thread whose camera
+    /// packets spawn nothing never touches them (their first touches cost a fresh 2 MiB block).
     class Camera final : public CameraSink<Float> {
     public:
-        Camera(Wavefront& wf, RayQueue& primary, RayQueue& first)
-            : CameraSink<Float>(wf.bin_camera_), primary(primary), wf_(wf), first_(first),
-              first_stats_(wf.counters_.at(1)) {}
+        Camera(Wavefront& wf, RayQueue& primary)
+            : CameraSink<Float>(wf.bin_camera_), primary(primary), wf_(wf), first_stats_(wf.counters_.at(1)) {}
 
         void queue(const PathRay<Float>& rays, const Hit<Float>& hit, const simd::Mask<Float>& inside) override {
             // SIMD: compacted, so a chunk of them is traced in full packets.
@@ -191,8 +193,13 @@ private:
             if (primary.size + w > wavefront_chunk) drain(true, wavefront_chunk);
         }
         void spawn(const PathRay<Float>& rays, const simd::Mask<Float>& keep) override {
-            wf_.spawn(rays, keep, 1, first_, first_stats_);
-            if (first_.size > wavefront_chunk) drain(false, wavefront_chunk);
+            if (first_ == nullptr) {
+                wf_.q_.prepare_binning();
+                wf_.q_.prepare_shadows();
+                first_ = &wf_.q_.at(1);
+            }
+            wf_.spawn(rays, keep, 1, *first_, first_stats_);
+            if (first_->size > wavefront_chunk) drain(false, wavefront_chunk);
         }
         /// Ends a stretch of the camera loop: the shadow queue, then the queued camera rays'
         /// bounce (`chunk`), then depth 1 if it holds more than `keep` rays (`keep` 0: any ray
@@ -203,8 +210,12 @@ private:
             if (chunk) {
                 wf_.after_intersect(0, primary, 0, primary.size, wf_.q_.primary_hits);
                 primary.size = 0;
+                // Their spawned rays went to the depth-1 queue (made by after_intersect).
+                if (wf_.scene_.render.max_depth > 0) first_ = &wf_.q_.at(1);
             }
-            if (wf_.scene_.render.max_depth > 0 && (first_.size > keep || (keep == 0 && wf_.pending(1))))
+            // pending(1): a queue at depth 1 or below holds rays (made by this tile or an earlier one).
+            if (wf_.scene_.render.max_depth > 0 &&
+                ((first_ != nullptr && first_->size > keep) || (keep == 0 && wf_.pending(1))))
                 wf_.flush(1);
             wf_.clock_.lap(stats.seconds_intersect);
         }
@@ -213,7 +224,7 @@ private:
 
     private:
         Wavefront& wf_;
-        RayQueue& first_;
+        RayQueue* first_ = nullptr;  ///< the depth-1 queue, once a ray is spawned
         BounceStats& first_stats_;
     };
 
