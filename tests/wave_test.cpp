@@ -392,21 +392,14 @@ namespace {
 /// A camera sink that records what the camera loop hands it (trace_camera_packets).
 class RecordingSink final : public rt::CameraSink<float> {
 public:
-    explicit RecordingSink(bool bins) : rt::CameraSink<float>(bins) {
-        rays.reserve(512);
-        hits.reserve(512);
-        queued = &rays;
-        queued_hits = &hits;
-    }
-    void queue_full() override { ++full; }
+    explicit RecordingSink(bool bins) : rt::CameraSink<float>(bins) {}
+    void queue(const rt::PathRay<float>&, const rt::Hit<float>&, const bool&) override { ++queued; }
     void spawn(const rt::PathRay<float>& rays, const bool& keep) override {
         ++spawned;
         if (keep) ++live;
         if (rays.medium.x > 0 || rays.medium.y > 0 || rays.medium.z > 0) ++in_medium;
     }
-    rt::RayQueue rays;
-    rt::HitQueue hits;
-    int full = 0, spawned = 0, live = 0, in_medium = 0;
+    int queued = 0, spawned = 0, live = 0, in_medium = 0;
 };
 
 }  // namespace
@@ -430,8 +423,7 @@ TEST_CASE("the camera loop shades a coherent packet where it is traced and hands
         film.reset(24, 24, 16, 16);
         RecordingSink sink(bins);
         rt::trace_camera_packets<float>(data, film, counters, sink);
-        CHECK(sink.rays.size == 0);  // nothing compacted for binning
-        CHECK(sink.full == 0);
+        CHECK(sink.queued == 0);
         CHECK(sink.spawned == 2 * 1024);
         CHECK(sink.live == 2 * 1024);
         CHECK(sink.in_medium == 0);

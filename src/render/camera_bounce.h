@@ -6,7 +6,6 @@
 
 #include "render/bin.h"
 #include "render/primary.h"
-#include "render/queue.h"
 #include "render/whitted.h"
 
 namespace rt {
@@ -16,7 +15,7 @@ RT_ISA_BEGIN
 /// there. Packet mode traces the spawned rays at once, recursively (render/tile.h); the wavefront
 /// queues incoherent camera packets for binning and spawned rays by depth (render/wavefront.h).
 /// Virtual: the loop is one instantiation for both modes; a call is made only for a packet
-/// whose queue is full or that spawns.
+/// that is queued or spawns.
 template <class Float>
 class CameraSink {
 public:
@@ -26,16 +25,12 @@ public:
     CameraSink(const CameraSink&) = delete;
     CameraSink& operator=(const CameraSink&) = delete;
 
-    /// Called when `queued` (the camera rays the loop compacted, unshaded) has no room for
-    /// another packet.
-    virtual void queue_full() = 0;
+    /// Takes the camera rays `rays` (lanes `inside`), whose closest hits are `hit`, unshaded.
+    virtual void queue(const PathRay<Float>& rays, const Hit<Float>& hit, const simd::Mask<Float>& inside) = 0;
     /// Takes the depth-1 rays `rays` a shaded camera packet spawned (lanes `keep`, at least one).
     virtual void spawn(const PathRay<Float>& rays, const simd::Mask<Float>& keep) = 0;
 
     const bool bins;
-    /// Where the loop compacts the incoherent camera packets and their hits (only where `bins`).
-    RayQueue* queued = nullptr;
-    HitQueue* queued_hits = nullptr;
 
 protected:
     ~CameraSink() = default;
@@ -44,8 +39,8 @@ protected:
 /// Traces every camera packet of the tile (for_each_primary_packet) to its closest hits, counted
 /// in depth 0's stats. A coherent packet (every packet, unless `sink.bins`; else a full packet of
 /// one material: binning would leave it as it is) is shaded here with packet mode's shadow rays
-/// (ShadowsAtOnce), and its reflected and refracted rays go to `sink.spawn`; the others are
-/// compacted into `sink.queued` with their hits, unshaded (`sink.queue_full` when it is full). `counters` must be sized past max_depth (references stay valid).
+/// (ShadowsAtOnce), and its reflected and refracted rays go to `sink.spawn`; the others go to
+/// `sink.queue`, unshaded. `counters` must be sized past max_depth (references stay valid).
 template <class Float, class Counters = NoCounters>
 void trace_camera_packets(const SceneData& scene, FilmTile& film, RenderCounters& counters, CameraSink<Float>& sink) {
     constexpr int w = simd::lanes<Float>;
@@ -61,13 +56,7 @@ void trace_camera_packets(const SceneData& scene, FilmTile& film, RenderCounters
         if constexpr (counting<Counters>) Counters::template trace<Float>(rays.pixel, inside, 0);
         const Hit<Float> hit = intersect_closest<Float, Counters>(scene, rays.ray, inside);
         if (bins && !(live == w && one_material_full<Float>(scene, hit.prim))) {
-            // SIMD: compacted, so a chunk of them is traced in full packets.
-            RayQueue& q = *sink.queued;
-            const int at = q.size;
-            push(q, rays, inside);
-            simd::compress_store<Float>(sink.queued_hits->t.data() + at, hit.t, inside);
-            simd::compress_store<Float>(sink.queued_hits->prim.data() + at, hit.prim, inside);
-            if (q.size + w > q.capacity) sink.queue_full();
+            sink.queue(rays, hit, inside);
             return;
         }
         const Spawned<Float> next =

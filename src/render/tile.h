@@ -15,7 +15,7 @@ class WhittedSink final : public CameraSink<Float> {
 public:
     WhittedSink(const SceneData& scene, FilmTile& film, RenderCounters& counters)
         : CameraSink<Float>(false), scene_(scene), film_(film), counters_(counters) {}
-    void queue_full() override {
+    void queue(const PathRay<Float>&, const Hit<Float>&, const simd::Mask<Float>&) override {
         RT_ASSERT(false);  // bins is false: the camera loop shades every packet
     }
     void spawn(const PathRay<Float>& rays, const simd::Mask<Float>& keep) override {

@@ -182,12 +182,16 @@ private:
     class Camera final : public CameraSink<Float> {
     public:
         Camera(Wavefront& wf, RayQueue& primary)
-            : CameraSink<Float>(wf.bin_camera_), primary(primary), wf_(wf), first_stats_(wf.counters_.at(1)) {
-            this->queued = &primary;
-            this->queued_hits = &wf.q_.primary_hits;
-        }
+            : CameraSink<Float>(wf.bin_camera_), primary(primary), wf_(wf), first_stats_(wf.counters_.at(1)) {}
 
-        void queue_full() override { drain(true, wavefront_chunk); }
+        void queue(const PathRay<Float>& rays, const Hit<Float>& hit, const simd::Mask<Float>& inside) override {
+            // SIMD: compacted, so a chunk of them is traced in full packets.
+            const int at = primary.size;
+            push(primary, rays, inside);
+            simd::compress_store<Float>(wf_.q_.primary_hits.t.data() + at, hit.t, inside);
+            simd::compress_store<Float>(wf_.q_.primary_hits.prim.data() + at, hit.prim, inside);
+            if (primary.size + w > wavefront_chunk) drain(true, wavefront_chunk);
+        }
         void spawn(const PathRay<Float>& rays, const simd::Mask<Float>& keep) override {
             if (first_ == nullptr) {
                 wf_.q_.prepare_binning();
