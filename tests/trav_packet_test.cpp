@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -365,4 +366,47 @@ TEST_CASE("Leaf cull: the terrain of the traversal cases is deep enough for the 
     rt::Scene scene = terrain(48);
     const rt::SceneData data = rt::make_scene_data(scene);
     CHECK(data.wide.nodes.size() >= rt::packet_bounds_min_nodes);
+}
+
+// The one-ray walk of an incoherent packet takes each lane's reciprocal direction from the
+// packet's safe_inverse (bvh/traverse.h, bvh_query): the node ray it builds must be the one
+// prepare_node_ray makes from that lane alone, bit for bit.
+TEST_CASE("node_ray_of with a packet's reciprocal lanes equals prepare_node_ray", "[trav]") {
+    constexpr float nan = std::numeric_limits<float>::quiet_NaN();
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    // Per lane (x, y, z): 1/2 = 0.5, 1/-0.5 = -2; 0 and -0 become +1e38 (the sign test is c < 0);
+    // a denormal 1e-39 is below 1e-38, so +-1e38 by its sign; 1/inf = 0, 1/-inf = -0.
+    const std::array<float, 4> dx{2.f, 0.f, 1e-39f, inf}, dy{-0.5f, -0.f, -1e-39f, -inf}, dz{0.f, 4.f, -8.f, nan};
+    rt::Ray<Float> packet;
+    packet.org = {Float(1.f), Float(-2.f), Float(3.f)};
+    packet.dir = {Float::load_unaligned(dx.data()), Float::load_unaligned(dy.data()), Float::load_unaligned(dz.data())};
+    packet.t_min = Float(0.25f);
+    const rt::Vec3<Float> inv = rt::safe_inverse(packet.dir);
+    alignas(16) float ix[4], iy[4], iz[4];
+    inv.x.store_aligned(ix), inv.y.store_aligned(iy), inv.z.store_aligned(iz);
+    const std::array<float, 4> want_x{0.5f, 1e38f, 1e38f, 0.f}, want_y{-2.f, 1e38f, -1e38f, -0.f},
+        want_z{1e38f, 0.25f, -0.125f, nan};
+    const std::array<int, 4> row_x{0, 0, 0, 0}, row_y{8, 0, 8, 0}, row_z{0, 0, 8, 0};
+    const auto bits = [](float f) { std::uint32_t u; std::memcpy(&u, &f, 4); return u; };
+    for (int k = 0; k < 4; ++k) {
+        CAPTURE(k);
+        rt::Ray<float> r;
+        r.org = {1.f, -2.f, 3.f};
+        r.dir = {dx[std::size_t(k)], dy[std::size_t(k)], dz[std::size_t(k)]};
+        r.t_min = 0.25f;
+        const rt::NodeRay a = rt::node_ray_of(r.org, {ix[k], iy[k], iz[k]}, r.t_min);
+        const rt::NodeRay b = rt::prepare_node_ray(r);
+        const float want[3] = {want_x[std::size_t(k)], want_y[std::size_t(k)], want_z[std::size_t(k)]};
+        const int rows[3] = {row_x[std::size_t(k)], row_y[std::size_t(k)], row_z[std::size_t(k)]};
+        for (int i = 0; i < 3; ++i) {
+            CAPTURE(i);
+            CHECK(bits(a.org[i]) == bits(b.org[i]));
+            CHECK(bits(a.inv[i]) == bits(b.inv[i]));
+            if (std::isnan(want[i])) CHECK(std::isnan(a.inv[i]));
+            else CHECK(bits(a.inv[i]) == bits(want[i]));
+            CHECK(a.near_row[i] == b.near_row[i]);
+            CHECK(a.near_row[i] == rows[i]);
+        }
+        CHECK(bits(a.t_min) == bits(0.25f));
+    }
 }

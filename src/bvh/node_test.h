@@ -58,18 +58,23 @@ struct NodeRay {
     int near_row[3];
 };
 
-[[nodiscard]] inline NodeRay prepare_node_ray(const Ray<float>& ray) {
+/// The node ray of origin `org`, reciprocal direction `inv` (safe_inverse of the direction) and
+/// `t_min`.
+[[nodiscard]] inline NodeRay node_ray_of(const Vec3<float>& org, const Vec3<float>& inv, float t_min) {
     NodeRay r;
-    const float o[3] = {ray.org.x, ray.org.y, ray.org.z};
-    const Vec3<float> inv = safe_inverse(ray.dir);
+    const float o[3] = {org.x, org.y, org.z};
     const float iv[3] = {inv.x, inv.y, inv.z};
     for (int a = 0; a < 3; ++a) {
         r.org[a] = o[a];
         r.inv[a] = iv[a];
         r.near_row[a] = iv[a] < 0.f ? wide_arity : 0;
     }
-    r.t_min = ray.t_min;
+    r.t_min = t_min;
     return r;
+}
+
+[[nodiscard]] inline NodeRay prepare_node_ray(const Ray<float>& ray) {
+    return node_ray_of(ray.org, safe_inverse(ray.dir), ray.t_min);
 }
 
 /// SIMD: children per chunk of a node or leaf group: 8, or 4 on SSE, or 1 at width 1.

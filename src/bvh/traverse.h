@@ -42,11 +42,17 @@ template <class Float, bool any_hit, class Counters>
 /// One ray through the tree, children and primitives in lanes of `Float`. Closest hit
 /// (`any_hit` false): (t, id) updated in place, `t` starting at the segment's far end; returns
 /// false. Any hit: returns true if something blocks (t_min, t).
+/// `node` is `ray` prepared for node tests (prepare_node_ray, or node_ray_of with the ray's
+/// reciprocal direction where a caller has it).
 template <class Float, bool any_hit, class Counters = NoCounters>
-RT_INLINE bool query_one(const WideBvh& bvh, const Ray<float>& ray, float& t, std::int32_t& id) {
-    const NodeLanes<Float> node_ray = node_lanes<Float>(prepare_node_ray(ray));
+RT_INLINE bool query_one(const WideBvh& bvh, const Ray<float>& ray, const NodeRay& node, float& t, std::int32_t& id) {
+    const NodeLanes<Float> node_ray = node_lanes<Float>(node);
     OneRays rays = one_rays(PrimitiveKinds{});
     return walk_one<Float, any_hit, Counters>(bvh, node_ray, ray, rays, t, id);
+}
+template <class Float, bool any_hit, class Counters = NoCounters>
+RT_INLINE bool query_one(const WideBvh& bvh, const Ray<float>& ray, float& t, std::int32_t& id) {
+    return query_one<Float, any_hit, Counters>(bvh, ray, prepare_node_ray(ray), t, id);
 }
 
 /// The query of the lanes of `active` (closest hit: `hit` updated; any hit: returns the lanes
@@ -65,10 +71,14 @@ RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray,
         const PacketPlan plan = plan_packet(bvh, ray, inv, active, near_row);
         if (plan == PacketPlan::single) {
             // SIMD: incoherent: one ray at a time, each testing 8 children or primitives per step.
-            alignas(64) float ox[w], oy[w], oz[w], dx[w], dy[w], dz[w], t_min[w], t[w];
+            // Each lane's reciprocal direction is the packet's `inv` (safe_inverse lane by lane: the
+            // same division and selects as the scalar one), not three divisions again per ray
+            // (docs/benchmarks.md, "Embree rows, session 10").
+            alignas(64) float ox[w], oy[w], oz[w], dx[w], dy[w], dz[w], ix[w], iy[w], iz[w], t_min[w], t[w];
             alignas(64) std::int32_t id[w];
             simd::store<Float>(ox, ray.org.x), simd::store<Float>(oy, ray.org.y), simd::store<Float>(oz, ray.org.z);
             simd::store<Float>(dx, ray.dir.x), simd::store<Float>(dy, ray.dir.y), simd::store<Float>(dz, ray.dir.z);
+            simd::store<Float>(ix, inv.x), simd::store<Float>(iy, inv.y), simd::store<Float>(iz, inv.z);
             simd::store<Float>(t_min, ray.t_min);
             simd::store<Float>(t, hit.t);
             if constexpr (!any_hit) simd::store<Float>(id, hit.prim);
@@ -78,7 +88,8 @@ RT_INLINE simd::Mask<Float> bvh_query(const WideBvh& bvh, const Ray<Float>& ray,
                 r.org = {ox[k], oy[k], oz[k]};
                 r.dir = {dx[k], dy[k], dz[k]};
                 r.t_min = t_min[k];
-                if (query_one<Float, any_hit>(bvh, r, t[k], id[k])) found |= 1u << k;
+                const NodeRay node = node_ray_of(r.org, {ix[k], iy[k], iz[k]}, r.t_min);
+                if (query_one<Float, any_hit>(bvh, r, node, t[k], id[k])) found |= 1u << k;
             });
             if constexpr (!any_hit) {
                 hit.t = simd::load<Float>(t);
