@@ -373,6 +373,21 @@ namespace {
 using rt::simd::Isa;
 constexpr Isa all_isas[] = {Isa::scalar, Isa::sse42, Isa::avx2, Isa::avx512};
 
+/// The seven input columns of the packet_bounds probe (origin x y z, direction x y z, t_min), 16
+/// lanes each (the widest ISA), and the pointers to them it takes.
+struct PacketColumns {
+    std::array<AlignedArray<float>, 7> col;
+    const float* in[7];
+    PacketColumns() {
+        for (int i = 0; i < 7; ++i) {
+            col[std::size_t(i)] = AlignedArray<float>(16);
+            in[i] = col[std::size_t(i)].data();
+        }
+    }
+    PacketColumns(const PacketColumns&) = delete;
+    PacketColumns& operator=(const PacketColumns&) = delete;
+};
+
 }  // namespace
 
 TEST_CASE("lane_max_16 gives each row's largest lane at every ISA", "[trav][simd]") {
@@ -420,10 +435,9 @@ TEST_CASE("bound_packet: the live lanes' least and greatest origin, reciprocal d
         INFO(rt::simd::isa_name(isa));
         const auto& kernels = rt::probe_kernels(isa);
         const int w = kernels.lanes;
-        std::array<AlignedArray<float>, 7> col;
-        for (auto& c : col) c = AlignedArray<float>(16);
-        const float* in[7];
-        for (int i = 0; i < 7; ++i) in[i] = col[std::size_t(i)].data();
+        PacketColumns cols;
+        auto& col = cols.col;
+        const float* const* in = cols.in;
         const int near_row[3] = {0, rt::wide_arity, 0};  // x and z positive, y negative
         // Lane k: origin (k, -k, 2), direction (0.5 or 0.25 for even or odd k, -0.25, 2), t_min (k + 1) / 1024.
         for (int k = 0; k < w; ++k) {
@@ -478,10 +492,9 @@ TEST_CASE("bound_packet equals lane_min and lane_max of each quantity on random 
         INFO(rt::simd::isa_name(isa));
         const auto& kernels = rt::probe_kernels(isa);
         const int w = kernels.lanes;
-        std::array<AlignedArray<float>, 7> col;
-        for (auto& c : col) c = AlignedArray<float>(16);
-        const float* in[7];
-        for (int i = 0; i < 7; ++i) in[i] = col[std::size_t(i)].data();
+        PacketColumns cols;
+        auto& col = cols.col;
+        const float* const* in = cols.in;
         int bad = 0, finite_packets = 0;
         std::ostringstream first;
         for (int trial = 0; trial < 4000; ++trial) {
